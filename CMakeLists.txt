@@ -1,0 +1,75 @@
+cmake_minimum_required(VERSION 3.16)
+# LANGUAGES C CXX is required on Debian 12: PCL pulls VTK 9.1, whose config references MPI::MPI_C, and FindMPI
+# only creates that target when C is enabled (see ../shared/docs/pcl_notes.md §6).
+project(pcl_mchmm VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(PCL_MCHMM_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(PCL_MCHMM_BUILD_APPS "Build the command-line apps" ON)
+option(PCL_MCHMM_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(PCL_MCHMM_USE_CCACHE "Use ccache when it is installed" ON)
+# The one setting through which every test, benchmark and app finds the shared data. The environment variable
+# of the same name overrides it at run time.
+set(PCL_MCHMM_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data" CACHE PATH "Benchmark data directory")
+
+if(PCL_MCHMM_USE_CCACHE)
+  find_program(CCACHE_PROGRAM ccache)
+  if(CCACHE_PROGRAM)
+    set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+  endif()
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenMP COMPONENTS CXX)
+find_package(PCL 1.13 REQUIRED
+             COMPONENTS common io kdtree search features registration recognition sample_consensus surface)
+
+add_subdirectory(src)
+
+if(PCL_MCHMM_BUILD_APPS)
+  add_subdirectory(apps)
+endif()
+
+if(PCL_MCHMM_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  enable_testing()
+  add_subdirectory(test)
+endif()
+
+if(PCL_MCHMM_BUILD_BENCHMARKS)
+  find_package(benchmark QUIET)
+  if(benchmark_FOUND)
+    add_subdirectory(bench)
+  else()
+    message(STATUS "Google Benchmark not found: benchmarks are not built")
+  endif()
+endif()
+
+# --- install + exported package config: find_package(pcl_mchmm) / pcl_mchmm::pcl_mchmm -------------------
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+install(DIRECTORY include/pcl_mchmm DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/include/pcl_mchmm/pcl_mchmm_exports.h
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/pcl_mchmm)
+install(TARGETS pcl_mchmm_core pcl_mchmm EXPORT pcl_mchmmTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
+        INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT pcl_mchmmTargets NAMESPACE pcl_mchmm:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pcl_mchmm)
+configure_package_config_file(cmake/pcl_mchmmConfig.cmake.in
+                              ${CMAKE_CURRENT_BINARY_DIR}/pcl_mchmmConfig.cmake
+                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pcl_mchmm)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/pcl_mchmmConfigVersion.cmake
+                                 COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/pcl_mchmmConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/pcl_mchmmConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pcl_mchmm)

@@ -1,0 +1,8 @@
+# pcl_mchmm_add_app(<name> SOURCES <files...> LIBS <targets...>)
+function(pcl_mchmm_add_app name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE pcl_mchmm ${ARG_LIBS})
+  target_compile_options(${name} PRIVATE -Wall -Wextra)
+  install(TARGETS ${name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endfunction()

@@ -1,0 +1,77 @@
+# Two libraries:
+#  - pcl_mchmm_core: the math core (mesh, curvature, geodesics, rings, circular HMM). Eigen only, no PCL headers,
+#    so its tests compile in seconds.
+#  - pcl_mchmm: the PCL glue (I/O, point types, Feature/CorrespondenceEstimation/Rejector subclasses and their
+#    explicit template instantiations).
+# Each area keeps its own source list below.
+
+set(PCL_MCHMM_COMMON_SOURCES
+  common/data_directory.cpp
+  common/atomic_write.cpp
+)
+set(PCL_MCHMM_MESH_SOURCES
+  mesh/triangle_mesh.cpp
+  mesh/off_io.cpp
+  mesh/stanford_conf.cpp
+  mesh/primitives.cpp
+  mesh/neighborhood.cpp
+)
+set(PCL_MCHMM_GEOMETRY_SOURCES
+  geometry/curvature.cpp
+)
+set(PCL_MCHMM_GEODESIC_SOURCES
+)
+set(PCL_MCHMM_HMM_SOURCES
+  hmm/circular_hmm.cpp
+  hmm/fit.cpp
+  hmm/assignment.cpp
+  hmm/scores.cpp
+)
+set(PCL_MCHMM_KEYPOINTS_SOURCES
+)
+
+add_library(pcl_mchmm_core STATIC
+  ${PCL_MCHMM_COMMON_SOURCES}
+  ${PCL_MCHMM_MESH_SOURCES}
+  ${PCL_MCHMM_GEOMETRY_SOURCES}
+  ${PCL_MCHMM_GEODESIC_SOURCES}
+  ${PCL_MCHMM_HMM_SOURCES}
+  ${PCL_MCHMM_KEYPOINTS_SOURCES}
+)
+target_include_directories(pcl_mchmm_core PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(pcl_mchmm_core PUBLIC Eigen3::Eigen)
+if(OpenMP_CXX_FOUND)
+  target_link_libraries(pcl_mchmm_core PUBLIC OpenMP::OpenMP_CXX)
+endif()
+target_compile_definitions(pcl_mchmm_core PRIVATE PCL_MCHMM_DEFAULT_DATA_DIR="${PCL_MCHMM_DATA_DIR}")
+target_compile_options(pcl_mchmm_core PRIVATE -Wall -Wextra)
+
+# --- PCL glue -------------------------------------------------------------------------------------------
+set(PCL_MCHMM_IO_SOURCES
+  io/mesh_io.cpp
+)
+set(PCL_MCHMM_FEATURES_SOURCES
+)
+set(PCL_MCHMM_REGISTRATION_SOURCES
+)
+set(PCL_MCHMM_RECOGNITION_SOURCES
+)
+
+add_library(pcl_mchmm SHARED
+  ${PCL_MCHMM_IO_SOURCES}
+  ${PCL_MCHMM_FEATURES_SOURCES}
+  ${PCL_MCHMM_REGISTRATION_SOURCES}
+  ${PCL_MCHMM_RECOGNITION_SOURCES}
+)
+include(GenerateExportHeader)
+generate_export_header(pcl_mchmm
+  BASE_NAME PCL_MCHMM
+  EXPORT_FILE_NAME ${PROJECT_BINARY_DIR}/include/pcl_mchmm/pcl_mchmm_exports.h)
+target_include_directories(pcl_mchmm SYSTEM PUBLIC ${PCL_INCLUDE_DIRS})
+target_compile_definitions(pcl_mchmm PUBLIC ${PCL_DEFINITIONS})
+target_link_libraries(pcl_mchmm PUBLIC pcl_mchmm_core ${PCL_LIBRARIES})
+target_compile_options(pcl_mchmm PRIVATE -Wall -Wextra)
+set_target_properties(pcl_mchmm PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})

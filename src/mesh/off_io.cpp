@@ -1,0 +1,233 @@
+#include <pcl_mchmm/common/atomic_write.h>
+#include <pcl_mchmm/mesh/off_io.h>
+
+#include <cctype>
+#include <cerrno>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <iomanip>
+#include <sstream>
+
+namespace pcl_mchmm {
+namespace mesh {
+
+namespace {
+
+/// Splits the text into whitespace tokens, remembering each token's line; `#` starts a comment.
+class Tokenizer {
+public:
+  Tokenizer (const std::string& text, const std::string& name) : text_ (text), name_ (name) {}
+
+  /// Next token on the current logical position; false at end of input.
+  bool
+  next (std::string& token)
+  {
+    skipSpaceAndComments ();
+    if (pos_ >= text_.size ())
+      return false;
+    const std::size_t start = pos_;
+    while (pos_ < text_.size () && !std::isspace (static_cast<unsigned char> (text_[pos_])) &&
+           text_[pos_] != '#')
+      ++pos_;
+    token = text_.substr (start, pos_ - start);
+    token_line_ = line_;
+    return true;
+  }
+
+  /// Tokens remaining on the line of the last token returned.
+  std::vector<std::string>
+  restOfLine ()
+  {
+    std::vector<std::string> out;
+    while (true) {
+      while (pos_ < text_.size () && text_[pos_] != '\n' &&
+             std::isspace (static_cast<unsigned char> (text_[pos_])))
+        ++pos_;
+      if (pos_ >= text_.size () || text_[pos_] == '\n' || text_[pos_] == '#')
+        break;
+      const std::size_t start = pos_;
+      while (pos_ < text_.size () && !std::isspace (static_cast<unsigned char> (text_[pos_])) &&
+             text_[pos_] != '#')
+        ++pos_;
+      out.push_back (text_.substr (start, pos_ - start));
+    }
+    return out;
+  }
+
+  std::string
+  where () const
+  {
+    return name_ + ":" + std::to_string (token_line_) + ": ";
+  }
+  std::string
+  whereEnd () const
+  {
+    return name_ + ":" + std::to_string (line_) + ": ";
+  }
+
+private:
+  void
+  skipSpaceAndComments ()
+  {
+    while (pos_ < text_.size ()) {
+      const char c = text_[pos_];
+      if (c == '\n') {
+        ++line_;
+        ++pos_;
+      }
+      else if (std::isspace (static_cast<unsigned char> (c)))
+        ++pos_;
+      else if (c == '#') {
+        while (pos_ < text_.size () && text_[pos_] != '\n')
+          ++pos_;
+      }
+      else
+        break;
+    }
+  }
+
+  const std::string& text_;
+  std::string name_;
+  std::size_t pos_ = 0;
+  int line_ = 1;
+  int token_line_ = 1;
+};
+
+bool
+toDouble (const std::string& s, double& value)
+{
+  errno = 0;
+  char* end = nullptr;
+  value = std::strtod (s.c_str (), &end);
+  return end != s.c_str () && *end == '\0' && errno != ERANGE;
+}
+
+bool
+toLong (const std::string& s, long& value)
+{
+  errno = 0;
+  char* end = nullptr;
+  value = std::strtol (s.c_str (), &end, 10);
+  return end != s.c_str () && *end == '\0' && errno != ERANGE;
+}
+
+bool
+fail (std::string* error, const std::string& message)
+{
+  if (error != nullptr)
+    *error = message;
+  return false;
+}
+
+} // namespace
+
+bool
+parseOFF (const std::string& text,
+          PolygonSoup& soup,
+          std::string* error,
+          const std::string& source_name)
+{
+  soup = PolygonSoup ();
+  Tokenizer tok (text, source_name);
+  std::string token;
+  if (!tok.next (token))
+    return fail (error, source_name + ": empty file (expected the OFF keyword)");
+  if (token != "OFF") {
+    if (token.size () > 3 && token.compare (token.size () - 3, 3, "OFF") == 0)
+      return fail (error,
+                   tok.where () + "the " + token +
+                       " variant (per-vertex extras) is not supported; convert to plain OFF");
+    return fail (error, tok.where () + "expected the OFF keyword, found '" + token + "'");
+  }
+  long counts[3];
+  for (int i = 0; i < 3; ++i) {
+    if (!tok.next (token))
+      return fail (error, tok.whereEnd () + "truncated header (expected 'nv nf ne')");
+    if (i == 0 && token == "BINARY")
+      return fail (error, tok.where () + "binary OFF is not supported");
+    if (!toLong (token, counts[i]) || counts[i] < 0)
+      return fail (error, tok.where () + "bad count '" + token + "' in the 'nv nf ne' header");
+  }
+  const long nv = counts[0], nf = counts[1];
+  if (nv == 0)
+    return fail (error, tok.where () + "the header declares no vertices");
+  soup.vertices.resize (nv);
+  for (long v = 0; v < nv; ++v) {
+    for (int k = 0; k < 3; ++k) {
+      if (!tok.next (token))
+        return fail (error,
+                     tok.whereEnd () + "truncated file: vertex " + std::to_string (v) + " of " +
+                         std::to_string (nv) + " is missing");
+      double value;
+      if (!toDouble (token, value))
+        return fail (error, tok.where () + "bad coordinate '" + token + "'");
+      soup.vertices[v][k] = value;
+    }
+    // Extra per-vertex values (e.g. colours) on the same line are ignored.
+    tok.restOfLine ();
+  }
+  soup.polygons.resize (nf);
+  for (long f = 0; f < nf; ++f) {
+    if (!tok.next (token))
+      return fail (error,
+                   tok.whereEnd () + "truncated file: face " + std::to_string (f) + " of " +
+                       std::to_string (nf) + " is missing");
+    long n;
+    if (!toLong (token, n) || n < 0)
+      return fail (error, tok.where () + "bad polygon size '" + token + "'");
+    if (n < 3)
+      return fail (error,
+                   tok.where () + "face " + std::to_string (f) + " has " + std::to_string (n) +
+                       " corners (at least 3 are needed)");
+    auto& poly = soup.polygons[f];
+    poly.resize (n);
+    for (long k = 0; k < n; ++k) {
+      if (!tok.next (token))
+        return fail (error, tok.whereEnd () + "truncated file: face " + std::to_string (f) +
+                                " ends early");
+      long idx;
+      if (!toLong (token, idx))
+        return fail (error, tok.where () + "bad vertex index '" + token + "'");
+      if (idx < 0 || idx >= nv)
+        return fail (error,
+                     tok.where () + "face " + std::to_string (f) + " references vertex " +
+                         std::to_string (idx) + " (the file has " + std::to_string (nv) +
+                         " vertices)");
+      poly[k] = static_cast<int> (idx);
+    }
+    tok.restOfLine (); // optional face colour
+  }
+  return true;
+}
+
+bool
+readOFF (const std::string& path, PolygonSoup& soup, std::string* error)
+{
+  std::ifstream in (path, std::ios::binary);
+  if (!in)
+    return fail (error, path + ": cannot open the file");
+  std::ostringstream buffer;
+  buffer << in.rdbuf ();
+  return parseOFF (buffer.str (), soup, error, path);
+}
+
+bool
+writeOFF (const std::string& path, const PolygonSoup& soup, std::string* error)
+{
+  std::ostringstream out;
+  out << "OFF\n" << soup.vertices.size () << ' ' << soup.polygons.size () << " 0\n";
+  out << std::setprecision (17);
+  for (const auto& v : soup.vertices)
+    out << v[0] << ' ' << v[1] << ' ' << v[2] << '\n';
+  for (const auto& p : soup.polygons) {
+    out << p.size ();
+    for (int idx : p)
+      out << ' ' << idx;
+    out << '\n';
+  }
+  return writeTextAtomically (path, out.str (), error);
+}
+
+} // namespace mesh
+} // namespace pcl_mchmm

@@ -1,0 +1,35 @@
+include(GoogleTest)
+
+# pcl_mchmm_add_test(<name> SOURCES <files...> LIBS <targets...>): one GoogleTest executable, registered with CTest.
+function(pcl_mchmm_add_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  foreach(src ${ARG_SOURCES})
+    if(NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${src})
+      message(WARNING "${name}: ${src} does not exist; ${name} is not built")
+      return()
+    endif()
+  endforeach()
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_options(${name} PRIVATE -Wall -Wextra)
+  gtest_discover_tests(${name}
+    PROPERTIES ENVIRONMENT "PCL_MCHMM_DATA_DIR=$ENV{PCL_MCHMM_DATA_DIR}"
+    DISCOVERY_TIMEOUT 60)
+endfunction()
+
+pcl_mchmm_add_test(test_mesh SOURCES mesh/test_triangle_mesh.cpp mesh/test_off_io.cpp LIBS pcl_mchmm_core)
+pcl_mchmm_add_test(test_io SOURCES io/test_mesh_io.cpp LIBS pcl_mchmm)
+pcl_mchmm_add_test(test_geometry SOURCES geometry/test_curvature.cpp LIBS pcl_mchmm_core)
+
+# package.xml must stay well-formed XML.
+find_program(XMLLINT_PROGRAM xmllint)
+if(XMLLINT_PROGRAM)
+  add_test(NAME package_xml_is_valid COMMAND ${XMLLINT_PROGRAM} --noout ${PROJECT_SOURCE_DIR}/package.xml)
+endif()
+
+# An outside project finds and links the installed library (find_package(pcl_mchmm) + pcl_mchmm::pcl_mchmm).
+add_test(NAME install_and_consume
+         COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+                 -DWORK_DIR=${PROJECT_BINARY_DIR}/consumer_test -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
+set_tests_properties(install_and_consume PROPERTIES TIMEOUT 600)

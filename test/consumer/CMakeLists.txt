@@ -1,0 +1,7 @@
+# A tiny outside project that uses an installed pcl_mchmm exactly as a PCL user would.
+cmake_minimum_required(VERSION 3.16)
+project(pcl_mchmm_consumer LANGUAGES C CXX)
+set(CMAKE_CXX_STANDARD 17)
+find_package(pcl_mchmm 0.1 REQUIRED)
+add_executable(consumer main.cpp)
+target_link_libraries(consumer PRIVATE pcl_mchmm::pcl_mchmm)

@@ -1,8 +1,19 @@
+find_package(nlohmann_json 3 REQUIRED)
+
+# Shared helpers of the apps (mesh loading, CLI settings, JSON, gnuplot plots).
+add_library(pcl_mchmm_app_common STATIC common/app_common.cpp)
+target_link_libraries(pcl_mchmm_app_common PUBLIC pcl_mchmm nlohmann_json::nlohmann_json)
+target_include_directories(pcl_mchmm_app_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
+target_compile_options(pcl_mchmm_app_common PRIVATE -Wall -Wextra)
+
 # pcl_mchmm_add_app(<name> SOURCES <files...> LIBS <targets...>)
 function(pcl_mchmm_add_app name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
-  target_link_libraries(${name} PRIVATE pcl_mchmm ${ARG_LIBS})
+  target_link_libraries(${name} PRIVATE pcl_mchmm pcl_mchmm_app_common ${ARG_LIBS})
   target_compile_options(${name} PRIVATE -Wall -Wextra)
   install(TARGETS ${name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endfunction()
+
+pcl_mchmm_add_app(mchmm_describe SOURCES mchmm_describe.cpp)
+pcl_mchmm_add_app(mchmm_eval_tosca SOURCES mchmm_eval_tosca.cpp)

@@ -20,6 +20,10 @@ set(PCL_MCHMM_GEOMETRY_SOURCES
   geometry/curvature.cpp
 )
 set(PCL_MCHMM_GEODESIC_SOURCES
+  geodesic/refined_patch.cpp
+  geodesic/fast_marching.cpp
+  geodesic/rings.cpp
+  geodesic/observations.cpp
 )
 set(PCL_MCHMM_HMM_SOURCES
   hmm/circular_hmm.cpp
@@ -27,7 +31,17 @@ set(PCL_MCHMM_HMM_SOURCES
   hmm/assignment.cpp
   hmm/scores.cpp
 )
+set(PCL_MCHMM_DESCRIBER_SOURCES
+  features/mchmm_describer.cpp
+  features/mchmm_signature.cpp
+  hmm/score_matrix.cpp
+)
 set(PCL_MCHMM_KEYPOINTS_SOURCES
+  keypoints/mesh_saliency.cpp
+)
+
+set(PCL_MCHMM_SCENES_SOURCES
+  recognition/scene_generator.cpp
 )
 
 add_library(pcl_mchmm_core STATIC
@@ -37,6 +51,8 @@ add_library(pcl_mchmm_core STATIC
   ${PCL_MCHMM_GEODESIC_SOURCES}
   ${PCL_MCHMM_HMM_SOURCES}
   ${PCL_MCHMM_KEYPOINTS_SOURCES}
+  ${PCL_MCHMM_DESCRIBER_SOURCES}
+  ${PCL_MCHMM_SCENES_SOURCES}
 )
 target_include_directories(pcl_mchmm_core PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
@@ -54,8 +70,15 @@ set(PCL_MCHMM_IO_SOURCES
   io/mesh_io.cpp
 )
 set(PCL_MCHMM_FEATURES_SOURCES
+  point_types.cpp
+  features/mchmm_estimation.cpp
 )
 set(PCL_MCHMM_REGISTRATION_SOURCES
+  registration/correspondence_estimation_mchmm.cpp
+  registration/assignment.cpp
+  registration/rigid_ransac.cpp
+  registration/correspondence_rejection_one_to_one_assignment.cpp
+  registration/correspondence_rejection_rigid_ransac.cpp
 )
 set(PCL_MCHMM_RECOGNITION_SOURCES
 )

@@ -1,0 +1,139 @@
+#include "app_common.h"
+
+#include <pcl_mchmm/common/atomic_write.h>
+#include <pcl_mchmm/io/mesh_io.h>
+
+#include <pcl/console/parse.h>
+#include <pcl/console/print.h>
+
+#include <cstdio>
+#include <fstream>
+#include <iomanip>
+#include <sstream>
+
+namespace pcl_mchmm {
+namespace apps {
+
+bool
+loadMesh (const std::string& path, mesh::TriangleMesh& mesh, bool verbose)
+{
+  std::string error;
+  if (!io::loadTriangleMesh (path, mesh, &error)) {
+    pcl::console::print_error ("error: %s\n", error.c_str ());
+    return false;
+  }
+  if (verbose)
+    pcl::console::print_info ("%s: %d vertices, %d faces, diagonal %.4g, mean edge %.4g; %s\n",
+                              path.c_str (), mesh.numVertices (), mesh.numFaces (),
+                              mesh.boundingBoxDiagonal (), mesh.meanEdgeLength (),
+                              mesh.diagnostics ().summary ().c_str ());
+  return true;
+}
+
+features::MCHMMSettings
+parseDescriptorSettings (int argc, char** argv)
+{
+  features::MCHMMSettings settings;
+  pcl::console::parse_argument (argc, argv, "--support-ratio", settings.support_ratio);
+  pcl::console::parse_argument (argc, argv, "--support-radius", settings.support_radius);
+  int threads = settings.num_threads;
+  pcl::console::parse_argument (argc, argv, "--threads", threads);
+  settings.num_threads = std::max (1, threads);
+  long seed = static_cast<long> (settings.seed);
+  pcl::console::parse_argument (argc, argv, "--seed", seed);
+  settings.seed = static_cast<std::uint64_t> (seed);
+  pcl::console::parse_argument (argc, argv, "--max-keypoints", settings.saliency.max_keypoints);
+  if (pcl::console::find_switch (argc, argv, "--no-saliency"))
+    settings.observations.use_saliency = false;
+  return settings;
+}
+
+std::string
+descriptorSettingsHelp ()
+{
+  return "  --support-ratio F    support radius d_K as a fraction of the bounding-box diagonal (default 0.05)\n"
+         "  --support-radius R   absolute support radius d_K in mesh units (overrides --support-ratio)\n"
+         "  --max-keypoints M    cap on detected keypoints (default 75)\n"
+         "  --no-saliency        drop the saliency feature sv from the observations (ablation)\n"
+         "  --threads N          OpenMP threads (default 1; results do not depend on it)\n"
+         "  --seed S             seed of the HMM initialisation (default 0)\n";
+}
+
+bool
+parseScoreSettings (int argc, char** argv, hmm::ScoreMatrixSettings& settings)
+{
+  std::string name = hmm::toString (settings.type);
+  pcl::console::parse_argument (argc, argv, "--score", name);
+  if (!hmm::parseScoreType (name, settings.type)) {
+    pcl::console::print_error ("error: unknown --score '%s' (one-sided, smyth, jr)\n", name.c_str ());
+    return false;
+  }
+  if (pcl::console::find_switch (argc, argv, "--unnormalized"))
+    settings.normalized = false;
+  pcl::console::parse_argument (argc, argv, "--prefilter", settings.prefilter_top_k);
+  int threads = settings.num_threads;
+  pcl::console::parse_argument (argc, argv, "--threads", threads);
+  settings.num_threads = std::max (1, threads);
+  return true;
+}
+
+bool
+writeJson (const std::string& path, const nlohmann::json& json)
+{
+  std::string error;
+  if (!writeTextAtomically (path, json.dump (2) + "\n", &error)) {
+    pcl::console::print_error ("error: %s\n", error.c_str ());
+    return false;
+  }
+  return true;
+}
+
+bool
+plotCurves (const std::string& png_path,
+            const std::string& title,
+            const std::string& xlabel,
+            const std::string& ylabel,
+            const std::vector<Curve>& curves,
+            const std::string& extra_commands)
+{
+  std::ostringstream script;
+  script << "set terminal pngcairo size 900,600 noenhanced\n"
+         << "set output '" << png_path << ".tmp.png'\n"
+         << "set title '" << title << "'\nset xlabel '" << xlabel << "'\nset ylabel '" << ylabel
+         << "'\nset grid\nset key bottom right\n"
+         << extra_commands << "\nplot ";
+  for (std::size_t c = 0; c < curves.size (); ++c)
+    script << (c ? ", " : "") << "'-' with linespoints title '" << curves[c].name << "'";
+  script << "\n";
+  for (const auto& curve : curves) {
+    for (std::size_t i = 0; i < curve.x.size (); ++i)
+      script << std::setprecision (10) << curve.x[i] << ' ' << curve.y[i] << '\n';
+    script << "e\n";
+  }
+  FILE* pipe = popen ("gnuplot 2>&1", "w");
+  if (pipe == nullptr) {
+    pcl::console::print_error ("error: cannot start gnuplot (install gnuplot-nox)\n");
+    return false;
+  }
+  const std::string text = script.str ();
+  std::fwrite (text.data (), 1, text.size (), pipe);
+  if (pclose (pipe) != 0) {
+    std::remove ((png_path + ".tmp.png").c_str ());
+    pcl::console::print_error ("error: gnuplot failed to write %s\n", png_path.c_str ());
+    return false;
+  }
+  if (std::rename ((png_path + ".tmp.png").c_str (), png_path.c_str ()) != 0) {
+    pcl::console::print_error ("error: cannot write %s\n", png_path.c_str ());
+    return false;
+  }
+  return true;
+}
+
+bool
+wantsHelp (int argc, char** argv)
+{
+  return pcl::console::find_switch (argc, argv, "-h") || pcl::console::find_switch (argc, argv, "--help");
+}
+
+} // namespace apps
+} // namespace pcl_mchmm

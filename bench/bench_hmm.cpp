@@ -1,0 +1,162 @@
+// Circular HMM engine benchmarks (K = 15 rings x T = 150, D = 4, N = 6,
+// single-threaded): one E-step, a full fit with default settings, one keypoint
+// log-likelihood, one Viterbi; plus a peak-throughput probe.
+//
+// Run: ./build-hmm/bench/bench_hmm --benchmark_min_time=0.2
+
+#include <pcl_mchmm/hmm/circular_hmm.h>
+
+#include <benchmark/benchmark.h>
+
+#include <Eigen/Core>
+
+using namespace pcl_mchmm::hmm;
+
+namespace {
+
+constexpr int kN = 6, kD = 4, kK = 15, kT = 150;
+
+CircularGaussianHMM
+referenceModel ()
+{
+  Eigen::MatrixXd A = Eigen::MatrixXd::Constant (kN, kN, 0.15 / 4);
+  for (int j = 0; j < kN; ++j) {
+    A (j, j) = 0.6;
+    A (j, (j + 1) % kN) = 0.25;
+  }
+  Eigen::MatrixXd mu (kN, kD);
+  mu << 0, 0, 0, 0, 3, 0, 0, 0, 0, 3, 0, 0, 0, 0, 3, 0, 0, 0, 0, 3, 3, 3, 3, 3;
+  Eigen::MatrixXd var = Eigen::MatrixXd::Constant (kN, kD, 0.8);
+  CircularGaussianHMM m;
+  m.setParameters (A, mu, var);
+  return m;
+}
+
+const CircularGaussianHMM&
+model ()
+{
+  static const CircularGaussianHMM m = referenceModel();
+  return m;
+}
+
+const MultiSequence&
+rings ()
+{
+  static const MultiSequence r = model().sample (kK, kT, 42);
+  return r;
+}
+
+/** Multiply-adds of one E-step as implemented (src/hmm/forward_backward.h), per ring of
+ * length T: emissions T·N·D (the (o-μ)²·(-½/σ²) terms), forward (T-1)·(N³ + N²) (F·(A
+ * diag w) and A diag w), backward (T-1)·(2N³ + 3N²) (G·F, (A diag w)·G, A diag w, γ =
+ * diag(G F), X += diag(w) H), plus Σ γ o T·N·D. The exp / log / sums are not counted.
+ */
+double
+eStepMacs ()
+{
+  const double n = kN, d = kD, T = kT;
+  const double per_ring = T * n * d + (T - 1) * (n * n * n + n * n) +
+                          (T - 1) * (2 * n * n * n + 3 * n * n) + T * n * d;
+  return kK * per_ring;
+}
+
+/** Multiply-adds of one forward pass over the keypoint (the log-likelihood). */
+double
+forwardMacs ()
+{
+  const double n = kN, d = kD, T = kT;
+  return kK * (T * n * d + (T - 1) * (n * n * n + n * n));
+}
+
+void
+BM_EStep (benchmark::State& state)
+{
+  SufficientStatistics stats;
+  for (auto _ : state) {
+    computeSufficientStatistics (model(), rings(), stats);
+    benchmark::DoNotOptimize (stats.log_likelihood);
+  }
+  state.counters["MACs"] = eStepMacs();
+  state.counters["FLOPS"] =
+      benchmark::Counter (2.0 * eStepMacs(),
+                          benchmark::Counter::kIsIterationInvariantRate,
+                          benchmark::Counter::kIs1000);
+}
+BENCHMARK (BM_EStep)->Unit (benchmark::kMicrosecond);
+
+void
+BM_LogLikelihood (benchmark::State& state)
+{
+  const bool normalized = state.range (0) != 0;
+  for (auto _ : state)
+    benchmark::DoNotOptimize (model().logLikelihood (rings(), normalized));
+  state.counters["FLOPS"] =
+      benchmark::Counter (2.0 * forwardMacs(),
+                          benchmark::Counter::kIsIterationInvariantRate,
+                          benchmark::Counter::kIs1000);
+}
+BENCHMARK (BM_LogLikelihood)->Arg (0)->Arg (1)->Unit (benchmark::kMicrosecond);
+
+void
+BM_FitDefault (benchmark::State& state)
+{
+  HMMTrainingSettings settings; // defaults: 3 restarts x 10 k-means, tol 1e-6 nats/obs
+  settings.seed = 1;
+  FitReport report;
+  int iterations = 0;
+  for (auto _ : state) {
+    CircularGaussianHMM fit;
+    fitCircularHMM (rings(), settings, fit, &report);
+    iterations = report.iterations;
+    benchmark::DoNotOptimize (fit);
+  }
+  state.counters["kept_run_iterations"] = iterations;
+}
+BENCHMARK (BM_FitDefault)->Unit (benchmark::kMillisecond);
+
+void
+BM_ViterbiOneRing (benchmark::State& state)
+{
+  std::vector<int> path;
+  for (auto _ : state)
+    benchmark::DoNotOptimize (model().viterbi (rings().front(), path));
+}
+BENCHMARK (BM_ViterbiOneRing)->Unit (benchmark::kMicrosecond);
+
+void
+BM_ViterbiKeypoint (benchmark::State& state)
+{
+  std::vector<int> path;
+  for (auto _ : state)
+    for (const Ring& r : rings())
+      benchmark::DoNotOptimize (model().viterbi (r, path));
+}
+BENCHMARK (BM_ViterbiKeypoint)->Unit (benchmark::kMicrosecond);
+
+/** Peak probe: 16 independent 2-wide (SSE2, the portable baseline) multiply+add chains,
+ * acc = acc*m + c, which the compiler emits as separate mulpd + addpd (no FMA with the
+ * default flags). FLOPS counts 2 flops per element update; the scalar peak is half of
+ * it (1 lane instead of 2). */
+void
+BM_PeakMulAdd (benchmark::State& state)
+{
+  Eigen::Array<double, 32, 1> acc = Eigen::Array<double, 32, 1>::LinSpaced (0.0, 1.0);
+  const double m = 0.999999, c = 1e-7;
+  constexpr int kInner = 1000;
+  for (auto _ : state) {
+    for (int i = 0; i < kInner; ++i) {
+      acc = acc * m + c;
+      benchmark::DoNotOptimize (acc.data());
+    }
+  }
+  benchmark::DoNotOptimize (acc);
+  state.counters["FLOPS"] =
+      benchmark::Counter (2.0 * 32 * kInner,
+                          benchmark::Counter::kIsIterationInvariantRate,
+                          benchmark::Counter::kIs1000);
+}
+BENCHMARK (BM_PeakMulAdd);
+
+} // namespace
+
+BENCHMARK_MAIN();

@@ -1,0 +1,145 @@
+#pragma once
+
+#include <pcl_mchmm/geodesic/observations.h>
+#include <pcl_mchmm/geodesic/rings.h>
+#include <pcl_mchmm/geometry/curvature.h>
+#include <pcl_mchmm/hmm/circular_hmm.h>
+#include <pcl_mchmm/keypoints/mesh_saliency.h>
+#include <pcl_mchmm/mesh/triangle_mesh.h>
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace pcl_mchmm {
+namespace features {
+
+/** \brief Every setting of the MC-HMM descriptor, one struct per stage (each documents its defaults).
+ *
+ * The support radius d_K is shared: when `support_radius` > 0 it overrides the rings' and the detector's
+ * own values (a metric length common to models and scenes, method.md §0); otherwise each stage uses
+ * `support_ratio` x the mesh's bounding-box diagonal (the paper's 5%).
+ */
+struct MCHMMSettings {
+  /// d_K in mesh units; <= 0 means support_ratio x bounding-box diagonal (default 0).
+  double support_radius = 0.0;
+  /// d_K as a fraction of the bounding-box diagonal when support_radius <= 0 (default 0.05, the paper's).
+  double support_ratio = 0.05;
+  geometry::CurvatureSettings curvature;
+  keypoints::SaliencySettings saliency;
+  geodesic::RingSettings rings;
+  geodesic::ObservationSettings observations;
+  hmm::HMMTrainingSettings hmm;
+  /// Seed of the per-keypoint HMM initialisation; keypoint v trains with hash(seed, v) (default 0).
+  std::uint64_t seed = 0;
+  /// OpenMP threads for curvature, saliency and the per-keypoint loop (default 1; results do not depend
+  /// on it).
+  int num_threads = 1;
+};
+
+/** \brief One keypoint's MC-HMM: the trained circular HMM and the observation multisequence it was trained
+ * on (the probabilistic scores evaluate one keypoint's observations under another keypoint's model). */
+struct KeypointDescription {
+  int vertex = -1;
+  bool valid = false;
+  std::string reason;                ///< why the keypoint is invalid
+  hmm::CircularGaussianHMM model;
+  hmm::MultiSequence observations;   ///< one 4 x T matrix per valid ring, rows [si, bv, sv, nd]
+  double log_likelihood = 0.0;       ///< training log-likelihood (unnormalised, Eq. 3)
+  int iterations = 0;                ///< EM iterations of the kept restart
+};
+
+/** \brief Wall-clock seconds per stage, summed over calls. */
+struct DescriberTimings {
+  double curvature = 0.0, saliency = 0.0, rings = 0.0, observations = 0.0, hmm = 0.0;
+  double
+  total () const
+  {
+    return curvature + saliency + rings + observations + hmm;
+  }
+};
+
+/** \brief The MC-HMM pipeline on a triangle mesh, free of PCL types: curvature and saliency once per mesh,
+ * then per keypoint geodesic rings -> observations -> a circular HMM trained by the modified Baum-Welch.
+ *
+ * `MCHMMEstimation` (the pcl::Feature) is a thin layer over this class.
+ */
+class MCHMMDescriber {
+public:
+  using Ptr = std::shared_ptr<MCHMMDescriber>;
+  using ConstPtr = std::shared_ptr<const MCHMMDescriber>;
+
+  explicit MCHMMDescriber (const MCHMMSettings& settings = MCHMMSettings ()) : settings_ (settings) {}
+
+  void
+  setSettings (const MCHMMSettings& settings)
+  {
+    settings_ = settings;
+    mesh_.reset ();
+  }
+  const MCHMMSettings&
+  getSettings () const
+  {
+    return settings_;
+  }
+
+  /** \brief Prepares a mesh: curvature (shape index, refined normals) and the saliency map and keypoints.
+   * \return false with a message on an empty mesh or a failing stage. */
+  bool
+  setMesh (std::shared_ptr<const mesh::TriangleMesh> mesh, std::string* error = nullptr);
+
+  /** \brief d_K actually used for the current mesh (mesh units). */
+  double
+  supportRadius () const
+  {
+    return support_radius_;
+  }
+  const mesh::TriangleMesh&
+  mesh () const
+  {
+    return *mesh_;
+  }
+  const geometry::CurvatureField&
+  curvature () const
+  {
+    return curvature_;
+  }
+  /** \brief Saliency map and detected keypoints of the current mesh. */
+  const keypoints::SaliencyResult&
+  saliency () const
+  {
+    return saliency_;
+  }
+
+  /** \brief Describes the given vertices (OpenMP over keypoints; deterministic). Invalid neighbourhoods
+   * give `valid = false` with a reason. \return false only when no mesh is set. */
+  bool
+  describe (const std::vector<int>& vertices, std::vector<KeypointDescription>& out);
+
+  /** \brief Rings of one vertex (for inspection tools). */
+  bool
+  rings (int vertex, geodesic::KeypointRings& out) const;
+
+  const DescriberTimings&
+  timings () const
+  {
+    return timings_;
+  }
+
+private:
+  MCHMMSettings settings_;
+  std::shared_ptr<const mesh::TriangleMesh> mesh_;
+  geometry::CurvatureField curvature_;
+  keypoints::SaliencyResult saliency_;
+  std::vector<double> saliency_by_mean_;
+  double support_radius_ = 0.0;
+  DescriberTimings timings_;
+};
+
+/** \brief The per-keypoint seed used by MCHMMDescriber (splitmix64 of seed and vertex). */
+std::uint64_t
+keypointSeed (std::uint64_t seed, int vertex);
+
+} // namespace features
+} // namespace pcl_mchmm

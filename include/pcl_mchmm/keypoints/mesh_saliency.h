@@ -1,0 +1,190 @@
+#pragma once
+
+#include <pcl_mchmm/mesh/triangle_mesh.h>
+
+#include <Eigen/Core>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace pcl_mchmm {
+namespace keypoints {
+
+/** \brief Settings of the multi-scale mesh-saliency detector (method.md §2.3).
+ *
+ * Lengths derive from two mesh quantities: the bounding-box diagonal D and the mean edge
+ * length mr. The defaults are the TOSCA calibration recorded in bench/bench_keypoints.cpp
+ * (table in src/keypoints/mesh_saliency.cpp).
+ */
+struct SaliencySettings {
+  /// Scale multipliers s_i: the fine filter of scale i has sigma_i = s_i * eps and support
+  /// 2 sigma_i, the coarse one 2 sigma_i and support 4 sigma_i (default {1, 2, 3, 4, 5, 6},
+  /// unitless, each > 0).
+  std::vector<double> scales = {1, 2, 3, 4, 5, 6};
+  /// eps = max(eps_ratio * D, eps_resolution * mr) (default 0.003, unitless).
+  double eps_ratio = 0.003;
+  /// Resolution guard of eps, in multiples of mr (default 0.5, unitless): keeps the finest
+  /// filter from degenerating to the vertex itself on coarse meshes.
+  double eps_resolution = 0.5;
+  /// Support radius d_K in mesh units; <= 0 means support_ratio * D (default 0). The NMS
+  /// radius and the border margin derive from it.
+  double support_radius = 0.0;
+  /// d_K = support_ratio * D when support_radius <= 0 (default 0.05, unitless).
+  double support_ratio = 0.05;
+  /// r_nms = nms_radius_ratio * d_K (default 0.5, unitless, > 0).
+  double nms_radius_ratio = 0.5;
+  /// tau: keypoints need S >= threshold * max S (default 0.30, in [0, 1]).
+  double threshold = 0.30;
+  /// M_max: at most this many keypoints, the most salient first (default 75, >= 1).
+  int max_keypoints = 75;
+  /// b = border_margin_ratio * d_K (default 0.5, unitless, >= 0). On meshes with boundary,
+  /// vertices closer than b to it (edge-path distance) are neither keypoints nor used for
+  /// the map statistics (maxima, Itti weights, threshold): one-sided filters there give
+  /// spurious displacement.
+  double border_margin_ratio = 0.5;
+  /// Weight each vertex by its mixed Voronoi area in the Gaussian sums (default true);
+  /// false gives the unweighted, paper-style filter.
+  bool area_weighted = true;
+  /// Fast-filter accuracy knob: the Gaussian sums of the filter with standard deviation
+  /// sigma run over clusters of spacing cluster_spacing_ratio * sigma (area, centroid and
+  /// second moments accumulated onto them) instead of over every vertex (default 0.5,
+  /// unitless, in [0, 1]; 0 = exact brute force). Where edges are longer than the spacing
+  /// the clusters are single vertices and the sums exact. Error against brute force: see
+  /// test_mesh_saliency.cpp.
+  double cluster_spacing_ratio = 0.5;
+  /// When the strongest point of the unnormalised map sum_i W_i Mh_i is below
+  /// min_peak_strength * (number of scales), every scale map is nearly uniform (a sphere):
+  /// no keypoints are returned (default 0.01, unitless, >= 0).
+  double min_peak_strength = 0.01;
+  /// OpenMP threads (default 1; values < 1 mean 1). Results are bit-identical for any
+  /// thread count.
+  int num_threads = 1;
+};
+
+/** \brief Output of MeshSaliencyDetector::compute. */
+struct SaliencyResult {
+  /// Per vertex, S / max S in [0, 1] (max over the vertices outside the border margin,
+  /// values above clamped to 1). The "sv" observation of the descriptor.
+  std::vector<double> saliency;
+  /// Keypoint vertex indices, sorted by saliency descending (ties: lower index first).
+  std::vector<int> keypoints;
+  /// Itti weights W_i = (1 - mbar_i)^2, one per scale.
+  std::vector<double> scale_weights;
+  /// Base scale eps and support radius d_K actually used (mesh units).
+  double eps = 0.0, support_radius = 0.0;
+  /// max_v sum_i W_i Mh_i(v) / number of scales, in [0, 1] (map contrast).
+  double peak_strength = 0.0;
+  /// Local maxima above the threshold before the cap (>= keypoints.size()).
+  int num_candidates = 0;
+};
+
+/** \brief Multi-scale mesh saliency keypoints (Castellani et al. 2008 as reconstructed in
+ * method.md §2.3).
+ *
+ * Per scale i, vertex positions are Gaussian-filtered over BFS-connected Euclidean balls
+ * (sigma_i, support 2 sigma_i, and 2 sigma_i, support 4 sigma_i); the normal component of
+ * the difference, M_i(v) = |n(v) . (g(v, sigma_i) - g(v, 2 sigma_i))|, is normalised to
+ * [0, 1], weighted by Itti's (1 - mean of the other local maxima)^2 and summed. Keypoints
+ * are local maxima of the sum within r_nms above tau, greedily kept at least r_nms apart,
+ * at most M_max.
+ *
+ * A map with nothing salient (uniform: sphere; flat: plane) gives `true` and no keypoints.
+ */
+class MeshSaliencyDetector {
+public:
+  using Ptr = std::shared_ptr<MeshSaliencyDetector>;
+  using ConstPtr = std::shared_ptr<const MeshSaliencyDetector>;
+
+  MeshSaliencyDetector () = default;
+  explicit MeshSaliencyDetector (const SaliencySettings& settings) : settings_ (settings)
+  {}
+
+  void
+  setSettings (const SaliencySettings& settings)
+  {
+    settings_ = settings;
+  }
+  const SaliencySettings&
+  getSettings () const
+  {
+    return settings_;
+  }
+  void
+  setMaxKeypoints (int max_keypoints)
+  {
+    settings_.max_keypoints = max_keypoints;
+  }
+  int
+  getMaxKeypoints () const
+  {
+    return settings_.max_keypoints;
+  }
+  void
+  setThreshold (double threshold)
+  {
+    settings_.threshold = threshold;
+  }
+  double
+  getThreshold () const
+  {
+    return settings_.threshold;
+  }
+  /// Absolute d_K in mesh units (<= 0: support_ratio * D).
+  void
+  setSupportRadius (double radius)
+  {
+    settings_.support_radius = radius;
+  }
+  double
+  getSupportRadius () const
+  {
+    return settings_.support_radius;
+  }
+  void
+  setNumberOfThreads (int num_threads)
+  {
+    settings_.num_threads = num_threads;
+  }
+  int
+  getNumberOfThreads () const
+  {
+    return settings_.num_threads;
+  }
+
+  /** \brief Saliency map and keypoints of `mesh`.
+   * \return false with a message in `error` (result cleared) on an empty mesh, a zero
+   * diagonal or mean edge length, or an invalid setting (empty/non-positive/NaN scales,
+   * non-positive ratios, threshold outside [0, 1], max_keypoints < 1, ...).
+   */
+  bool
+  compute (const mesh::TriangleMesh& mesh,
+           SaliencyResult& result,
+           std::string* error = nullptr) const;
+
+private:
+  SaliencySettings settings_;
+};
+
+/** \brief The Gaussian position filter of the detector, exposed for tests and reuse:
+ * out[v] = sum_x w_x x e^{-|x-v|^2 / 2 sigma^2} / sum_x w_x e^{...} over the BFS-connected
+ * ball |x - v| <= 2 sigma, w_x = Voronoi area (or 1).
+ *
+ * cluster_spacing_ratio > 0 evaluates the sums over clusters of spacing ratio * sigma
+ * (greedy Poisson-disk samples in vertex order, each vertex to its nearest sample), with a
+ * second-order moment expansion of the Gaussian over each cluster and a linear ramp for
+ * clusters straddling the support border; 0 is exact.
+ * Vertices with zero total weight (isolated, zero area) keep their position.
+ * \return false with a message on an empty mesh or a non-positive / non-finite sigma.
+ */
+bool
+gaussianFilterPositions (const mesh::TriangleMesh& mesh,
+                         double sigma,
+                         std::vector<Eigen::Vector3d>& out,
+                         double cluster_spacing_ratio = 0.5,
+                         bool area_weighted = true,
+                         int num_threads = 1,
+                         std::string* error = nullptr);
+
+} // namespace keypoints
+} // namespace pcl_mchmm

@@ -1,0 +1,442 @@
+#include <pcl_mchmm/geodesic/rings.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace pcl_mchmm {
+namespace geodesic {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity ();
+constexpr double kTwoPi = 6.283185307179586476925286766559;
+constexpr int kCoverageBins = 720; // 0.5 degree resolution of the angular coverage
+
+/// Clockwise sort key of a polar angle: the clockwise angle from theta = 0 to theta, in [0, 2 pi). The
+/// point "closest to 0 from below" has the smallest key.
+inline double
+clockwiseKey (double theta)
+{
+  const double k = -theta;
+  return k >= 0.0 ? k : k + kTwoPi;
+}
+
+inline double
+wrapAngle (double a)
+{
+  while (a > M_PI)
+    a -= kTwoPi;
+  while (a <= -M_PI)
+    a += kTwoPi;
+  return a;
+}
+
+} // namespace
+
+GeodesicRingExtractor::GeodesicRingExtractor (const mesh::TriangleMesh& mesh, const RingSettings& settings)
+: mesh_ (&mesh), settings_ (settings), builder_ (mesh)
+{
+  FastMarchingSettings fs;
+  fs.unfold_obtuse = settings.unfold_obtuse;
+  fmm_.setSettings (fs);
+}
+
+double
+GeodesicRingExtractor::supportRadius () const
+{
+  if (std::isnan (settings_.support_radius) || std::isinf (settings_.support_radius))
+    return std::numeric_limits<double>::quiet_NaN ();
+  if (settings_.support_radius > 0.0)
+    return settings_.support_radius;
+  return settings_.support_ratio * mesh_->boundingBoxDiagonal ();
+}
+
+bool
+GeodesicRingExtractor::fail (KeypointRings& out, const std::string& reason)
+{
+  out.rings.clear ();
+  out.valid_rings = 0;
+  out.valid = false;
+  out.reason = reason;
+  return false;
+}
+
+bool
+GeodesicRingExtractor::compute (int vertex, KeypointRings& out)
+{
+  if (vertex < 0 || vertex >= mesh_->numVertices ()) {
+    out.vertex = vertex;
+    return fail (out, "vertex " + std::to_string (vertex) + " out of range [0, " +
+                          std::to_string (mesh_->numVertices ()) + ")");
+  }
+  return compute (vertex, mesh_->vertexNormals ()[vertex], out);
+}
+
+bool
+GeodesicRingExtractor::compute (int vertex, const Eigen::Vector3d& normal, KeypointRings& out)
+{
+  const mesh::TriangleMesh& m = *mesh_;
+  const RingSettings& s = settings_;
+  out.vertex = vertex;
+  out.valid = false;
+  out.valid_rings = 0;
+  out.reason.clear ();
+  out.patch_vertices = out.patch_faces = out.original_patch_faces = out.refinement_levels = 0;
+
+  // --- input checks ---------------------------------------------------------------------------------
+  if (m.empty ())
+    return fail (out, "the mesh is empty");
+  if (vertex < 0 || vertex >= m.numVertices ())
+    return fail (out, "vertex " + std::to_string (vertex) + " out of range [0, " +
+                          std::to_string (m.numVertices ()) + ")");
+  if (m.vertexFaces ().degree (vertex) == 0)
+    return fail (out, "vertex " + std::to_string (vertex) + " is isolated (no incident face)");
+  if (s.num_rings < 1 || s.samples_per_ring < 1)
+    return fail (out, "num_rings and samples_per_ring must be >= 1");
+  if (!(s.refinement_target > 0.0) || !std::isfinite (s.refinement_target))
+    return fail (out, "refinement_target must be a positive number");
+  const double d_k = supportRadius ();
+  if (!(d_k > 0.0) || !std::isfinite (d_k))
+    return fail (out, "the support radius d_K is not a positive finite length (support_radius = " +
+                          std::to_string (s.support_radius) +
+                          ", support_ratio = " + std::to_string (s.support_ratio) + ")");
+  if (!normal.allFinite () || !(normal.norm () > 0.0))
+    return fail (out, "the keypoint normal is zero or not finite");
+  out.support_radius = d_k;
+  out.normal = normal.normalized ();
+  const Eigen::Vector3d& n = out.normal;
+  // e1: the global axis least aligned with n, projected on the tangent plane (deterministic).
+  int axis = 0;
+  for (int k = 1; k < 3; ++k)
+    if (std::abs (n[k]) < std::abs (n[axis]))
+      axis = k;
+  Eigen::Vector3d e1 = Eigen::Vector3d::Unit (axis);
+  e1 = (e1 - e1.dot (n) * n).normalized ();
+  out.e1 = e1;
+  out.e2 = n.cross (e1);
+
+  // --- local patch: BFS-connected Euclidean ball of d_K + 2 l_max -------------------------------------
+  double l_star = 0.0;
+  const Eigen::Vector3d& pv = m.vertex (vertex);
+  for (const int* w = m.vertexNeighbors ().begin (vertex); w != m.vertexNeighbors ().end (vertex); ++w)
+    l_star = std::max (l_star, (m.vertex (*w) - pv).norm ());
+  builder_.gather (vertex, d_k + 2.0 * l_star, patch_);
+  if (patch_.max_edge_length > l_star) // a longer edge inside: widen once so its faces are complete
+    builder_.gather (vertex, d_k + 2.0 * patch_.max_edge_length, patch_);
+  if (patch_.numFaces () == 0)
+    return fail (out, "no complete face around vertex " + std::to_string (vertex));
+
+  // --- refinement: 1->4 until the longest edge <= refinement_target * d_K / K -------------------------
+  const double h_target = s.refinement_target * d_k / s.num_rings;
+  while (patch_.max_edge_length > h_target && patch_.refinement_levels < s.max_refinement_levels &&
+         4.0 * patch_.numFaces () <= static_cast<double> (s.max_patch_faces))
+    builder_.subdivide (patch_);
+  patch_.buildVertexFaces ();
+  out.patch_vertices = patch_.numVertices ();
+  out.patch_faces = patch_.numFaces ();
+  out.original_patch_faces = patch_.original_faces;
+  out.refinement_levels = patch_.refinement_levels;
+
+  // --- fast marching: exact |x - v| in the star of the keypoint, stopped at d_K + l'_max ---------------
+  sources_.clear ();
+  source_values_.clear ();
+  source_mark_.assign (patch_.numVertices (), 0);
+  for (int f = 0; f < patch_.numFaces (); ++f) {
+    const Eigen::Vector3i& of = m.face (patch_.face_origin[f]);
+    if (of[0] != vertex && of[1] != vertex && of[2] != vertex)
+      continue;
+    for (int k = 0; k < 3; ++k) {
+      const int x = patch_.faces[f][k];
+      if (source_mark_[x])
+        continue;
+      source_mark_[x] = 1;
+      sources_.push_back (x);
+      source_values_.push_back ((patch_.vertices[x] - pv).norm ());
+    }
+  }
+  const double stop = d_k + patch_.max_edge_length * (1.0 + 1e-9);
+  std::string fmm_error;
+  if (!fmm_.compute (patch_, sources_, source_values_, stop, patch_.distance, &fmm_error))
+    return fail (out, fmm_error);
+
+  // --- level sets: bucket the crossing faces by level in one pass ---------------------------------------
+  const int K = s.num_rings;
+  if (static_cast<int> (level_faces_.size ()) < K)
+    level_faces_.resize (K);
+  for (int r = 0; r < K; ++r)
+    level_faces_[r].clear ();
+  auto level = [&] (int r) { return (r + 1) * d_k / K; }; // ring r + 1
+  const std::vector<double>& d = patch_.distance;
+  for (int f = 0; f < patch_.numFaces (); ++f) {
+    const Eigen::Vector3i& fv = patch_.faces[f];
+    const double d0 = d[fv[0]], d1 = d[fv[1]], d2 = d[fv[2]];
+    const double lo = std::min (d0, std::min (d1, d2)), hi = std::max (d0, std::max (d1, d2));
+    if (!(lo < d_k))
+      continue;
+    int r0 = static_cast<int> (std::floor (lo * K / d_k)) - 1;
+    int r1 = std::isfinite (hi) ? static_cast<int> (std::floor (hi * K / d_k)) : K;
+    r0 = std::max (r0, 0);
+    r1 = std::min (r1, K - 1);
+    for (int r = r0; r <= r1; ++r) {
+      const double L = level (r);
+      if (lo < L && L <= hi) // "above" iff d >= L: no vertex lies on the level (symbolic perturbation)
+        level_faces_[r].push_back (f);
+    }
+  }
+
+  const int ne = patch_.numEdges ();
+  if (static_cast<int> (cross_stamp_.size ()) < ne) {
+    cross_stamp_.resize (ne, 0u);
+    succ_stamp_.resize (ne, 0u);
+    pred_stamp_.resize (ne, 0u);
+    visit_stamp_.resize (ne, 0u);
+    succ_.resize (ne);
+    seg_face_.resize (ne);
+    crossing_.resize (ne);
+  }
+  out.rings.resize (K);
+  for (int r = 0; r < K; ++r) {
+    extractRing (level (r), level_faces_[r], out.rings[r], out);
+    if (out.rings[r].valid)
+      ++out.valid_rings;
+  }
+  out.valid = out.valid_rings >= s.min_valid_rings;
+  if (!out.valid)
+    out.reason = "only " + std::to_string (out.valid_rings) + " of " + std::to_string (K) +
+                 " rings are valid (at least " + std::to_string (s.min_valid_rings) + " needed)";
+  return out.valid;
+}
+
+const Eigen::Vector3d&
+GeodesicRingExtractor::crossing (int e, double L)
+{
+  if (cross_stamp_[e] != stamp_) {
+    cross_stamp_[e] = stamp_;
+    int a = patch_.edges[e][0], b = patch_.edges[e][1];
+    double da = patch_.distance[a], db = patch_.distance[b];
+    if (da > db) {
+      std::swap (a, b);
+      std::swap (da, db);
+    }
+    // da < L <= db; an unreached far end (never for L <= d_K, see the stop rule) puts it at the near end.
+    const double t = std::isfinite (db) && db > da ? (L - da) / (db - da) : 0.0;
+    crossing_[e] = patch_.vertices[a] + std::min (1.0, std::max (0.0, t)) * (patch_.vertices[b] - patch_.vertices[a]);
+  }
+  return crossing_[e];
+}
+
+void
+GeodesicRingExtractor::extractRing (double L,
+                                    const std::vector<int>& faces,
+                                    GeodesicRing& ring,
+                                    const KeypointRings& kp)
+{
+  const mesh::TriangleMesh& m = *mesh_;
+  const RingSettings& s = settings_;
+  ring.radius = L;
+  ring.samples.clear ();
+  ring.valid = false;
+  ring.components = 0;
+  ring.closed = false;
+  ring.coverage = 0.0;
+  ring.length = 0.0;
+  ring.signed_area = 0.0;
+  if (++stamp_ == 0) { // wrapped: clear the stamps once every 2^32 levels
+    std::fill (cross_stamp_.begin (), cross_stamp_.end (), 0u);
+    std::fill (succ_stamp_.begin (), succ_stamp_.end (), 0u);
+    std::fill (pred_stamp_.begin (), pred_stamp_.end (), 0u);
+    std::fill (visit_stamp_.begin (), visit_stamp_.end (), 0u);
+    stamp_ = 1;
+  }
+  const std::vector<double>& d = patch_.distance;
+
+  // Oriented segments, rule (*): in a counter-clockwise face the lower values stay on the right, i.e. for
+  // a lone vertex k below L the segment runs from edge (k-1 -> k) to edge (k -> k+1), and the other way
+  // round for a lone vertex above L. This is (n_f x (p_b - p_a)) . grad_f d > 0 without computing grad.
+  starts_.clear ();
+  for (int f : faces) {
+    const Eigen::Vector3i& fv = patch_.faces[f];
+    const bool b0 = d[fv[0]] < L, b1 = d[fv[1]] < L, b2 = d[fv[2]] < L;
+    const int below = b0 + b1 + b2;
+    int k;
+    if (below == 1)
+      k = b0 ? 0 : (b1 ? 1 : 2);
+    else
+      k = !b0 ? 0 : (!b1 ? 1 : 2);
+    const Eigen::Vector3i& fe = patch_.face_edges[f];
+    const int e_in = fe[(k + 2) % 3], e_out = fe[k];
+    const int from = below == 1 ? e_in : e_out, to = below == 1 ? e_out : e_in;
+    succ_[from] = to;
+    seg_face_[from] = f;
+    succ_stamp_[from] = stamp_;
+    pred_stamp_[to] = stamp_;
+    starts_.push_back (from);
+  }
+
+  // Chain: open chains first (their first edge has no predecessor: a border), then closed loops.
+  points_.clear ();
+  point_face_.clear ();
+  components_.clear ();
+  auto walk = [&] (int e0) {
+    Component c;
+    c.begin = static_cast<int> (points_.size ());
+    int e = e0;
+    for (;;) {
+      visit_stamp_[e] = stamp_;
+      points_.push_back (crossing (e, L));
+      if (succ_stamp_[e] != stamp_) { // open end
+        point_face_.push_back (-1);
+        break;
+      }
+      point_face_.push_back (seg_face_[e]);
+      const int next = succ_[e];
+      if (next == e0) {
+        c.closed = true;
+        break;
+      }
+      if (visit_stamp_[next] == stamp_) { // inconsistent orientation (non-manifold input): cut here
+        point_face_.back () = -1;
+        break;
+      }
+      e = next;
+    }
+    c.end = static_cast<int> (points_.size ());
+    components_.push_back (c);
+  };
+  for (int e : starts_)
+    if (pred_stamp_[e] != stamp_ && visit_stamp_[e] != stamp_)
+      walk (e);
+  for (int e : starts_)
+    if (visit_stamp_[e] != stamp_)
+      walk (e);
+  if (components_.empty ())
+    return;
+
+  // Lengths, then drop slivers.
+  double total = 0.0;
+  for (Component& c : components_) {
+    c.length = 0.0;
+    for (int i = c.begin; i < c.end; ++i) {
+      if (point_face_[i] < 0)
+        continue;
+      const int j = i + 1 < c.end ? i + 1 : c.begin;
+      c.length += (points_[j] - points_[i]).norm ();
+    }
+    total += c.length;
+  }
+  const Eigen::Vector3d& v = m.vertex (kp.vertex);
+  point_theta_.resize (points_.size ());
+  kept_.clear ();
+  for (const Component& c : components_) {
+    if (!(c.length >= s.min_component_fraction * total) || !(c.length > 0.0))
+      continue;
+    Component k = c;
+    for (int i = c.begin; i < c.end; ++i) {
+      const Eigen::Vector3d q = points_[i] - v;
+      point_theta_[i] = std::atan2 (q.dot (kp.e2), q.dot (kp.e1));
+    }
+    int start = c.begin;
+    if (c.closed) // start at the crossing whose polar angle is closest to 0 from below
+      for (int i = c.begin + 1; i < c.end; ++i)
+        if (clockwiseKey (point_theta_[i]) < clockwiseKey (point_theta_[start]))
+          start = i;
+    k.key = clockwiseKey (point_theta_[start]);
+    // Rotate the closed loop in place so that it starts at `start`.
+    if (start != c.begin) {
+      std::rotate (points_.begin () + c.begin, points_.begin () + start, points_.begin () + c.end);
+      std::rotate (point_face_.begin () + c.begin, point_face_.begin () + start, point_face_.begin () + c.end);
+      std::rotate (point_theta_.begin () + c.begin, point_theta_.begin () + start, point_theta_.begin () + c.end);
+    }
+    kept_.push_back (k);
+  }
+  if (kept_.empty ())
+    return;
+  std::stable_sort (kept_.begin (), kept_.end (),
+                    [] (const Component& a, const Component& b) { return a.key < b.key; });
+
+  // Diagnostics: angular coverage (union of the polar-angle intervals of the segments), signed area.
+  coverage_bins_.assign (kCoverageBins, 0);
+  double length = 0.0, area = 0.0;
+  bool all_closed = true;
+  for (const Component& c : kept_) {
+    length += c.length;
+    all_closed = all_closed && c.closed;
+    for (int i = c.begin; i < c.end; ++i) {
+      if (point_face_[i] < 0)
+        continue;
+      const int j = i + 1 < c.end ? i + 1 : c.begin;
+      const double ta = point_theta_[i], delta = wrapAngle (point_theta_[j] - ta);
+      const double xa = (ta + M_PI) / kTwoPi * kCoverageBins;
+      const double xb = xa + delta / kTwoPi * kCoverageBins;
+      const int lo = static_cast<int> (std::floor (std::min (xa, xb)));
+      const int hi = static_cast<int> (std::floor (std::max (xa, xb)));
+      for (int bin = lo; bin <= hi; ++bin)
+        coverage_bins_[((bin % kCoverageBins) + kCoverageBins) % kCoverageBins] = 1;
+      if (c.closed)
+        area += 0.5 * (points_[i] - v).cross (points_[j] - v).dot (kp.normal);
+    }
+  }
+  int covered = 0;
+  for (unsigned char b : coverage_bins_)
+    covered += b;
+  ring.coverage = static_cast<double> (covered) / kCoverageBins;
+  ring.length = length;
+  ring.signed_area = area;
+  ring.components = static_cast<int> (kept_.size ());
+  ring.closed = all_closed;
+  if (!(length > 1e-6 * kp.support_radius))
+    return;
+
+  // Equal-arc-length resampling of the concatenated components (gaps excluded): s_k = k L_tot / T.
+  const int T = s.samples_per_ring;
+  ring.samples.resize (T);
+  const double step = length / T;
+  int k = 0;
+  double acc = 0.0; // arc length at the start of the current segment
+  int last_face = -1;
+  Eigen::Vector3d last_point = points_[kept_.front ().begin];
+  for (const Component& c : kept_) {
+    for (int i = c.begin; i < c.end && k < T; ++i) {
+      const int f = point_face_[i];
+      if (f < 0)
+        continue;
+      const int j = i + 1 < c.end ? i + 1 : c.begin;
+      const Eigen::Vector3d& p0 = points_[i];
+      const Eigen::Vector3d& p1 = points_[j];
+      const double len = (p1 - p0).norm ();
+      while (k < T && k * step <= acc + len) {
+        const double tau = len > 0.0 ? std::min (1.0, std::max (0.0, (k * step - acc) / len)) : 0.0;
+        RingSample& smp = ring.samples[k];
+        smp.face = f; // patch face for now
+        smp.position = p0 + tau * (p1 - p0);
+        ++k;
+      }
+      acc += len;
+      last_face = f;
+      last_point = p1;
+    }
+  }
+  for (; k < T; ++k) { // round-off at the very end of the polyline
+    ring.samples[k].face = last_face;
+    ring.samples[k].position = last_point;
+  }
+  // Map to the original mesh: face, barycentric coordinates (clamped, renormalised), position from them.
+  for (RingSample& smp : ring.samples) {
+    const int of = patch_.face_origin[smp.face];
+    const Eigen::Vector3i& fv = m.face (of);
+    const Eigen::Vector3d& a = m.vertex (fv[0]);
+    const Eigen::Vector3d& b = m.vertex (fv[1]);
+    const Eigen::Vector3d& c = m.vertex (fv[2]);
+    Eigen::Vector3d bary = barycentricCoordinates (smp.position, a, b, c).cwiseMax (0.0);
+    const double sum = bary.sum ();
+    bary = sum > 0.0 ? Eigen::Vector3d (bary / sum) : Eigen::Vector3d (1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0);
+    smp.face = of;
+    smp.barycentric = bary;
+    smp.position = bary[0] * a + bary[1] * b + bary[2] * c;
+  }
+  ring.valid = ring.coverage >= s.min_coverage;
+}
+
+} // namespace geodesic
+} // namespace pcl_mchmm

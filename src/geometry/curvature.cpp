@@ -1,0 +1,544 @@
+#include <pcl_mchmm/geometry/curvature.h>
+#include <pcl_mchmm/mesh/neighborhood.h>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+namespace pcl_mchmm {
+namespace geometry {
+
+namespace {
+
+/// Right-handed tangent frame (e1, e2, n) from a unit normal. A fixed function of n, so
+/// the estimate of a vertex never depends on which thread computed it.
+void
+tangentFrame (const Eigen::Vector3d& n, Eigen::Vector3d& e1, Eigen::Vector3d& e2)
+{
+  // Cross with the coordinate axis least aligned with n: well conditioned for every n.
+  const Eigen::Vector3d a = n.cwiseAbs();
+  Eigen::Vector3d axis = Eigen::Vector3d::Zero();
+  if (a.x() <= a.y() && a.x() <= a.z())
+    axis.x() = 1.0;
+  else if (a.y() <= a.z())
+    axis.y() = 1.0;
+  else
+    axis.z() = 1.0;
+  e1 = axis.cross (n).normalized();
+  e2 = n.cross (e1);
+}
+
+/// Closed-form eigenvalues (max, min) of the symmetric 2x2 [[a, b], [b, c]].
+void
+symmetricEigenvalues2 (double a, double b, double c, double& hi, double& lo)
+{
+  const double mean = 0.5 * (a + c);
+  const double rad = std::hypot (0.5 * (a - c), b);
+  hi = mean + rad;
+  lo = mean - rad;
+}
+
+template <typename Body>
+void
+parallelFor (int n, int threads, Body&& body)
+{
+#ifdef _OPENMP
+#pragma omp parallel for schedule(dynamic, 256) num_threads(threads)
+  for (int i = 0; i < n; ++i)
+    body (i);
+#else
+  (void)threads;
+  for (int i = 0; i < n; ++i)
+    body (i);
+#endif
+}
+
+// === Quadric fit (method.md §3.3)
+// ===================================================================
+
+struct QuadricResult {
+  double k1 = 0.0, k2 = 0.0; ///< convex-positive w.r.t. `normal`
+  Eigen::Vector3d normal =
+      Eigen::Vector3d::Zero(); ///< fitted quadric normal at the seed, world frame
+  double gradient =
+      0.0; ///< |(d, e)|: tilt of the fitted normal against the frame normal
+};
+
+/// Solves the leading M x M block of the normal equations (upper triangle filled).
+template <int M>
+bool
+solveNormalEquations (const Eigen::Matrix<double, 6, 6>& ata,
+                      const Eigen::Matrix<double, 6, 1>& atb,
+                      Eigen::Matrix<double, 6, 1>& s)
+{
+  const Eigen::Matrix<double, M, M> a = ata.template topLeftCorner<M, M>();
+  Eigen::LDLT<Eigen::Matrix<double, M, M>, Eigen::Upper> ldlt (a);
+  // rcond <= 1e-10: collinear / too few points; the fit would amplify rounding into
+  // curvature.
+  if (ldlt.info() != Eigen::Success || !ldlt.isPositive() || !(ldlt.rcond() > 1e-10))
+    return false;
+  s.template head<M>() = ldlt.solve (atb.template head<M>());
+  return s.allFinite();
+}
+
+/// Weighted least-squares fit of z = a x^2 + b x y + c y^2 + d x + e y (+ f) in the
+/// frame (e1, e2, n) at `origin`. Coordinates are divided by `scale` (the ball radius)
+/// so the normal matrix is well conditioned whatever the mesh units. Returns false when
+/// the normal matrix is (numerically) singular.
+bool
+fitQuadric (const mesh::TriangleMesh& mesh,
+            const Eigen::Vector3d& origin,
+            const Eigen::Vector3d& n,
+            const std::vector<int>& ball,
+            const std::vector<double>& weights,
+            double scale,
+            bool fit_offset,
+            QuadricResult& result)
+{
+  Eigen::Vector3d e1, e2;
+  tangentFrame (n, e1, e2);
+  const int m = fit_offset ? 6 : 5;
+  Eigen::Matrix<double, 6, 6> ata = Eigen::Matrix<double, 6, 6>::Zero();
+  Eigen::Matrix<double, 6, 1> atb = Eigen::Matrix<double, 6, 1>::Zero();
+  const double inv_scale = 1.0 / scale;
+  for (std::size_t k = 0; k < ball.size(); ++k) {
+    const Eigen::Vector3d q = (mesh.vertex (ball[k]) - origin) * inv_scale;
+    const double x = q.dot (e1), y = q.dot (e2), z = q.dot (n);
+    Eigen::Matrix<double, 6, 1> phi;
+    phi << x * x, x * y, y * y, x, y, 1.0;
+    const double w = weights[k];
+    // Upper triangle only; the solver reads it as self-adjoint.
+    for (int i = 0; i < m; ++i) {
+      const double wi = w * phi[i];
+      for (int j = i; j < m; ++j)
+        ata (i, j) += wi * phi[j];
+      atb[i] += wi * z;
+    }
+  }
+  Eigen::Matrix<double, 6, 1> s = Eigen::Matrix<double, 6, 1>::Zero();
+  if (!(fit_offset ? solveNormalEquations<6> (ata, atb, s)
+                   : solveNormalEquations<5> (ata, atb, s)))
+    return false;
+  // Back to mesh units: second-order coefficients scale by 1/scale, slopes are
+  // unitless.
+  const double qa = s[0] * inv_scale, qb = s[1] * inv_scale, qc = s[2] * inv_scale;
+  const double qd = s[3], qe = s[4];
+  // First (E, F, G) and second (L, M, N) fundamental forms of the height function at x
+  // = y = 0.
+  const double big_e = 1.0 + qd * qd, big_f = qd * qe, big_g = 1.0 + qe * qe;
+  const double det_i = big_e * big_g - big_f * big_f; // = 1 + d^2 + e^2 > 0
+  const double inv_w = 1.0 / std::sqrt (det_i);
+  const double big_l = 2.0 * qa * inv_w, big_m = qb * inv_w, big_n = 2.0 * qc * inv_w;
+  // Eigenvalues of the Weingarten map I^-1 II; positive = bending towards +n (method.md
+  // §3.3 step 3).
+  const double gauss = (big_l * big_n - big_m * big_m) / det_i;
+  const double mean =
+      (big_e * big_n - 2.0 * big_f * big_m + big_g * big_l) / (2.0 * det_i);
+  const double disc = std::sqrt (std::max (mean * mean - gauss, 0.0));
+  // Step 5: kappa = -k' makes convex (bending away from the normal) positive.
+  result.k1 = -(mean - disc);
+  result.k2 = -(mean + disc);
+  result.normal = (n - qd * e1 - qe * e2).normalized();
+  result.gradient = std::hypot (qd, qe);
+  return std::isfinite (result.k1) && std::isfinite (result.k2) &&
+         result.normal.allFinite();
+}
+
+struct VertexEstimate {
+  double k1 = 0.0, k2 = 0.0;
+  Eigen::Vector3d normal = Eigen::Vector3d::Zero();
+  bool ok = false;
+};
+
+class QuadricEstimator {
+public:
+  QuadricEstimator (const mesh::TriangleMesh& mesh,
+                    const CurvatureSettings& settings,
+                    double radius)
+  : mesh_ (mesh), settings_ (settings), radius_ (radius), collector_ (mesh)
+  {}
+
+  VertexEstimate
+  estimate (int v)
+  {
+    VertexEstimate out;
+    const Eigen::Vector3d& n0 = mesh_.vertexNormals()[v];
+    if (mesh_.vertexFaces().degree (v) == 0 || !(n0.squaredNorm() > 0.5))
+      return out;
+    const int min_n = std::max (settings_.min_neighbors, 6);
+    double r = radius_;
+    collector_.collect (v, r, ball_, &d2_);
+    for (int step = 0; step < 8 && static_cast<int> (ball_.size()) < min_n; ++step) {
+      r *= 1.5;
+      collector_.collect (v, r, ball_, &d2_);
+    }
+    // Gaussian weights with sigma = r / 2 (method.md §3.3), on the radius actually
+    // used.
+    weights_.resize (ball_.size());
+    const double inv_two_sigma2 = 1.0 / (2.0 * 0.25 * r * r);
+    for (std::size_t k = 0; k < ball_.size(); ++k)
+      weights_[k] = std::exp (-d2_[k] * inv_two_sigma2);
+
+    // Initial frame. With noise of a fraction of the edge length single vertex normals
+    // can be off by more than 60 degrees (even flipped, where triangles fold over), and
+    // a height function fitted in such a frame returns the curvature with the wrong
+    // sign. The ball's weighted mean normal is a far more reliable start; the re-fit
+    // below then removes its residual tilt.
+    Eigen::Vector3d n_init = n0;
+    if (settings_.smooth_initial_normal) {
+      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+      for (std::size_t k = 0; k < ball_.size(); ++k)
+        sum += weights_[k] * mesh_.vertexNormals()[ball_[k]];
+      if (sum.norm() > 1e-6 * weights_[0])
+        n_init = sum.normalized();
+    }
+    const Eigen::Vector3d& p = mesh_.vertex (v);
+    QuadricResult fit;
+    if (!fitQuadric (mesh_, p, n_init, ball_, weights_, r, settings_.fit_offset, fit))
+      return out;
+    if (settings_.refine_normals) {
+      // Step 4: the mesh normal is tilted against the fitted surface: re-fit in the
+      // fitted frame, whose height function is closer to a graph of small slope (better
+      // conditioned curvature).
+      if (fit.gradient > 0.05) {
+        QuadricResult refit;
+        if (fitQuadric (
+                mesh_, p, fit.normal, ball_, weights_, r, settings_.fit_offset, refit))
+          fit = refit;
+      }
+      out.normal = fit.normal;
+    }
+    else
+      out.normal = n0;
+    // Curvature signs refer to the fitted normal, which stays within 90 degrees of n0
+    // by construction, so they also refer to the (outward) mesh normal.
+    out.k1 = fit.k1;
+    out.k2 = fit.k2;
+    out.ok = true;
+    return out;
+  }
+
+private:
+  const mesh::TriangleMesh& mesh_;
+  const CurvatureSettings& settings_;
+  double radius_;
+  mesh::EuclideanBallCollector collector_;
+  std::vector<int> ball_;
+  std::vector<double> d2_, weights_;
+};
+
+// === Corner angles / areas shared by the 1-ring methods
+// ===========================================
+
+struct FaceCorners {
+  std::array<double, 3> angle{}; ///< interior angle at each corner
+  std::array<double, 3> area{};  ///< mixed Voronoi corner area (Meyer et al. 2003)
+  std::array<double, 3> cot{};   ///< cotangent of each corner angle
+};
+
+FaceCorners
+faceCorners (const mesh::TriangleMesh& mesh, int f)
+{
+  FaceCorners c;
+  const Eigen::Vector3i& t = mesh.face (f);
+  const Eigen::Vector3d p[3] = {
+      mesh.vertex (t[0]), mesh.vertex (t[1]), mesh.vertex (t[2])};
+  for (int k = 0; k < 3; ++k) {
+    const Eigen::Vector3d u = p[(k + 1) % 3] - p[k], w = p[(k + 2) % 3] - p[k];
+    const double cross = u.cross (w).norm(), dot = u.dot (w);
+    c.angle[k] = std::atan2 (cross, dot);
+    c.cot[k] = cross > 0.0 ? dot / cross : 0.0;
+  }
+  const double area = mesh.faceAreas()[f];
+  const int obtuse = c.angle[0] > M_PI_2   ? 0
+                     : c.angle[1] > M_PI_2 ? 1
+                     : c.angle[2] > M_PI_2 ? 2
+                                           : -1;
+  for (int k = 0; k < 3; ++k) {
+    if (obtuse < 0) {
+      const int i = (k + 1) % 3, j = (k + 2) % 3;
+      // Edge k-i is opposite corner j, edge k-j opposite corner i.
+      c.area[k] = ((p[i] - p[k]).squaredNorm() * c.cot[j] +
+                   (p[j] - p[k]).squaredNorm() * c.cot[i]) /
+                  8.0;
+    }
+    else
+      c.area[k] = area * (k == obtuse ? 0.5 : 0.25);
+  }
+  return c;
+}
+
+int
+cornerOf (const Eigen::Vector3i& face, int v)
+{
+  return face[0] == v ? 0 : face[1] == v ? 1 : 2;
+}
+
+// === Rusinkiewicz 2004
+// ===============================================================================
+
+/// Per-face second fundamental form [[L, M], [M, N]] in the face frame (t, b): the
+/// least-squares fit of II (e.t, e.b) = (dn.t, dn.b) over the three edges e with normal
+/// differences dn. dn = e / R on a sphere with outward normals, so convex is positive.
+struct FaceTensor {
+  Eigen::Vector3d t, b, n;
+  double l = 0.0, m = 0.0, nn = 0.0;
+  bool ok = false;
+};
+
+FaceTensor
+faceTensor (const mesh::TriangleMesh& mesh, int f)
+{
+  FaceTensor ft;
+  const Eigen::Vector3i& tri = mesh.face (f);
+  const auto& normals = mesh.vertexNormals();
+  const Eigen::Vector3d p[3] = {
+      mesh.vertex (tri[0]), mesh.vertex (tri[1]), mesh.vertex (tri[2])};
+  const Eigen::Vector3d nv[3] = {normals[tri[0]], normals[tri[1]], normals[tri[2]]};
+  ft.n = mesh.faceNormals()[f];
+  if (!(ft.n.squaredNorm() > 0.5))
+    return ft;
+  ft.t = (p[2] - p[1]).normalized();
+  ft.b = ft.n.cross (ft.t);
+  Eigen::Matrix3d a = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+  for (int k = 0; k < 3; ++k) {
+    const int i = (k + 1) % 3, j = (k + 2) % 3;
+    const Eigen::Vector3d e = p[j] - p[i], dn = nv[j] - nv[i];
+    const double u = e.dot (ft.t), v = e.dot (ft.b), du = dn.dot (ft.t),
+                 dv = dn.dot (ft.b);
+    // Rows (u, v, 0) -> du and (0, u, v) -> dv for the unknowns (L, M, N).
+    a (0, 0) += u * u;
+    a (0, 1) += u * v;
+    a (1, 1) += u * u + v * v;
+    a (1, 2) += u * v;
+    a (2, 2) += v * v;
+    rhs[0] += du * u;
+    rhs[1] += du * v + dv * u;
+    rhs[2] += dv * v;
+  }
+  a (1, 0) = a (0, 1);
+  a (2, 1) = a (1, 2);
+  Eigen::LDLT<Eigen::Matrix3d> ldlt (a);
+  if (ldlt.info() != Eigen::Success || !(ldlt.rcond() > 1e-12))
+    return ft;
+  const Eigen::Vector3d s = ldlt.solve (rhs);
+  if (!s.allFinite())
+    return ft;
+  ft.l = s[0];
+  ft.m = s[1];
+  ft.nn = s[2];
+  ft.ok = true;
+  return ft;
+}
+
+/// Rotation taking unit `from` onto unit `to`, applied to x (Rodrigues in the form
+/// x + w x x + w x (w x x) / (1 + c), w = from x to, c = from . to). Antipodal normals:
+/// the tensor projection below only needs the plane, so negating x is enough.
+Eigen::Vector3d
+rotateOnto (const Eigen::Vector3d& from,
+            const Eigen::Vector3d& to,
+            const Eigen::Vector3d& x)
+{
+  const double c = from.dot (to);
+  if (c <= -1.0 + 1e-12)
+    return -x;
+  const Eigen::Vector3d w = from.cross (to);
+  const Eigen::Vector3d wx = w.cross (x);
+  return x + wx + w.cross (wx) / (1.0 + c);
+}
+
+VertexEstimate
+rusinkiewiczVertex (const mesh::TriangleMesh& mesh,
+                    const std::vector<FaceTensor>& tensors,
+                    const std::vector<FaceCorners>& corners,
+                    int v)
+{
+  VertexEstimate out;
+  const Eigen::Vector3d& nv = mesh.vertexNormals()[v];
+  if (mesh.vertexFaces().degree (v) == 0 || !(nv.squaredNorm() > 0.5))
+    return out;
+  Eigen::Vector3d u, w;
+  tangentFrame (nv, u, w);
+  double s_uu = 0.0, s_uv = 0.0, s_vv = 0.0, total = 0.0;
+  const auto& vf = mesh.vertexFaces();
+  for (const int* it = vf.begin (v); it != vf.end (v); ++it) {
+    const FaceTensor& ft = tensors[*it];
+    if (!ft.ok)
+      continue;
+    const double weight = corners[*it].area[cornerOf (mesh.face (*it), v)];
+    // Rotate the vertex frame into the face plane, then read the face tensor in it.
+    const Eigen::Vector3d ur = rotateOnto (nv, ft.n, u), wr = rotateOnto (nv, ft.n, w);
+    const double ut = ur.dot (ft.t), ub = ur.dot (ft.b), wt = wr.dot (ft.t),
+                 wb = wr.dot (ft.b);
+    s_uu += weight * (ft.l * ut * ut + 2.0 * ft.m * ut * ub + ft.nn * ub * ub);
+    s_uv += weight * (ft.l * ut * wt + ft.m * (ut * wb + ub * wt) + ft.nn * ub * wb);
+    s_vv += weight * (ft.l * wt * wt + 2.0 * ft.m * wt * wb + ft.nn * wb * wb);
+    total += weight;
+  }
+  if (!(total > 0.0))
+    return out;
+  // Sorted by signed value (trimesh2's diagonalize_curv orders by |k|; method.md §3.2
+  // gotcha).
+  symmetricEigenvalues2 (s_uu / total, s_uv / total, s_vv / total, out.k1, out.k2);
+  out.normal = nv;
+  out.ok = std::isfinite (out.k1) && std::isfinite (out.k2);
+  return out;
+}
+
+// === Meyer et al. 2003
+// ===============================================================================
+
+VertexEstimate
+meyerVertex (const mesh::TriangleMesh& mesh,
+             const std::vector<FaceCorners>& corners,
+             int v)
+{
+  VertexEstimate out;
+  const Eigen::Vector3d& nv = mesh.vertexNormals()[v];
+  const double area = mesh.vertexAreas()[v];
+  if (mesh.vertexFaces().degree (v) == 0 || mesh.isBoundaryVertex (v) ||
+      !(nv.squaredNorm() > 0.5) || !(area > 0.0))
+    return out;
+  const Eigen::Vector3d& p = mesh.vertex (v);
+  Eigen::Vector3d laplace = Eigen::Vector3d::Zero();
+  double angle_sum = 0.0;
+  const auto& vf = mesh.vertexFaces();
+  for (const int* it = vf.begin (v); it != vf.end (v); ++it) {
+    const Eigen::Vector3i& tri = mesh.face (*it);
+    const int k = cornerOf (tri, v), i = (k + 1) % 3, j = (k + 2) % 3;
+    const FaceCorners& c = corners[*it];
+    // Edge v-tri[i] is opposite corner j and vice versa.
+    laplace +=
+        c.cot[j] * (p - mesh.vertex (tri[i])) + c.cot[i] * (p - mesh.vertex (tri[j]));
+    angle_sum += c.angle[k];
+  }
+  // K(x) = (1 / 2A) sum (cot a + cot b)(x_i - x_j) = 2 H n, H > 0 on a sphere with
+  // outward n.
+  const double mean = 0.5 * laplace.dot (nv) / (2.0 * area);
+  const double gauss = (2.0 * M_PI - angle_sum) / area;
+  const double disc = std::sqrt (std::max (mean * mean - gauss, 0.0));
+  out.k1 = mean + disc;
+  out.k2 = mean - disc;
+  out.normal = nv;
+  out.ok = std::isfinite (out.k1) && std::isfinite (out.k2);
+  return out;
+}
+
+bool
+fail (std::string* error, const std::string& message)
+{
+  if (error != nullptr)
+    *error = "computeCurvature: " + message;
+  return false;
+}
+
+} // namespace
+
+double
+shapeIndex (double k1, double k2)
+{
+  if (k1 < k2)
+    std::swap (k1, k2);
+  if (!std::isfinite (k1) || !std::isfinite (k2))
+    return 0.0;
+  return (2.0 / M_PI) * std::atan2 (k1 + k2, k1 - k2);
+}
+
+bool
+computeCurvature (const mesh::TriangleMesh& mesh,
+                  const CurvatureSettings& settings,
+                  CurvatureField& out,
+                  std::string* error)
+{
+  out = CurvatureField();
+  if (mesh.empty() || mesh.numVertices() == 0)
+    return fail (error, "empty mesh");
+  const double mr = mesh.meanEdgeLength();
+  if (!(mr > 0.0) || !std::isfinite (mr))
+    return fail (error, "mesh has no edge of positive length");
+  if (!std::isfinite (settings.radius) || settings.radius < 0.0)
+    return fail (error, "radius must be finite and >= 0");
+  if (!std::isfinite (settings.radius_factor) || settings.radius_factor < 0.0)
+    return fail (error, "radius_factor must be finite and >= 0");
+  if (!std::isfinite (settings.planar_guard) || settings.planar_guard < 0.0)
+    return fail (error, "planar_guard must be finite and >= 0");
+  double radius = 0.0;
+  if (settings.method == CurvatureMethod::Quadric) {
+    radius = settings.radius > 0.0 ? settings.radius : settings.radius_factor * mr;
+    if (!(radius > 0.0))
+      return fail (error, "the quadric fit needs radius > 0 or radius_factor > 0");
+  }
+
+  const int nv = mesh.numVertices();
+  const int threads = std::max (settings.num_threads, 1);
+  std::vector<VertexEstimate> est (nv);
+
+  if (settings.method == CurvatureMethod::Quadric) {
+#ifdef _OPENMP
+#pragma omp parallel num_threads(threads)
+#endif
+    {
+      // One estimator (ball collector + scratch) per thread; each vertex's result
+      // depends on the vertex only, so the schedule cannot change the output.
+      QuadricEstimator estimator (mesh, settings, radius);
+#ifdef _OPENMP
+#pragma omp for schedule(dynamic, 256)
+#endif
+      for (int v = 0; v < nv; ++v)
+        est[v] = estimator.estimate (v);
+    }
+  }
+  else {
+    const int nf = mesh.numFaces();
+    std::vector<FaceCorners> corners (nf);
+    parallelFor (nf, threads, [&] (int f) { corners[f] = faceCorners (mesh, f); });
+    if (settings.method == CurvatureMethod::Rusinkiewicz) {
+      std::vector<FaceTensor> tensors (nf);
+      parallelFor (nf, threads, [&] (int f) { tensors[f] = faceTensor (mesh, f); });
+      // Gather per vertex (not scatter per face) so the summation order is fixed.
+      parallelFor (nv, threads, [&] (int v) {
+        est[v] = rusinkiewiczVertex (mesh, tensors, corners, v);
+      });
+    }
+    else
+      parallelFor (
+          nv, threads, [&] (int v) { est[v] = meyerVertex (mesh, corners, v); });
+  }
+
+  out.k1.resize (nv);
+  out.k2.resize (nv);
+  out.normals.resize (nv);
+  out.shape_index.resize (nv);
+  out.valid.resize (nv);
+  out.radius = radius;
+  const double kappa_min = settings.planar_guard / mr;
+  for (int v = 0; v < nv; ++v) {
+    const VertexEstimate& e = est[v];
+    if (!e.ok) {
+      out.k1[v] = out.k2[v] = out.shape_index[v] = 0.0;
+      out.normals[v] = mesh.vertexNormals()[v];
+      out.valid[v] = 0;
+      ++out.failed_vertices;
+      continue;
+    }
+    out.k1[v] = e.k1;
+    out.k2[v] = e.k2;
+    out.normals[v] = e.normal;
+    out.valid[v] = 1;
+    out.shape_index[v] = std::max (std::abs (e.k1), std::abs (e.k2)) < kappa_min
+                             ? 0.0
+                             : shapeIndex (e.k1, e.k2);
+  }
+  return true;
+}
+
+} // namespace geometry
+} // namespace pcl_mchmm

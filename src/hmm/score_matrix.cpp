@@ -1,0 +1,139 @@
+#include <pcl_mchmm/hmm/score_matrix.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+
+namespace pcl_mchmm {
+namespace hmm {
+
+bool
+parseScoreType (const std::string& name, ScoreType& type)
+{
+  if (name == "one-sided" || name == "onesided" || name == "one_sided")
+    type = ScoreType::OneSided;
+  else if (name == "smyth")
+    type = ScoreType::Smyth;
+  else if (name == "jr" || name == "juang-rabiner" || name == "juang_rabiner")
+    type = ScoreType::JuangRabiner;
+  else
+    return false;
+  return true;
+}
+
+std::string
+toString (ScoreType type)
+{
+  switch (type) {
+  case ScoreType::OneSided:
+    return "one-sided";
+  case ScoreType::Smyth:
+    return "smyth";
+  case ScoreType::JuangRabiner:
+    return "jr";
+  }
+  return "?";
+}
+
+namespace {
+
+bool
+usable (const ScoredKeypoint& k)
+{
+  return k.model != nullptr && k.observations != nullptr && !k.observations->empty() &&
+         k.model->isValid();
+}
+
+double
+selfTerm (const ScoredKeypoint& k, bool normalized)
+{
+  if (k.has_self_term && k.self_term_normalized == normalized)
+    return k.self_term;
+  return meanLogLikelihood (*k.model, *k.observations, normalized);
+}
+
+} // namespace
+
+bool
+computeCostMatrix (const std::vector<ScoredKeypoint>& sources,
+                   const std::vector<ScoredKeypoint>& targets,
+                   const ScoreMatrixSettings& settings,
+                   Eigen::MatrixXd& cost,
+                   std::string* error)
+{
+  const int m = static_cast<int> (sources.size()),
+            n = static_cast<int> (targets.size());
+  const double inf = std::numeric_limits<double>::infinity();
+  cost.setConstant (m, n, inf);
+  if (settings.prefilter_top_k < 0) {
+    if (error != nullptr)
+      *error = "computeCostMatrix: prefilter_top_k must be >= 0";
+    return false;
+  }
+  const bool symmetric = settings.type != ScoreType::OneSided;
+  const bool normalized = settings.normalized;
+  std::vector<double> self_source (m, 0.0), self_target (n, 0.0);
+  if (settings.type == ScoreType::JuangRabiner) {
+#pragma omp parallel for schedule(dynamic, 1)                                          \
+    num_threads(std::max(1, settings.num_threads))
+    for (int i = 0; i < m; ++i)
+      if (usable (sources[i]))
+        self_source[i] = selfTerm (sources[i], normalized);
+#pragma omp parallel for schedule(dynamic, 1)                                          \
+    num_threads(std::max(1, settings.num_threads))
+    for (int j = 0; j < n; ++j)
+      if (usable (targets[j]))
+        self_target[j] = selfTerm (targets[j], normalized);
+  }
+
+#pragma omp parallel for schedule(dynamic, 1)                                          \
+    num_threads(std::max(1, settings.num_threads))
+  for (int i = 0; i < m; ++i) {
+    if (!usable (sources[i]))
+      continue;
+    std::vector<int> candidates;
+    candidates.reserve (n);
+    for (int j = 0; j < n; ++j)
+      if (usable (targets[j]))
+        candidates.push_back (j);
+    if (settings.prefilter_top_k > 0 &&
+        static_cast<int> (candidates.size()) > settings.prefilter_top_k) {
+      std::vector<double> cheap (n, inf);
+      for (int j : candidates)
+        cheap[j] = modelDissimilarity (*sources[i].model, *targets[j].model);
+      // Ties by index keep the selection deterministic.
+      std::partial_sort (candidates.begin(),
+                         candidates.begin() + settings.prefilter_top_k,
+                         candidates.end(),
+                         [&] (int a, int b) {
+                           return cheap[a] < cheap[b] ||
+                                  (cheap[a] == cheap[b] && a < b);
+                         });
+      candidates.resize (settings.prefilter_top_k);
+    }
+    for (int j : candidates) {
+      const double l_ij =
+          meanLogLikelihood (*sources[i].model, *targets[j].observations, normalized);
+      if (!symmetric) {
+        cost (i, j) = -l_ij;
+        continue;
+      }
+      const double l_ji =
+          meanLogLikelihood (*targets[j].model, *sources[i].observations, normalized);
+      if (settings.type == ScoreType::Smyth)
+        cost (i, j) = -0.5 * (l_ij + l_ji);
+      else
+        cost (i, j) = JuangRabinerDistance::fromTerms (
+            l_ij, l_ji, self_source[i], self_target[j]);
+    }
+  }
+  for (int i = 0; i < m; ++i)
+    for (int j = 0; j < n; ++j)
+      if (std::isnan (cost (i, j)))
+        cost (i, j) = inf;
+  return true;
+}
+
+} // namespace hmm
+} // namespace pcl_mchmm

@@ -1,0 +1,145 @@
+// Correspondence scores (method.md §7.1): identities, symmetry, caching, the model-only
+// pre-filter.
+
+#include <pcl_mchmm/hmm/scores.h>
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Core>
+
+#include "hmm/hmm_test_utils.h"
+
+#include <cmath>
+
+using namespace pcl_mchmm::hmm;
+using namespace pcl_mchmm::hmm::test;
+
+namespace {
+
+/** The same model with its states relabelled by perm (new state s = old state perm[s]).
+ */
+CircularGaussianHMM
+permuteStates (const CircularGaussianHMM& m, const std::vector<int>& perm)
+{
+  const int n = m.numStates();
+  Eigen::MatrixXd A (n, n), mu (n, m.dimension()), var (n, m.dimension());
+  for (int s = 0; s < n; ++s) {
+    for (int k = 0; k < n; ++k)
+      A (s, k) = m.transition() (perm[s], perm[k]);
+    mu.row (s) = m.means().row (perm[s]);
+    var.row (s) = m.variances().row (perm[s]);
+  }
+  CircularGaussianHMM out;
+  out.setParameters (A, mu, var);
+  return out;
+}
+
+struct Keypoints {
+  CircularGaussianHMM mi, mj;
+  MultiSequence oi, oj;
+};
+
+Keypoints
+twoKeypoints ()
+{
+  Keypoints k;
+  k.mi = randomModel (6, 4, 1);
+  k.mj = randomModel (6, 4, 2);
+  k.oi = k.mi.sample (15, 150, 10);
+  k.oj = k.mj.sample (15, 150, 20);
+  return k;
+}
+
+} // namespace
+
+TEST (Scores, MeanLogLikelihoodDefinition)
+{
+  const Keypoints k = twoKeypoints();
+  EXPECT_DOUBLE_EQ (meanLogLikelihood (k.mi, k.oj, false),
+                    k.mi.logLikelihood (k.oj) / 2250.0);
+  EXPECT_DOUBLE_EQ (meanLogLikelihood (k.mi, k.oj, true),
+                    k.mi.logLikelihood (k.oj, true) / 2250.0);
+  EXPECT_NEAR (meanLogLikelihood (k.mi, k.oj, true) -
+                   meanLogLikelihood (k.mi, k.oj, false),
+               -15.0 * k.mi.logTraceTransitionPower (150) / 2250.0,
+               1e-12);
+  EXPECT_EQ (meanLogLikelihood (k.mi, MultiSequence{}, true),
+             -std::numeric_limits<double>::infinity());
+  // A model scores its own data higher than foreign data (sanity of the sign
+  // convention).
+  EXPECT_GT (meanLogLikelihood (k.mi, k.oi), meanLogLikelihood (k.mi, k.oj));
+}
+
+TEST (Scores, IdentitiesAndSymmetry)
+{
+  const Keypoints k = twoKeypoints();
+  for (bool normalized : {true, false}) {
+    const ScoredKeypoint i = makeScoredKeypoint (k.mi, k.oi, normalized);
+    const ScoredKeypoint j = makeScoredKeypoint (k.mj, k.oj, normalized);
+    JuangRabinerDistance jr;
+    jr.normalized = normalized;
+    SmythScore smyth;
+    smyth.normalized = normalized;
+    OneSidedScore one;
+    one.normalized = normalized;
+    EXPECT_EQ (jr (i, i), 0.0);
+    EXPECT_EQ (jr (k.mi, k.oi, k.mi, k.oi), 0.0); // uncached path
+    EXPECT_EQ (jr (i, j), jr (j, i));
+    EXPECT_EQ (smyth (i, j), smyth (j, i));
+    EXPECT_GT (jr (i, j), 0.0);
+    EXPECT_DOUBLE_EQ (one (i, j), meanLogLikelihood (k.mi, k.oj, normalized));
+    EXPECT_DOUBLE_EQ (smyth (i, j), 0.5 * (one (i, j) + one (j, i)));
+    EXPECT_DOUBLE_EQ (jr (i, j), jr (k.mi, k.oi, k.mj, k.oj)); // cache == recomputation
+    EXPECT_DOUBLE_EQ (jr (i, j),
+                      JuangRabinerDistance::fromTerms (
+                          one (i, j), one (j, i), i.self_term, j.self_term));
+    EXPECT_DOUBLE_EQ (smyth (i, i), i.self_term);
+  }
+  // A cache computed with the other normalisation is not used.
+  const ScoredKeypoint i_raw = makeScoredKeypoint (k.mi, k.oi, false);
+  const ScoredKeypoint j_raw = makeScoredKeypoint (k.mj, k.oj, false);
+  JuangRabinerDistance jr_norm; // normalized = true
+  EXPECT_DOUBLE_EQ (jr_norm (i_raw, j_raw), jr_norm (k.mi, k.oi, k.mj, k.oj));
+  EXPECT_FALSE (OneSidedScore::kHigherIsMoreAlike ==
+                JuangRabinerDistance::kHigherIsMoreAlike);
+  // Invalid terms give ±inf, not NaN.
+  ScoredKeypoint empty;
+  EXPECT_EQ (JuangRabinerDistance() (empty, empty),
+             std::numeric_limits<double>::infinity());
+  EXPECT_EQ (SmythScore() (empty, empty), -std::numeric_limits<double>::infinity());
+}
+
+TEST (Scores, ModelDissimilarity)
+{
+  const CircularGaussianHMM a = randomModel (6, 4, 3);
+  const CircularGaussianHMM b = randomModel (6, 4, 4);
+  EXPECT_EQ (modelDissimilarity (a, a), 0.0);
+  const double ab = modelDissimilarity (a, b);
+  EXPECT_GT (ab, 0.0);
+  EXPECT_EQ (ab, modelDissimilarity (b, a));
+  for (const std::vector<int>& perm :
+       {std::vector<int>{5, 4, 3, 2, 1, 0}, std::vector<int>{1, 2, 0, 4, 5, 3}}) {
+    const CircularGaussianHMM pa = permuteStates (a, perm);
+    EXPECT_NEAR (modelDissimilarity (a, pa), 0.0, 1e-12);
+    EXPECT_NEAR (modelDissimilarity (pa, b), ab, 1e-12 * ab);
+    EXPECT_NEAR (modelDissimilarity (a, permuteStates (b, perm)), ab, 1e-12 * ab);
+    // The likelihood itself is invariant to relabelling the states.
+    const Ring ring = a.sample (1, 150, 3).front();
+    EXPECT_NEAR (pa.logLikelihood (ring),
+                 a.logLikelihood (ring),
+                 1e-10 * std::abs (a.logLikelihood (ring)));
+  }
+  // Closer models are closer: shift b's means towards a.
+  Eigen::MatrixXd mu = a.means();
+  mu.array() += 0.1;
+  CircularGaussianHMM near;
+  near.setParameters (a.transition(), mu, a.variances());
+  EXPECT_LT (modelDissimilarity (a, near), ab);
+  EXPECT_EQ (modelDissimilarity (a, randomModel (5, 4, 1)),
+             std::numeric_limits<double>::infinity());
+  // Stationary distribution: π A = π.
+  const Eigen::VectorXd pi = stationaryDistribution (a.transition());
+  EXPECT_LT ((pi.transpose() * a.transition() - pi.transpose()).cwiseAbs().maxCoeff(),
+             1e-14);
+  EXPECT_NEAR (pi.sum(), 1.0, 1e-14);
+}

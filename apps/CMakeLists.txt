@@ -17,3 +17,4 @@ endfunction()
 
 pcl_mchmm_add_app(mchmm_describe SOURCES mchmm_describe.cpp)
 pcl_mchmm_add_app(mchmm_eval_tosca SOURCES mchmm_eval_tosca.cpp)
+pcl_mchmm_add_app(mchmm_make_scenes SOURCES mchmm_make_scenes.cpp)

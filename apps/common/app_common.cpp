@@ -43,6 +43,10 @@ parseDescriptorSettings (int argc, char** argv)
   pcl::console::parse_argument (argc, argv, "--seed", seed);
   settings.seed = static_cast<std::uint64_t> (seed);
   pcl::console::parse_argument (argc, argv, "--max-keypoints", settings.saliency.max_keypoints);
+  pcl::console::parse_argument (argc, argv, "--hmm-restarts", settings.hmm.restarts);
+  pcl::console::parse_argument (argc, argv, "--hmm-iterations", settings.hmm.max_iterations);
+  pcl::console::parse_argument (argc, argv, "--kmeans-restarts", settings.hmm.kmeans_restarts);
+  pcl::console::parse_argument (argc, argv, "--hmm-tolerance", settings.hmm.tolerance);
   if (pcl::console::find_switch (argc, argv, "--no-saliency"))
     settings.observations.use_saliency = false;
   return settings;
@@ -55,6 +59,10 @@ descriptorSettingsHelp ()
          "  --support-radius R   absolute support radius d_K in mesh units (overrides --support-ratio)\n"
          "  --max-keypoints M    cap on detected keypoints (default 75)\n"
          "  --no-saliency        drop the saliency feature sv from the observations (ablation)\n"
+         "  --hmm-restarts R     EM restarts per keypoint (default 1)\n"
+         "  --hmm-iterations I   EM iterations cap (default 100)\n"
+         "  --kmeans-restarts K  k-means runs per EM restart for the initialisation (default 10)\n"
+         "  --hmm-tolerance E    EM stops when the gain per observation is below E nats (default 1e-6)\n"
          "  --threads N          OpenMP threads (default 1; results do not depend on it)\n"
          "  --seed S             seed of the HMM initialisation (default 0)\n";
 }

@@ -10,7 +10,7 @@ namespace geodesic {
 
 namespace {
 
-constexpr double kInf = std::numeric_limits<double>::infinity ();
+constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr std::uint8_t kFar = 0, kTrial = 1, kFinal = 2, kFrozen = 4;
 
 void
@@ -26,12 +26,12 @@ struct TriangleMeshAdapter {
   int
   numVertices () const
   {
-    return m.numVertices ();
+    return m.numVertices();
   }
   int
   numFaces () const
   {
-    return m.numFaces ();
+    return m.numFaces();
   }
   const Eigen::Vector3d&
   vertex (int v) const
@@ -51,12 +51,12 @@ struct TriangleMeshAdapter {
   const int*
   vfBegin (int v) const
   {
-    return m.vertexFaces ().begin (v);
+    return m.vertexFaces().begin (v);
   }
   const int*
   vfEnd (int v) const
   {
-    return m.vertexFaces ().end (v);
+    return m.vertexFaces().end (v);
   }
   int
   oppositeFace (int e, int f) const
@@ -71,12 +71,12 @@ struct PatchAdapter {
   int
   numVertices () const
   {
-    return p.numVertices ();
+    return p.numVertices();
   }
   int
   numFaces () const
   {
-    return p.numFaces ();
+    return p.numFaces();
   }
   const Eigen::Vector3d&
   vertex (int v) const
@@ -96,12 +96,12 @@ struct PatchAdapter {
   const int*
   vfBegin (int v) const
   {
-    return p.vf_data.data () + p.vf_offsets[v];
+    return p.vf_data.data() + p.vf_offsets[v];
   }
   const int*
   vfEnd (int v) const
   {
-    return p.vf_data.data () + p.vf_offsets[v + 1];
+    return p.vf_data.data() + p.vf_offsets[v + 1];
   }
   int
   oppositeFace (int e, int f) const
@@ -110,7 +110,8 @@ struct PatchAdapter {
   }
 };
 
-/// Local index k of the edge (corner k -> corner k+1) of face fv joining p and q, or -1.
+/// Local index k of the edge (corner k -> corner k+1) of face fv joining p and q, or
+/// -1.
 inline int
 localEdge (const Eigen::Vector3i& fv, int p, int q)
 {
@@ -124,12 +125,15 @@ localEdge (const Eigen::Vector3i& fv, int p, int q)
 
 template <typename Adapter>
 bool
-collectOneRing (const Adapter& m, int source, std::vector<std::uint8_t>& mark, std::vector<int>& src,
+collectOneRing (const Adapter& m,
+                int source,
+                std::vector<std::uint8_t>& mark,
+                std::vector<int>& src,
                 std::vector<double>& val)
 {
-  src.clear ();
-  val.clear ();
-  mark.assign (m.numVertices (), 0);
+  src.clear();
+  val.clear();
+  mark.assign (m.numVertices(), 0);
   src.push_back (source);
   val.push_back (0.0);
   mark[source] = 1;
@@ -141,7 +145,7 @@ collectOneRing (const Adapter& m, int source, std::vector<std::uint8_t>& mark, s
         continue;
       mark[x] = 1;
       src.push_back (x);
-      val.push_back ((m.vertex (x) - c).norm ());
+      val.push_back ((m.vertex (x) - c).norm());
     }
   return true;
 }
@@ -168,7 +172,8 @@ FastMarching::triangleUpdate (double t_a, double t_b, double a, double b, double
     return edge;
   const double t = (-qb + std::sqrt (disc)) / (2.0 * qa);
   if (u < t) {
-    // Causality: the upwind direction lies inside the face, i.e. a cos C < b (t - u) / t < a / cos C.
+    // Causality: the upwind direction lies inside the face, i.e. a cos C < b (t - u) /
+    // t < a / cos C.
     const double q = b * (t - u) / t;
     if (a * cos_c < q && q * cos_c < a)
       return std::min (edge, t_a + t);
@@ -188,10 +193,11 @@ FastMarching::virtualEdge (const MeshAdapter& m, int face, int k)
   ve.d = -1;
   const Eigen::Vector3i& f0 = m.face (face);
   const int c = f0[k], va = f0[(k + 1) % 3], vb = f0[(k + 2) % 3];
-  // 2-D frame of the face: C at the origin, A on the +x axis, B in the upper half plane.
+  // 2-D frame of the face: C at the origin, A on the +x axis, B in the upper half
+  // plane.
   const Eigen::Vector3d& pc = m.vertex (c);
   const Eigen::Vector3d ca = m.vertex (va) - pc, cb = m.vertex (vb) - pc;
-  const double b = ca.norm (), a = cb.norm ();
+  const double b = ca.norm(), a = cb.norm();
   if (!(a > 0.0) || !(b > 0.0))
     return ve;
   const double cos_c = ca.dot (cb) / (a * b);
@@ -208,28 +214,30 @@ FastMarching::virtualEdge (const MeshAdapter& m, int face, int k)
     if (g < 0)
       break; // boundary or non-manifold edge: give up, as ITK does
     const Eigen::Vector3i& gv = m.face (g);
-    const int r = (gv[0] != p && gv[0] != q) ? gv[0] : ((gv[1] != p && gv[1] != q) ? gv[1] : gv[2]);
+    const int r = (gv[0] != p && gv[0] != q)
+                      ? gv[0]
+                      : ((gv[1] != p && gv[1] != q) ? gv[1] : gv[2]);
     if (r == c)
       break;
     // Unfold r across (p, q), away from C.
-    const double rp2 = (m.vertex (r) - m.vertex (p)).squaredNorm ();
-    const double rq2 = (m.vertex (r) - m.vertex (q)).squaredNorm ();
+    const double rp2 = (m.vertex (r) - m.vertex (p)).squaredNorm();
+    const double rq2 = (m.vertex (r) - m.vertex (q)).squaredNorm();
     const Eigen::Vector2d d = Q2 - P2;
-    const double len = d.norm ();
+    const double len = d.norm();
     if (!(len > 0.0))
       break;
     const Eigen::Vector2d u = d / len;
     const double along = (rp2 - rq2 + len * len) / (2.0 * len);
     const double perp = std::sqrt (std::max (0.0, rp2 - along * along));
-    Eigen::Vector2d nrm (-u.y (), u.x ());
+    Eigen::Vector2d nrm (-u.y(), u.x());
     if (nrm.dot (-P2) > 0.0)
       nrm = -nrm;
     const Eigen::Vector2d R2 = P2 + along * u + perp * nrm;
     const double dA = R2.dot (A2), dB = R2.dot (B2);
     if (dA >= 0.0 && dB >= 0.0) {
-      // R lies in the section between the perpendiculars to CA and CB: the virtual edge CR splits the
-      // obtuse angle into two non-obtuse ones.
-      const double cd = R2.norm ();
+      // R lies in the section between the perpendiculars to CA and CB: the virtual edge
+      // CR splits the obtuse angle into two non-obtuse ones.
+      const double cd = R2.norm();
       if (!(cd > 0.0))
         break;
       ve.d = r;
@@ -253,9 +261,11 @@ FastMarching::virtualEdge (const MeshAdapter& m, int face, int k)
 
 template <typename MeshAdapter>
 double
-FastMarching::obtuseUpdate (const MeshAdapter& m, int face, int k, double t_a, double t_b, double a, double b)
+FastMarching::obtuseUpdate (
+    const MeshAdapter& m, int face, int k, double t_a, double t_b, double a, double b)
 {
-  // Corner k = C of `face`; A = corner k+1, B = corner k+2 (t_a, t_b: +inf when not final yet).
+  // Corner k = C of `face`; A = corner k+1, B = corner k+2 (t_a, t_b: +inf when not
+  // final yet).
   const double edge = std::min (t_a + b, t_b + a);
   const VirtualEdge& ve = virtualEdge (m, face, k);
   if (ve.d < 0 || !std::isfinite (distance_[ve.d])) {
@@ -263,11 +273,14 @@ FastMarching::obtuseUpdate (const MeshAdapter& m, int face, int k, double t_a, d
     return edge;
   }
   ++stats_.unfold_success;
-  // D's value may still be tentative: it is then an upper bound, and the update is monotone, so the
-  // candidate is an upper bound too; it is recomputed when A or B is accepted later.
+  // D's value may still be tentative: it is then an upper bound, and the update is
+  // monotone, so the candidate is an upper bound too; it is recomputed when A or B is
+  // accepted later.
   const double t_d = distance_[ve.d];
-  const double v1 = triangleUpdate (t_a, t_d, ve.cd, b, ve.cos_ad); // (A, D, C): |CD|, |CA|
-  const double v2 = triangleUpdate (t_d, t_b, a, ve.cd, ve.cos_db); // (D, B, C): |CB|, |CD|
+  const double v1 =
+      triangleUpdate (t_a, t_d, ve.cd, b, ve.cos_ad); // (A, D, C): |CD|, |CA|
+  const double v2 =
+      triangleUpdate (t_d, t_b, a, ve.cd, ve.cos_db); // (D, B, C): |CB|, |CD|
   return std::min (edge, std::min (v1, v2));
 }
 
@@ -281,8 +294,8 @@ FastMarching::run (const MeshAdapter& m,
                    std::vector<double>& distance,
                    std::string* error)
 {
-  const int n = m.numVertices ();
-  stats_ = FastMarchingStats ();
+  const int n = m.numVertices();
+  stats_ = FastMarchingStats();
   distance.assign (n, kInf);
   if (std::isnan (stop_distance)) {
     setError (error, "fast marching: the stop distance is NaN");
@@ -293,29 +306,31 @@ FastMarching::run (const MeshAdapter& m,
     return false;
   }
   state_.assign (n, kFar);
-  heap_.clear ();
-  distance_ = distance.data ();
-  const std::size_t corners = 3 * static_cast<std::size_t> (m.numFaces ());
-  if (cache_stamp_.size () < corners) {
+  heap_.clear();
+  distance_ = distance.data();
+  const std::size_t corners = 3 * static_cast<std::size_t> (m.numFaces());
+  if (cache_stamp_.size() < corners) {
     cache_stamp_.assign (corners, 0u);
     cache_.resize (corners);
     epoch_ = 0;
   }
   if (++epoch_ == 0) {
-    std::fill (cache_stamp_.begin (), cache_stamp_.end (), 0u);
+    std::fill (cache_stamp_.begin(), cache_stamp_.end(), 0u);
     epoch_ = 1;
   }
   for (int i = 0; i < num_sources; ++i) {
     const int s = sources[i];
     if (s < 0 || s >= n) {
-      setError (error, "fast marching: source " + std::to_string (s) + " out of range [0, " +
-                           std::to_string (n) + ")");
+      setError (error,
+                "fast marching: source " + std::to_string (s) + " out of range [0, " +
+                    std::to_string (n) + ")");
       distance.assign (n, kInf);
       return false;
     }
     if (!(values[i] >= 0.0) || !std::isfinite (values[i])) {
-      setError (error, "fast marching: the initial value of source " + std::to_string (s) +
-                           " is negative or not finite");
+      setError (error,
+                "fast marching: the initial value of source " + std::to_string (s) +
+                    " is negative or not finite");
       distance.assign (n, kInf);
       return false;
     }
@@ -325,14 +340,14 @@ FastMarching::run (const MeshAdapter& m,
       heap_.emplace_back (values[i], s);
     }
   }
-  const auto cmp = std::greater<std::pair<double, int>> ();
-  std::make_heap (heap_.begin (), heap_.end (), cmp);
+  const auto cmp = std::greater<std::pair<double, int>>();
+  std::make_heap (heap_.begin(), heap_.end(), cmp);
   const bool unfold = settings_.unfold_obtuse && settings_.max_unfold_steps > 0;
 
-  while (!heap_.empty ()) {
-    std::pop_heap (heap_.begin (), heap_.end (), cmp);
-    const std::pair<double, int> top = heap_.back ();
-    heap_.pop_back ();
+  while (!heap_.empty()) {
+    std::pop_heap (heap_.begin(), heap_.end(), cmp);
+    const std::pair<double, int> top = heap_.back();
+    heap_.pop_back();
     const int v = top.second;
     if ((state_[v] & 3) == kFinal || top.first != distance[v])
       continue; // stale entry (lazy deletion)
@@ -358,12 +373,13 @@ FastMarching::run (const MeshAdapter& m,
         double candidate;
         if (w_final || unfold) {
           const Eigen::Vector3d cw = m.vertex (w) - pz;
-          const double lv = cv.norm (), lw = cw.norm ();
+          const double lv = cv.norm(), lw = cw.norm();
           const double cos_c = cv.dot (cw) / (lv * lw);
           const double t_w = w_final ? distance[w] : kInf;
           if (cos_c < 0.0 && unfold) {
-            // Obtuse corner: the virtual triangles need only one of v, w (and D), so this runs as soon
-            // as either is accepted: with A downwind of C the face (A, B, C) is never complete in time.
+            // Obtuse corner: the virtual triangles need only one of v, w (and D), so
+            // this runs as soon as either is accepted: with A downwind of C the face
+            // (A, B, C) is never complete in time.
             ++stats_.obtuse_updates;
             if (kz == (kv + 2) % 3) // v = corner kz+1 = "A", w = corner kz+2 = "B"
               candidate = obtuseUpdate (m, f, kz, t_v, t_w, lw, lv);
@@ -378,17 +394,18 @@ FastMarching::run (const MeshAdapter& m,
             candidate = t_v + lv;
         }
         else
-          candidate = t_v + cv.norm ();
+          candidate = t_v + cv.norm();
         if (candidate < distance[z]) {
           distance[z] = candidate;
           state_[z] = kTrial;
           heap_.emplace_back (candidate, z);
-          std::push_heap (heap_.begin (), heap_.end (), cmp);
+          std::push_heap (heap_.begin(), heap_.end(), cmp);
         }
       }
     }
   }
-  // Only final values are returned: tentative values beyond the stop are upper bounds, not distances.
+  // Only final values are returned: tentative values beyond the stop are upper bounds,
+  // not distances.
   for (int i = 0; i < n; ++i)
     if ((state_[i] & 3) != kFinal)
       distance[i] = kInf;
@@ -402,15 +419,21 @@ FastMarching::compute (const mesh::TriangleMesh& mesh,
                        std::vector<double>& distance,
                        std::string* error)
 {
-  if (source < 0 || source >= mesh.numVertices ()) {
-    distance.assign (mesh.numVertices (), kInf);
-    setError (error, "fast marching: source " + std::to_string (source) + " out of range");
+  if (source < 0 || source >= mesh.numVertices()) {
+    distance.assign (mesh.numVertices(), kInf);
+    setError (error,
+              "fast marching: source " + std::to_string (source) + " out of range");
     return false;
   }
   TriangleMeshAdapter adapter{mesh};
   collectOneRing (adapter, source, state_, src_scratch_, val_scratch_);
-  return run (adapter, src_scratch_.data (), val_scratch_.data (), static_cast<int> (src_scratch_.size ()),
-              stop_distance, distance, error);
+  return run (adapter,
+              src_scratch_.data(),
+              val_scratch_.data(),
+              static_cast<int> (src_scratch_.size()),
+              stop_distance,
+              distance,
+              error);
 }
 
 bool
@@ -420,16 +443,23 @@ FastMarching::compute (const RefinedPatch& patch,
                        std::vector<double>& distance,
                        std::string* error)
 {
-  if (source < 0 || source >= patch.numVertices () ||
-      static_cast<int> (patch.vf_offsets.size ()) != patch.numVertices () + 1) {
-    distance.assign (patch.numVertices (), kInf);
-    setError (error, "fast marching: source out of range or patch without vertex->face adjacency");
+  if (source < 0 || source >= patch.numVertices() ||
+      static_cast<int> (patch.vf_offsets.size()) != patch.numVertices() + 1) {
+    distance.assign (patch.numVertices(), kInf);
+    setError (
+        error,
+        "fast marching: source out of range or patch without vertex->face adjacency");
     return false;
   }
   PatchAdapter adapter{patch};
   collectOneRing (adapter, source, state_, src_scratch_, val_scratch_);
-  return run (adapter, src_scratch_.data (), val_scratch_.data (), static_cast<int> (src_scratch_.size ()),
-              stop_distance, distance, error);
+  return run (adapter,
+              src_scratch_.data(),
+              val_scratch_.data(),
+              static_cast<int> (src_scratch_.size()),
+              stop_distance,
+              distance,
+              error);
 }
 
 bool
@@ -440,13 +470,18 @@ FastMarching::compute (const mesh::TriangleMesh& mesh,
                        std::vector<double>& distance,
                        std::string* error)
 {
-  if (sources.size () != initial_values.size ()) {
-    distance.assign (mesh.numVertices (), kInf);
+  if (sources.size() != initial_values.size()) {
+    distance.assign (mesh.numVertices(), kInf);
     setError (error, "fast marching: sources and initial values differ in size");
     return false;
   }
-  return run (TriangleMeshAdapter{mesh}, sources.data (), initial_values.data (),
-              static_cast<int> (sources.size ()), stop_distance, distance, error);
+  return run (TriangleMeshAdapter{mesh},
+              sources.data(),
+              initial_values.data(),
+              static_cast<int> (sources.size()),
+              stop_distance,
+              distance,
+              error);
 }
 
 bool
@@ -457,14 +492,21 @@ FastMarching::compute (const RefinedPatch& patch,
                        std::vector<double>& distance,
                        std::string* error)
 {
-  if (sources.size () != initial_values.size () ||
-      static_cast<int> (patch.vf_offsets.size ()) != patch.numVertices () + 1) {
-    distance.assign (patch.numVertices (), kInf);
-    setError (error, "fast marching: sources/values differ in size or patch without vertex->face adjacency");
+  if (sources.size() != initial_values.size() ||
+      static_cast<int> (patch.vf_offsets.size()) != patch.numVertices() + 1) {
+    distance.assign (patch.numVertices(), kInf);
+    setError (error,
+              "fast marching: sources/values differ in size or patch without "
+              "vertex->face adjacency");
     return false;
   }
-  return run (PatchAdapter{patch}, sources.data (), initial_values.data (), static_cast<int> (sources.size ()),
-              stop_distance, distance, error);
+  return run (PatchAdapter{patch},
+              sources.data(),
+              initial_values.data(),
+              static_cast<int> (sources.size()),
+              stop_distance,
+              distance,
+              error);
 }
 
 } // namespace geodesic

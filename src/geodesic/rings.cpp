@@ -9,12 +9,12 @@ namespace geodesic {
 
 namespace {
 
-constexpr double kInf = std::numeric_limits<double>::infinity ();
+constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kTwoPi = 6.283185307179586476925286766559;
 constexpr int kCoverageBins = 720; // 0.5 degree resolution of the angular coverage
 
-/// Clockwise sort key of a polar angle: the clockwise angle from theta = 0 to theta, in [0, 2 pi). The
-/// point "closest to 0 from below" has the smallest key.
+/// Clockwise sort key of a polar angle: the clockwise angle from theta = 0 to theta, in
+/// [0, 2 pi). The point "closest to 0 from below" has the smallest key.
 inline double
 clockwiseKey (double theta)
 {
@@ -34,7 +34,8 @@ wrapAngle (double a)
 
 } // namespace
 
-GeodesicRingExtractor::GeodesicRingExtractor (const mesh::TriangleMesh& mesh, const RingSettings& settings)
+GeodesicRingExtractor::GeodesicRingExtractor (const mesh::TriangleMesh& mesh,
+                                              const RingSettings& settings)
 : mesh_ (&mesh), settings_ (settings), builder_ (mesh)
 {
   FastMarchingSettings fs;
@@ -43,19 +44,19 @@ GeodesicRingExtractor::GeodesicRingExtractor (const mesh::TriangleMesh& mesh, co
 }
 
 double
-GeodesicRingExtractor::supportRadius () const
+GeodesicRingExtractor::supportRadius() const
 {
   if (std::isnan (settings_.support_radius) || std::isinf (settings_.support_radius))
-    return std::numeric_limits<double>::quiet_NaN ();
+    return std::numeric_limits<double>::quiet_NaN();
   if (settings_.support_radius > 0.0)
     return settings_.support_radius;
-  return settings_.support_ratio * mesh_->boundingBoxDiagonal ();
+  return settings_.support_ratio * mesh_->boundingBoxDiagonal();
 }
 
 bool
 GeodesicRingExtractor::fail (KeypointRings& out, const std::string& reason)
 {
-  out.rings.clear ();
+  out.rings.clear();
   out.valid_rings = 0;
   out.valid = false;
   out.reason = reason;
@@ -65,84 +66,108 @@ GeodesicRingExtractor::fail (KeypointRings& out, const std::string& reason)
 bool
 GeodesicRingExtractor::compute (int vertex, KeypointRings& out)
 {
-  if (vertex < 0 || vertex >= mesh_->numVertices ()) {
+  if (vertex < 0 || vertex >= mesh_->numVertices()) {
     out.vertex = vertex;
-    return fail (out, "vertex " + std::to_string (vertex) + " out of range [0, " +
-                          std::to_string (mesh_->numVertices ()) + ")");
+    return fail (out,
+                 "vertex " + std::to_string (vertex) + " out of range [0, " +
+                     std::to_string (mesh_->numVertices()) + ")");
   }
-  return compute (vertex, mesh_->vertexNormals ()[vertex], out);
+  return compute (vertex, mesh_->vertexNormals()[vertex], out);
 }
 
 bool
-GeodesicRingExtractor::compute (int vertex, const Eigen::Vector3d& normal, KeypointRings& out)
+GeodesicRingExtractor::compute (int vertex,
+                                const Eigen::Vector3d& normal,
+                                KeypointRings& out)
 {
   const mesh::TriangleMesh& m = *mesh_;
   const RingSettings& s = settings_;
   out.vertex = vertex;
   out.valid = false;
   out.valid_rings = 0;
-  out.reason.clear ();
-  out.patch_vertices = out.patch_faces = out.original_patch_faces = out.refinement_levels = 0;
+  out.reason.clear();
+  out.patch_vertices = out.patch_faces = out.original_patch_faces =
+      out.refinement_levels = 0;
 
-  // --- input checks ---------------------------------------------------------------------------------
-  if (m.empty ())
+  // --- input checks
+  // ---------------------------------------------------------------------------------
+  if (m.empty())
     return fail (out, "the mesh is empty");
-  if (vertex < 0 || vertex >= m.numVertices ())
-    return fail (out, "vertex " + std::to_string (vertex) + " out of range [0, " +
-                          std::to_string (m.numVertices ()) + ")");
-  if (m.vertexFaces ().degree (vertex) == 0)
-    return fail (out, "vertex " + std::to_string (vertex) + " is isolated (no incident face)");
+  if (vertex < 0 || vertex >= m.numVertices())
+    return fail (out,
+                 "vertex " + std::to_string (vertex) + " out of range [0, " +
+                     std::to_string (m.numVertices()) + ")");
+  if (m.vertexFaces().degree (vertex) == 0)
+    return fail (
+        out, "vertex " + std::to_string (vertex) + " is isolated (no incident face)");
   if (s.num_rings < 1 || s.samples_per_ring < 1)
     return fail (out, "num_rings and samples_per_ring must be >= 1");
   if (!(s.refinement_target > 0.0) || !std::isfinite (s.refinement_target))
     return fail (out, "refinement_target must be a positive number");
-  const double d_k = supportRadius ();
+  if (!(s.refinement_quantile >= 0.0 && s.refinement_quantile <= 1.0))
+    return fail (out, "refinement_quantile must lie in [0, 1]");
+  const double d_k = supportRadius();
   if (!(d_k > 0.0) || !std::isfinite (d_k))
-    return fail (out, "the support radius d_K is not a positive finite length (support_radius = " +
-                          std::to_string (s.support_radius) +
-                          ", support_ratio = " + std::to_string (s.support_ratio) + ")");
-  if (!normal.allFinite () || !(normal.norm () > 0.0))
+    return fail (
+        out,
+        "the support radius d_K is not a positive finite length (support_radius = " +
+            std::to_string (s.support_radius) +
+            ", support_ratio = " + std::to_string (s.support_ratio) + ")");
+  if (!normal.allFinite() || !(normal.norm() > 0.0))
     return fail (out, "the keypoint normal is zero or not finite");
   out.support_radius = d_k;
-  out.normal = normal.normalized ();
+  out.normal = normal.normalized();
   const Eigen::Vector3d& n = out.normal;
-  // e1: the global axis least aligned with n, projected on the tangent plane (deterministic).
+  // e1: the global axis least aligned with n, projected on the tangent plane
+  // (deterministic).
   int axis = 0;
   for (int k = 1; k < 3; ++k)
     if (std::abs (n[k]) < std::abs (n[axis]))
       axis = k;
   Eigen::Vector3d e1 = Eigen::Vector3d::Unit (axis);
-  e1 = (e1 - e1.dot (n) * n).normalized ();
+  e1 = (e1 - e1.dot (n) * n).normalized();
   out.e1 = e1;
   out.e2 = n.cross (e1);
 
-  // --- local patch: BFS-connected Euclidean ball of d_K + 2 l_max -------------------------------------
+  // --- local patch: BFS-connected Euclidean ball of d_K + 2 l_max
+  // -------------------------------------
   double l_star = 0.0;
   const Eigen::Vector3d& pv = m.vertex (vertex);
-  for (const int* w = m.vertexNeighbors ().begin (vertex); w != m.vertexNeighbors ().end (vertex); ++w)
-    l_star = std::max (l_star, (m.vertex (*w) - pv).norm ());
-  builder_.gather (vertex, d_k + 2.0 * l_star, patch_);
-  if (patch_.max_edge_length > l_star) // a longer edge inside: widen once so its faces are complete
-    builder_.gather (vertex, d_k + 2.0 * patch_.max_edge_length, patch_);
-  if (patch_.numFaces () == 0)
+  for (const int* w = m.vertexNeighbors().begin (vertex);
+       w != m.vertexNeighbors().end (vertex);
+       ++w)
+    l_star = std::max (l_star, (m.vertex (*w) - pv).norm());
+  const double q = s.refinement_quantile;
+  // l_max: the longer of the keypoint's own edges and the mesh's mean edge (one BFS in
+  // the usual case).
+  const double l_max = std::max (l_star, m.meanEdgeLength());
+  builder_.gather (vertex, d_k + 2.0 * l_max, patch_, q);
+  // Longer edges inside: widen once so that their faces are complete (robust size, not
+  // the max: one sliver must not double the patch).
+  if (patch_.reference_edge_length > l_max)
+    builder_.gather (vertex, d_k + 2.0 * patch_.reference_edge_length, patch_, q);
+  if (patch_.numFaces() == 0)
     return fail (out, "no complete face around vertex " + std::to_string (vertex));
 
-  // --- refinement: 1->4 until the longest edge <= refinement_target * d_K / K -------------------------
+  // --- refinement: 1->4 until the reference edge <= refinement_target * d_K / K
+  // -----------------------
   const double h_target = s.refinement_target * d_k / s.num_rings;
-  while (patch_.max_edge_length > h_target && patch_.refinement_levels < s.max_refinement_levels &&
-         4.0 * patch_.numFaces () <= static_cast<double> (s.max_patch_faces))
+  while (patch_.reference_edge_length > h_target &&
+         patch_.refinement_levels < s.max_refinement_levels &&
+         4.0 * patch_.numFaces() <= static_cast<double> (s.max_patch_faces))
     builder_.subdivide (patch_);
-  patch_.buildVertexFaces ();
-  out.patch_vertices = patch_.numVertices ();
-  out.patch_faces = patch_.numFaces ();
+  patch_.buildVertexFaces();
+  out.patch_vertices = patch_.numVertices();
+  out.patch_faces = patch_.numFaces();
   out.original_patch_faces = patch_.original_faces;
   out.refinement_levels = patch_.refinement_levels;
 
-  // --- fast marching: exact |x - v| in the star of the keypoint, stopped at d_K + l'_max ---------------
-  sources_.clear ();
-  source_values_.clear ();
-  source_mark_.assign (patch_.numVertices (), 0);
-  for (int f = 0; f < patch_.numFaces (); ++f) {
+  // --- fast marching: exact |x - v| in the star of the keypoint, stopped at d_K +
+  // l'_max ---------------
+  sources_.clear();
+  source_values_.clear();
+  source_mark_.assign (patch_.numVertices(), 0);
+  for (int f = 0; f < patch_.numFaces(); ++f) {
     const Eigen::Vector3i& of = m.face (patch_.face_origin[f]);
     if (of[0] != vertex && of[1] != vertex && of[2] != vertex)
       continue;
@@ -152,26 +177,35 @@ GeodesicRingExtractor::compute (int vertex, const Eigen::Vector3d& normal, Keypo
         continue;
       source_mark_[x] = 1;
       sources_.push_back (x);
-      source_values_.push_back ((patch_.vertices[x] - pv).norm ());
+      source_values_.push_back ((patch_.vertices[x] - pv).norm());
     }
   }
-  const double stop = d_k + patch_.max_edge_length * (1.0 + 1e-9);
+  // Stop beyond d_K + l' so that the vertices of the faces crossing d_K are final (l' =
+  // the robust refined edge length, x2 for margin; crossings towards a vertex left
+  // unreached behind a longer edge fall on the reached end, a local error on such
+  // slivers only).
+  const double stop =
+      d_k + std::min (patch_.max_edge_length, 2.0 * patch_.reference_edge_length) *
+                (1.0 + 1e-9);
   std::string fmm_error;
-  if (!fmm_.compute (patch_, sources_, source_values_, stop, patch_.distance, &fmm_error))
+  if (!fmm_.compute (
+          patch_, sources_, source_values_, stop, patch_.distance, &fmm_error))
     return fail (out, fmm_error);
 
-  // --- level sets: bucket the crossing faces by level in one pass ---------------------------------------
+  // --- level sets: bucket the crossing faces by level in one pass
+  // ---------------------------------------
   const int K = s.num_rings;
-  if (static_cast<int> (level_faces_.size ()) < K)
+  if (static_cast<int> (level_faces_.size()) < K)
     level_faces_.resize (K);
   for (int r = 0; r < K; ++r)
-    level_faces_[r].clear ();
+    level_faces_[r].clear();
   auto level = [&] (int r) { return (r + 1) * d_k / K; }; // ring r + 1
   const std::vector<double>& d = patch_.distance;
-  for (int f = 0; f < patch_.numFaces (); ++f) {
+  for (int f = 0; f < patch_.numFaces(); ++f) {
     const Eigen::Vector3i& fv = patch_.faces[f];
     const double d0 = d[fv[0]], d1 = d[fv[1]], d2 = d[fv[2]];
-    const double lo = std::min (d0, std::min (d1, d2)), hi = std::max (d0, std::max (d1, d2));
+    const double lo = std::min (d0, std::min (d1, d2)),
+                 hi = std::max (d0, std::max (d1, d2));
     if (!(lo < d_k))
       continue;
     int r0 = static_cast<int> (std::floor (lo * K / d_k)) - 1;
@@ -180,13 +214,14 @@ GeodesicRingExtractor::compute (int vertex, const Eigen::Vector3d& normal, Keypo
     r1 = std::min (r1, K - 1);
     for (int r = r0; r <= r1; ++r) {
       const double L = level (r);
-      if (lo < L && L <= hi) // "above" iff d >= L: no vertex lies on the level (symbolic perturbation)
+      if (lo < L && L <= hi) // "above" iff d >= L: no vertex lies on the level
+                             // (symbolic perturbation)
         level_faces_[r].push_back (f);
     }
   }
 
-  const int ne = patch_.numEdges ();
-  if (static_cast<int> (cross_stamp_.size ()) < ne) {
+  const int ne = patch_.numEdges();
+  if (static_cast<int> (cross_stamp_.size()) < ne) {
     cross_stamp_.resize (ne, 0u);
     succ_stamp_.resize (ne, 0u);
     pred_stamp_.resize (ne, 0u);
@@ -203,8 +238,9 @@ GeodesicRingExtractor::compute (int vertex, const Eigen::Vector3d& normal, Keypo
   }
   out.valid = out.valid_rings >= s.min_valid_rings;
   if (!out.valid)
-    out.reason = "only " + std::to_string (out.valid_rings) + " of " + std::to_string (K) +
-                 " rings are valid (at least " + std::to_string (s.min_valid_rings) + " needed)";
+    out.reason = "only " + std::to_string (out.valid_rings) + " of " +
+                 std::to_string (K) + " rings are valid (at least " +
+                 std::to_string (s.min_valid_rings) + " needed)";
   return out.valid;
 }
 
@@ -219,9 +255,11 @@ GeodesicRingExtractor::crossing (int e, double L)
       std::swap (a, b);
       std::swap (da, db);
     }
-    // da < L <= db; an unreached far end (never for L <= d_K, see the stop rule) puts it at the near end.
+    // da < L <= db; an unreached far end (never for L <= d_K, see the stop rule) puts
+    // it at the near end.
     const double t = std::isfinite (db) && db > da ? (L - da) / (db - da) : 0.0;
-    crossing_[e] = patch_.vertices[a] + std::min (1.0, std::max (0.0, t)) * (patch_.vertices[b] - patch_.vertices[a]);
+    crossing_[e] = patch_.vertices[a] + std::min (1.0, std::max (0.0, t)) *
+                                            (patch_.vertices[b] - patch_.vertices[a]);
   }
   return crossing_[e];
 }
@@ -235,7 +273,7 @@ GeodesicRingExtractor::extractRing (double L,
   const mesh::TriangleMesh& m = *mesh_;
   const RingSettings& s = settings_;
   ring.radius = L;
-  ring.samples.clear ();
+  ring.samples.clear();
   ring.valid = false;
   ring.components = 0;
   ring.closed = false;
@@ -243,18 +281,19 @@ GeodesicRingExtractor::extractRing (double L,
   ring.length = 0.0;
   ring.signed_area = 0.0;
   if (++stamp_ == 0) { // wrapped: clear the stamps once every 2^32 levels
-    std::fill (cross_stamp_.begin (), cross_stamp_.end (), 0u);
-    std::fill (succ_stamp_.begin (), succ_stamp_.end (), 0u);
-    std::fill (pred_stamp_.begin (), pred_stamp_.end (), 0u);
-    std::fill (visit_stamp_.begin (), visit_stamp_.end (), 0u);
+    std::fill (cross_stamp_.begin(), cross_stamp_.end(), 0u);
+    std::fill (succ_stamp_.begin(), succ_stamp_.end(), 0u);
+    std::fill (pred_stamp_.begin(), pred_stamp_.end(), 0u);
+    std::fill (visit_stamp_.begin(), visit_stamp_.end(), 0u);
     stamp_ = 1;
   }
   const std::vector<double>& d = patch_.distance;
 
-  // Oriented segments, rule (*): in a counter-clockwise face the lower values stay on the right, i.e. for
-  // a lone vertex k below L the segment runs from edge (k-1 -> k) to edge (k -> k+1), and the other way
-  // round for a lone vertex above L. This is (n_f x (p_b - p_a)) . grad_f d > 0 without computing grad.
-  starts_.clear ();
+  // Oriented segments, rule (*): in a counter-clockwise face the lower values stay on
+  // the right, i.e. for a lone vertex k below L the segment runs from edge (k-1 -> k)
+  // to edge (k -> k+1), and the other way round for a lone vertex above L. This is (n_f
+  // x (p_b - p_a)) . grad_f d > 0 without computing grad.
+  starts_.clear();
   for (int f : faces) {
     const Eigen::Vector3i& fv = patch_.faces[f];
     const bool b0 = d[fv[0]] < L, b1 = d[fv[1]] < L, b2 = d[fv[2]] < L;
@@ -274,13 +313,14 @@ GeodesicRingExtractor::extractRing (double L,
     starts_.push_back (from);
   }
 
-  // Chain: open chains first (their first edge has no predecessor: a border), then closed loops.
-  points_.clear ();
-  point_face_.clear ();
-  components_.clear ();
+  // Chain: open chains first (their first edge has no predecessor: a border), then
+  // closed loops.
+  points_.clear();
+  point_face_.clear();
+  components_.clear();
   auto walk = [&] (int e0) {
     Component c;
-    c.begin = static_cast<int> (points_.size ());
+    c.begin = static_cast<int> (points_.size());
     int e = e0;
     for (;;) {
       visit_stamp_[e] = stamp_;
@@ -295,13 +335,14 @@ GeodesicRingExtractor::extractRing (double L,
         c.closed = true;
         break;
       }
-      if (visit_stamp_[next] == stamp_) { // inconsistent orientation (non-manifold input): cut here
-        point_face_.back () = -1;
+      if (visit_stamp_[next] ==
+          stamp_) { // inconsistent orientation (non-manifold input): cut here
+        point_face_.back() = -1;
         break;
       }
       e = next;
     }
-    c.end = static_cast<int> (points_.size ());
+    c.end = static_cast<int> (points_.size());
     components_.push_back (c);
   };
   for (int e : starts_)
@@ -310,7 +351,7 @@ GeodesicRingExtractor::extractRing (double L,
   for (int e : starts_)
     if (visit_stamp_[e] != stamp_)
       walk (e);
-  if (components_.empty ())
+  if (components_.empty())
     return;
 
   // Lengths, then drop slivers.
@@ -321,13 +362,13 @@ GeodesicRingExtractor::extractRing (double L,
       if (point_face_[i] < 0)
         continue;
       const int j = i + 1 < c.end ? i + 1 : c.begin;
-      c.length += (points_[j] - points_[i]).norm ();
+      c.length += (points_[j] - points_[i]).norm();
     }
     total += c.length;
   }
   const Eigen::Vector3d& v = m.vertex (kp.vertex);
-  point_theta_.resize (points_.size ());
-  kept_.clear ();
+  point_theta_.resize (points_.size());
+  kept_.clear();
   for (const Component& c : components_) {
     if (!(c.length >= s.min_component_fraction * total) || !(c.length > 0.0))
       continue;
@@ -344,18 +385,26 @@ GeodesicRingExtractor::extractRing (double L,
     k.key = clockwiseKey (point_theta_[start]);
     // Rotate the closed loop in place so that it starts at `start`.
     if (start != c.begin) {
-      std::rotate (points_.begin () + c.begin, points_.begin () + start, points_.begin () + c.end);
-      std::rotate (point_face_.begin () + c.begin, point_face_.begin () + start, point_face_.begin () + c.end);
-      std::rotate (point_theta_.begin () + c.begin, point_theta_.begin () + start, point_theta_.begin () + c.end);
+      std::rotate (
+          points_.begin() + c.begin, points_.begin() + start, points_.begin() + c.end);
+      std::rotate (point_face_.begin() + c.begin,
+                   point_face_.begin() + start,
+                   point_face_.begin() + c.end);
+      std::rotate (point_theta_.begin() + c.begin,
+                   point_theta_.begin() + start,
+                   point_theta_.begin() + c.end);
     }
     kept_.push_back (k);
   }
-  if (kept_.empty ())
+  if (kept_.empty())
     return;
-  std::stable_sort (kept_.begin (), kept_.end (),
-                    [] (const Component& a, const Component& b) { return a.key < b.key; });
+  std::stable_sort (
+      kept_.begin(), kept_.end(), [] (const Component& a, const Component& b) {
+        return a.key < b.key;
+      });
 
-  // Diagnostics: angular coverage (union of the polar-angle intervals of the segments), signed area.
+  // Diagnostics: angular coverage (union of the polar-angle intervals of the segments),
+  // signed area.
   coverage_bins_.assign (kCoverageBins, 0);
   double length = 0.0, area = 0.0;
   bool all_closed = true;
@@ -383,19 +432,20 @@ GeodesicRingExtractor::extractRing (double L,
   ring.coverage = static_cast<double> (covered) / kCoverageBins;
   ring.length = length;
   ring.signed_area = area;
-  ring.components = static_cast<int> (kept_.size ());
+  ring.components = static_cast<int> (kept_.size());
   ring.closed = all_closed;
   if (!(length > 1e-6 * kp.support_radius))
     return;
 
-  // Equal-arc-length resampling of the concatenated components (gaps excluded): s_k = k L_tot / T.
+  // Equal-arc-length resampling of the concatenated components (gaps excluded): s_k = k
+  // L_tot / T.
   const int T = s.samples_per_ring;
   ring.samples.resize (T);
   const double step = length / T;
   int k = 0;
   double acc = 0.0; // arc length at the start of the current segment
   int last_face = -1;
-  Eigen::Vector3d last_point = points_[kept_.front ().begin];
+  Eigen::Vector3d last_point = points_[kept_.front().begin];
   for (const Component& c : kept_) {
     for (int i = c.begin; i < c.end && k < T; ++i) {
       const int f = point_face_[i];
@@ -404,9 +454,10 @@ GeodesicRingExtractor::extractRing (double L,
       const int j = i + 1 < c.end ? i + 1 : c.begin;
       const Eigen::Vector3d& p0 = points_[i];
       const Eigen::Vector3d& p1 = points_[j];
-      const double len = (p1 - p0).norm ();
+      const double len = (p1 - p0).norm();
       while (k < T && k * step <= acc + len) {
-        const double tau = len > 0.0 ? std::min (1.0, std::max (0.0, (k * step - acc) / len)) : 0.0;
+        const double tau =
+            len > 0.0 ? std::min (1.0, std::max (0.0, (k * step - acc) / len)) : 0.0;
         RingSample& smp = ring.samples[k];
         smp.face = f; // patch face for now
         smp.position = p0 + tau * (p1 - p0);
@@ -421,21 +472,27 @@ GeodesicRingExtractor::extractRing (double L,
     ring.samples[k].face = last_face;
     ring.samples[k].position = last_point;
   }
-  // Map to the original mesh: face, barycentric coordinates (clamped, renormalised), position from them.
+  // Map to the original mesh: face, barycentric coordinates (clamped, renormalised),
+  // position from them.
   for (RingSample& smp : ring.samples) {
     const int of = patch_.face_origin[smp.face];
     const Eigen::Vector3i& fv = m.face (of);
     const Eigen::Vector3d& a = m.vertex (fv[0]);
     const Eigen::Vector3d& b = m.vertex (fv[1]);
     const Eigen::Vector3d& c = m.vertex (fv[2]);
-    Eigen::Vector3d bary = barycentricCoordinates (smp.position, a, b, c).cwiseMax (0.0);
-    const double sum = bary.sum ();
-    bary = sum > 0.0 ? Eigen::Vector3d (bary / sum) : Eigen::Vector3d (1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0);
+    Eigen::Vector3d bary =
+        barycentricCoordinates (smp.position, a, b, c).cwiseMax (0.0);
+    const double sum = bary.sum();
+    bary = sum > 0.0 ? Eigen::Vector3d (bary / sum)
+                     : Eigen::Vector3d (1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0);
     smp.face = of;
     smp.barycentric = bary;
     smp.position = bary[0] * a + bary[1] * b + bary[2] * c;
   }
-  ring.valid = ring.coverage >= s.min_coverage;
+  // A closed level set is a complete ring even when it does not wind around the keypoint in its tangent
+  // plane (a fingertip: the rings are loops around the finger); only open arcs cut by a border or hole
+  // are truncated, and those need the angular coverage.
+  ring.valid = ring.closed || ring.coverage >= s.min_coverage;
 }
 
 } // namespace geodesic

@@ -1,13 +1,14 @@
 // Multi-scale mesh-saliency keypoints (method.md §2.3).
 //
 // Fast filter. A Gaussian sum over a connected ball of radius 2 sigma touches
-// O((sigma / mr)^2) vertices; on david0 (mr ~ 0.5) the widest filter (sigma = 12 eps,
-// support 17 units) reaches thousands of vertices per ball. Instead, for each distinct
-// filter sigma the vertices are grouped into clusters of spacing h = ratio * sigma (greedy
-// Poisson-disk samples in vertex order, each vertex joins its nearest sample among the
-// balls that reached it), and each cluster stores its weight W, centroid c and second
-// moment C = sum w (x - c)(x - c)^T. With u = c - v, delta = x - c, expanding
-// exp(-|u + delta|^2 / 2 s^2) to second order in delta gives
+// O((sigma / mr)^2) vertices; on david0 (mr 0.47, edges 0.02 .. 2.3) the widest default
+// filter (sigma = 8 eps = 11.3, support 22.5) reaches ~10^4 vertices per ball (brute
+// force: ~11 s per filter, one thread). Instead, for each distinct
+// filter sigma the vertices are grouped into clusters of spacing h = ratio * sigma
+// (greedy Poisson-disk samples in vertex order, each vertex joins its nearest sample
+// among the balls that reached it), and each cluster stores its weight W, centroid c
+// and second moment C = sum w (x - c)(x - c)^T. With u = c - v, delta = x - c,
+// expanding exp(-|u + delta|^2 / 2 s^2) to second order in delta gives
 //   sum w K       ~ K(u) [W - tr C / 2 s^2 + u^T C u / 2 s^4]        =: K(u) beta
 //   sum w (x-v) K ~ K(u) [u beta - C u / s^2]
 // (the first-order term vanishes about the centroid). A cluster straddling the support
@@ -16,19 +17,21 @@
 // clusters are walked by BFS over the cluster adjacency graph from v's own cluster
 // (expanding only clusters whose centroid is inside the ball), which keeps the
 // connected-ball semantics. Cost per vertex and filter is ~ (2 / ratio)^2 pi clusters,
-// independent of sigma. Where edges are longer than h clusters are single vertices (C = 0), and
-// the sums there are exact: TOSCA meshes mix edge lengths from 0.02 to 2.3 (david0), so a
-// global "sigma vs mr" switch would not do.
-// Measured error against brute force: test_mesh_saliency.cpp (FastFilter.*).
+// independent of sigma. Where edges are longer than h clusters are single vertices (C =
+// 0), and the sums there are exact: TOSCA meshes mix edge lengths from 0.02 to 2.3
+// (david0), so a global "sigma vs mr" switch would not do. Measured error against brute
+// force: test_mesh_saliency.cpp (FastFilter.*).
 //
-// TOSCA calibration (bench/bench_keypoints.cpp, defaults of SaliencySettings): see the
-// table in mesh_saliency.h's SaliencySettings comment and the bench file.
+// TOSCA calibration: the table in SaliencySettings (mesh_saliency.h), produced by
+// bench_keypoints --calibration.
 
 #include <pcl_mchmm/keypoints/mesh_saliency.h>
 
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <functional>
 #include <limits>
 #include <numeric>
@@ -43,7 +46,7 @@ namespace pcl_mchmm {
 namespace keypoints {
 
 namespace {
-static double KP_REACH = getenv("KP_REACH")?atof(getenv("KP_REACH")):0.0;
+
 using mesh::CSRAdjacency;
 using mesh::TriangleMesh;
 
@@ -69,7 +72,7 @@ struct Stamps {
   next ()
   {
     if (++epoch == 0) {
-      std::fill (mark.begin (), mark.end (), 0u);
+      std::fill (mark.begin(), mark.end(), 0u);
       epoch = 1;
     }
   }
@@ -88,11 +91,11 @@ std::vector<double>
 vertexWeights (const TriangleMesh& mesh, bool area_weighted)
 {
   if (area_weighted)
-    return mesh.vertexAreas ();
-  std::vector<double> w (mesh.numVertices (), 1.0);
+    return mesh.vertexAreas();
+  std::vector<double> w (mesh.numVertices(), 1.0);
   // Isolated vertices belong to no surface: no weight either way.
-  for (int v = 0; v < mesh.numVertices (); ++v)
-    if (mesh.vertexFaces ().degree (v) == 0)
+  for (int v = 0; v < mesh.numVertices(); ++v)
+    if (mesh.vertexFaces().degree (v) == 0)
       w[v] = 0.0;
   return w;
 }
@@ -105,7 +108,16 @@ struct ClusterLevel {
   std::vector<double> weight;
   std::vector<std::array<double, 6>> moment; ///< xx xy xz yy yz zz about the centroid
   std::vector<double> trace;
-  CSRAdjacency adjacency;                  ///< cluster graph (unused when exact)
+  CSRAdjacency adjacency; ///< cluster graph (unused when exact)
+};
+
+/** A cluster as seen from one query group (contiguous copy). */
+struct Candidate {
+  Eigen::Vector3d centroid;
+  std::array<double, 6> moment;
+  double weight, trace;
+  double inner2; ///< (radius - ramp bound)^2, or -1: inside without a ramp check
+  double outer2; ///< (radius + ramp bound)^2: beyond it the cluster contributes nothing
 };
 
 /** Greedy Poisson-disk clusters of spacing h; see the file comment. Serial and
@@ -116,12 +128,12 @@ buildClusters (const TriangleMesh& mesh,
                double h,
                ClusterLevel& level)
 {
-  const int n = mesh.numVertices ();
-  const CSRAdjacency& adj = mesh.vertexNeighbors ();
-  const auto& p = mesh.vertices ();
+  const int n = mesh.numVertices();
+  const CSRAdjacency& adj = mesh.vertexNeighbors();
+  const auto& p = mesh.vertices();
   level.exact = false;
   level.label.assign (n, -1);
-  std::vector<double> best (n, std::numeric_limits<double>::infinity ());
+  std::vector<double> best (n, std::numeric_limits<double>::infinity());
   std::vector<int> samples;
   Stamps stamps (n);
   std::vector<int> queue;
@@ -129,26 +141,26 @@ buildClusters (const TriangleMesh& mesh,
   for (int s = 0; s < n; ++s) {
     if (level.label[s] >= 0)
       continue;
-    const int id = static_cast<int> (samples.size ());
+    const int id = static_cast<int> (samples.size());
     samples.push_back (s);
-    stamps.next ();
+    stamps.next();
     stamps.visit (s);
     queue.assign (1, s);
-    for (std::size_t q = 0; q < queue.size (); ++q) {
+    for (std::size_t q = 0; q < queue.size(); ++q) {
       const int x = queue[q];
-      const double d2 = (p[x] - p[s]).squaredNorm ();
+      const double d2 = (p[x] - p[s]).squaredNorm();
       if (d2 < best[x]) {
         best[x] = d2;
         level.label[x] = id;
       }
       for (const int* y = adj.begin (x); y != adj.end (x); ++y)
-        if (stamps.visit (*y) && (p[*y] - p[s]).squaredNorm () <= h2)
+        if (stamps.visit (*y) && (p[*y] - p[s]).squaredNorm() <= h2)
           queue.push_back (*y);
     }
   }
-  const int m = static_cast<int> (samples.size ());
+  const int m = static_cast<int> (samples.size());
   // Moments in two passes (about the sample, then about the centroid) for accuracy.
-  std::vector<Eigen::Vector3d> first (m, Eigen::Vector3d::Zero ());
+  std::vector<Eigen::Vector3d> first (m, Eigen::Vector3d::Zero());
   level.weight.assign (m, 0.0);
   for (int x = 0; x < n; ++x) {
     const int c = level.label[x];
@@ -157,54 +169,59 @@ buildClusters (const TriangleMesh& mesh,
   }
   level.centroid.resize (m);
   for (int c = 0; c < m; ++c)
-    level.centroid[c] = level.weight[c] > 0.0 ? Eigen::Vector3d (p[samples[c]] + first[c] / level.weight[c])
-                                              : p[samples[c]];
+    level.centroid[c] =
+        level.weight[c] > 0.0
+            ? Eigen::Vector3d (p[samples[c]] + first[c] / level.weight[c])
+            : p[samples[c]];
   level.moment.assign (m, std::array<double, 6>{0, 0, 0, 0, 0, 0});
   for (int x = 0; x < n; ++x) {
     const int c = level.label[x];
     const Eigen::Vector3d d = p[x] - level.centroid[c];
     auto& mo = level.moment[c];
-    mo[0] += w[x] * d.x () * d.x ();
-    mo[1] += w[x] * d.x () * d.y ();
-    mo[2] += w[x] * d.x () * d.z ();
-    mo[3] += w[x] * d.y () * d.y ();
-    mo[4] += w[x] * d.y () * d.z ();
-    mo[5] += w[x] * d.z () * d.z ();
+    mo[0] += w[x] * d.x() * d.x();
+    mo[1] += w[x] * d.x() * d.y();
+    mo[2] += w[x] * d.x() * d.z();
+    mo[3] += w[x] * d.y() * d.y();
+    mo[4] += w[x] * d.y() * d.z();
+    mo[5] += w[x] * d.z() * d.z();
   }
   level.trace.resize (m);
   for (int c = 0; c < m; ++c)
     level.trace[c] = level.moment[c][0] + level.moment[c][3] + level.moment[c][5];
   // Cluster graph: clusters joined by at least one mesh edge.
   std::vector<std::pair<int, int>> pairs;
-  pairs.reserve (2 * static_cast<std::size_t> (mesh.numEdges ()) / 4);
-  for (const auto& e : mesh.edges ()) {
+  pairs.reserve (2 * static_cast<std::size_t> (mesh.numEdges()) / 4);
+  for (const auto& e : mesh.edges()) {
     const int a = level.label[e[0]], b = level.label[e[1]];
     if (a != b) {
       pairs.emplace_back (a, b);
       pairs.emplace_back (b, a);
     }
   }
-  std::sort (pairs.begin (), pairs.end ());
-  pairs.erase (std::unique (pairs.begin (), pairs.end ()), pairs.end ());
+  std::sort (pairs.begin(), pairs.end());
+  pairs.erase (std::unique (pairs.begin(), pairs.end()), pairs.end());
   level.adjacency.offsets.assign (m + 1, 0);
   for (const auto& pr : pairs)
     ++level.adjacency.offsets[pr.first + 1];
-  std::partial_sum (level.adjacency.offsets.begin (),
-                    level.adjacency.offsets.end (),
-                    level.adjacency.offsets.begin ());
-  level.adjacency.data.resize (pairs.size ());
-  for (std::size_t i = 0; i < pairs.size (); ++i)
-    level.adjacency.data[i] = pairs[i].second; // sorted by first, so rows are contiguous
+  std::partial_sum (level.adjacency.offsets.begin(),
+                    level.adjacency.offsets.end(),
+                    level.adjacency.offsets.begin());
+  level.adjacency.data.resize (pairs.size());
+  for (std::size_t i = 0; i < pairs.size(); ++i)
+    level.adjacency.data[i] =
+        pairs[i].second; // sorted by first, so rows are contiguous
 }
 
 /** exp(x) for x <= 0 to ~1e-15 relative: Cody-Waite reduction and a degree-11 Taylor
- * polynomial. About 3x faster than std::exp here, platform-independent and deterministic. */
+ * polynomial. About 3x faster than std::exp here, platform-independent and
+ * deterministic. */
 inline double
 negExp (double x)
 {
   if (x < -700.0)
     return 0.0;
-  const double k = std::nearbyint (x * 1.4426950408889634);
+  const double t = x * 1.4426950408889634;
+  const int k = static_cast<int> (t - 0.5); // round half down; t <= 0
   const double r = (x - k * 6.93145751953125e-1) - k * 1.42860682030941723212e-6;
   double p = 1.0 / 39916800.0;
   p = p * r + 1.0 / 3628800.0;
@@ -218,7 +235,11 @@ negExp (double x)
   p = p * r + 0.5;
   p = p * r + 1.0;
   p = p * r + 1.0;
-  return std::ldexp (p, static_cast<int> (k));
+  const std::uint64_t bits = static_cast<std::uint64_t> (k + 1023)
+                             << 52; // 2^k, k >= -1010
+  double scale;
+  std::memcpy (&scale, &bits, sizeof scale);
+  return p * scale;
 }
 
 /** Offsets g(v, sigma) - v for every vertex (see the file comment). */
@@ -228,34 +249,35 @@ filterOffsets (const TriangleMesh& mesh,
                double sigma,
                double cluster_spacing_ratio,
                int num_threads,
-               std::vector<Eigen::Vector3d>& offsets)
+               std::vector<Eigen::Vector3d>& offsets,
+               const ClusterLevel* prebuilt = nullptr)
 {
-  const int n = mesh.numVertices ();
-  const auto& p = mesh.vertices ();
+  const int n = mesh.numVertices();
+  const auto& p = mesh.vertices();
   const double radius = 2.0 * sigma;
   const double r2 = radius * radius;
   const double inv_s2 = 1.0 / (sigma * sigma);
   const double inv_2s2 = 0.5 * inv_s2;
-  offsets.assign (n, Eigen::Vector3d::Zero ());
+  offsets.assign (n, Eigen::Vector3d::Zero());
 
   if (!(cluster_spacing_ratio > 0.0)) {
     // Exact: one connected-ball BFS per vertex.
-    const CSRAdjacency& adj = mesh.vertexNeighbors ();
-#pragma omp parallel num_threads(clampThreads (num_threads))
+    const CSRAdjacency& adj = mesh.vertexNeighbors();
+#pragma omp parallel num_threads(clampThreads(num_threads))
     {
       Stamps stamps (n);
       std::vector<int> queue;
 #pragma omp for schedule(dynamic, 256)
       for (int v = 0; v < n; ++v) {
         double sum_w = 0.0;
-        Eigen::Vector3d sum_x = Eigen::Vector3d::Zero ();
-        stamps.next ();
+        Eigen::Vector3d sum_x = Eigen::Vector3d::Zero();
+        stamps.next();
         stamps.visit (v);
         queue.assign (1, v);
-        for (std::size_t q = 0; q < queue.size (); ++q) {
+        for (std::size_t q = 0; q < queue.size(); ++q) {
           const int x = queue[q];
           const Eigen::Vector3d u = p[x] - p[v];
-          const double d2 = u.squaredNorm ();
+          const double d2 = u.squaredNorm();
           if (d2 > r2)
             continue;
           const double k = w[x] * negExp (-d2 * inv_2s2);
@@ -272,118 +294,106 @@ filterOffsets (const TriangleMesh& mesh,
     return;
   }
 
-  ClusterLevel level;
-  buildClusters (mesh, w, cluster_spacing_ratio * sigma, level);
-  const int m = static_cast<int> (level.weight.size ());
-  // Members of each cluster (the query groups) and their radius about the centroid.
+  ClusterLevel own;
+  if (prebuilt == nullptr)
+    buildClusters (mesh, w, cluster_spacing_ratio * sigma, own);
+  const ClusterLevel& level = prebuilt != nullptr ? *prebuilt : own;
+  const int m = static_cast<int> (level.weight.size());
+  // Members of each cluster: the query groups.
   std::vector<int> member_offsets (m + 1, 0), members (n);
   for (int v = 0; v < n; ++v)
     ++member_offsets[level.label[v] + 1];
-  std::partial_sum (member_offsets.begin (), member_offsets.end (), member_offsets.begin ());
+  std::partial_sum (
+      member_offsets.begin(), member_offsets.end(), member_offsets.begin());
   {
-    std::vector<int> cursor (member_offsets.begin (), member_offsets.end () - 1);
+    std::vector<int> cursor (member_offsets.begin(), member_offsets.end() - 1);
     for (int v = 0; v < n; ++v)
       members[cursor[level.label[v]]++] = v;
   }
-  std::vector<double> group_radius (m, 0.0), ramp_bound (m, 0.0);
-  for (int v = 0; v < n; ++v) {
-    const int c = level.label[v];
-    group_radius[c] = std::max (group_radius[c], (p[v] - level.centroid[c]).norm ());
-  }
+  std::vector<double> ramp_bound (m, 0.0);
   // Upper bound of the ramp half-width sqrt(3 u^T C u / |u|^2 W) <= sqrt(3 tr C / W).
   for (int c = 0; c < m; ++c)
-    ramp_bound[c] = level.weight[c] > 0.0 ? std::sqrt (3.0 * level.trace[c] / level.weight[c]) : 0.0;
+    ramp_bound[c] = level.weight[c] > 0.0
+                        ? std::sqrt (3.0 * level.trace[c] / level.weight[c])
+                        : 0.0;
   const CSRAdjacency& adj = level.adjacency;
 
-#pragma omp parallel num_threads(clampThreads (num_threads))
+#pragma omp parallel num_threads(clampThreads(num_threads))
   {
     Stamps stamps (m);
     std::vector<int> queue;
-    std::vector<int> dbg_parent (m, -1);
+    std::vector<Candidate> cand;
 #pragma omp for schedule(dynamic, 16)
     for (int g = 0; g < m; ++g) {
       // Candidate clusters for every member of group g: BFS over the cluster graph,
-      // expanding clusters whose centroid lies in the group centroid's ball (plus the
-      // unexpanded ring around it, one spacing >= the group radius further). Expanding
-      // up to radius + group radius instead would bridge gaps between nearby parts
-      // (fingers) that the members' own balls do not bridge.
+      // expanding clusters whose centroid lies in the group centroid's ball; the
+      // unexpanded ring around it (one spacing, >= the group radius, further) covers
+      // the members' offsets. Expanding to radius + group radius would bridge more gaps
+      // between nearby parts (fingers) than the members' own balls do.
       const Eigen::Vector3d& cg = level.centroid[g];
-      const double reach = radius + KP_REACH * group_radius[g];
-      const double reach2 = reach * reach;
-      stamps.next ();
+      const double reach2 = r2;
+      stamps.next();
       stamps.visit (g);
       queue.assign (1, g);
-      for (std::size_t q = 0; q < queue.size (); ++q) {
+      for (std::size_t q = 0; q < queue.size(); ++q) {
         const int c = queue[q];
-        if ((level.centroid[c] - cg).squaredNorm () > reach2)
+        if ((level.centroid[c] - cg).squaredNorm() > reach2)
           continue;
         for (const int* y = adj.begin (c); y != adj.end (c); ++y)
-          if (stamps.visit (*y)) {
+          if (stamps.visit (*y))
             queue.push_back (*y);
-            if (getenv ("KP_V")) dbg_parent[*y] = c;
-          }
+      }
+      // Gather the candidates contiguously: every member walks them.
+      const std::size_t nc = queue.size();
+      cand.resize (nc);
+      for (std::size_t j = 0; j < nc; ++j) {
+        const int c = queue[j];
+        Candidate& cd = cand[j];
+        cd.centroid = level.centroid[c];
+        cd.moment = level.moment[c];
+        cd.weight = level.weight[c];
+        cd.trace = level.trace[c];
+        const double inner = radius - ramp_bound[c], outer = radius + ramp_bound[c];
+        cd.inner2 = inner > 0.0 ? inner * inner : -1.0;
+        cd.outer2 = outer * outer;
       }
       for (int k = member_offsets[g]; k < member_offsets[g + 1]; ++k) {
         const int v = members[k];
         const Eigen::Vector3d pv = p[v];
         double sum_w = 0.0;
-        Eigen::Vector3d sum_x = Eigen::Vector3d::Zero ();
-        for (const int c : queue) {
-          const Eigen::Vector3d u = level.centroid[c] - pv;
-          const double d2 = u.squaredNorm ();
-          const double outer = radius + ramp_bound[c];
-          if (d2 > outer * outer)
+        Eigen::Vector3d sum_x = Eigen::Vector3d::Zero();
+        for (const Candidate& cd : cand) {
+          const Eigen::Vector3d u = cd.centroid - pv;
+          const double d2 = u.squaredNorm();
+          if (d2 > cd.outer2)
             continue;
-          const double wc = level.weight[c];
-          const auto& mo = level.moment[c];
-          const Eigen::Vector3d cu (mo[0] * u.x () + mo[1] * u.y () + mo[2] * u.z (),
-                                    mo[1] * u.x () + mo[3] * u.y () + mo[4] * u.z (),
-                                    mo[2] * u.x () + mo[4] * u.y () + mo[5] * u.z ());
+          const double wc = cd.weight;
+          const auto& mo = cd.moment;
+          const Eigen::Vector3d cu (mo[0] * u.x() + mo[1] * u.y() + mo[2] * u.z(),
+                                    mo[1] * u.x() + mo[3] * u.y() + mo[4] * u.z(),
+                                    mo[2] * u.x() + mo[4] * u.y() + mo[5] * u.z());
           const double ucu = u.dot (cu);
           // Fraction of the cluster inside the support sphere, from its spread along u.
           double fraction = 1.0;
-          const double inner = radius - ramp_bound[c];
-          if (!(inner > 0.0 && d2 <= inner * inner)) {
-            const double half_width = d2 > 0.0 && wc > 0.0
-                                          ? std::sqrt (3.0 * std::max (ucu, 0.0) / (d2 * wc))
-                                          : 0.0;
+          if (!(d2 <= cd.inner2)) {
+            const double half_width =
+                d2 > 0.0 && wc > 0.0 ? std::sqrt (3.0 * std::max (ucu, 0.0) / (d2 * wc))
+                                     : 0.0;
             if (half_width > 0.0)
-              fraction =
-                  std::clamp (0.5 + (radius - std::sqrt (d2)) / (2.0 * half_width), 0.0, 1.0);
+              fraction = std::clamp (
+                  0.5 + (radius - std::sqrt (d2)) / (2.0 * half_width), 0.0, 1.0);
             else
               fraction = d2 <= r2 ? 1.0 : 0.0;
           }
           if (fraction <= 0.0)
             continue;
           const double e = fraction * negExp (-d2 * inv_2s2);
-          const double beta = wc - level.trace[c] * inv_2s2 + ucu * inv_2s2 * inv_s2;
+          const double beta = wc - cd.trace * inv_2s2 + ucu * inv_2s2 * inv_s2;
           sum_w += e * beta;
           sum_x += e * (beta * u - inv_s2 * cu);
         }
         if (sum_w > 0.0)
           offsets[v] = sum_x / sum_w;
-        if (getenv ("KP_V") && v == atoi (getenv ("KP_V"))) {
-          std::vector<char> inball (n, 0);
-          for (int x = 0; x < n; ++x)
-            for (int c : queue)
-              if (level.label[x] == c && (p[x] - pv).norm () <= radius)
-                inball[x] = 1;
-          int cnt = 0;
-          for (int x = 0; x < n; ++x)
-            cnt += inball[x];
-          fprintf (stderr, "v %d group %d size %d cand %zu in-ball members of candidates %d\n", v, g, member_offsets[g + 1] - member_offsets[g], queue.size (), cnt);
-          int t = atoi (getenv ("KP_T"));
-          for (int c = level.label[t]; c >= 0 && c != g; c = dbg_parent[c]) {
-            fprintf (stderr, "cluster %d centroid dist %.2f members:", c, (level.centroid[c] - cg).norm ());
-            for (int x = 0; x < n; ++x) if (level.label[x] == c) fprintf (stderr, " %d(%.2f)", x, (p[x] - pv).norm ());
-            fprintf (stderr, "\n");
-          }
-          FILE* f = fopen ("/tmp/kpdev/cand.txt", "w");
-          for (int x = 0; x < n; ++x)
-            if (inball[x])
-              fprintf (f, "%d\n", x);
-          fclose (f);
-        }
       }
     }
   }
@@ -400,23 +410,23 @@ isLocalMax (const TriangleMesh& mesh,
             Stamps& stamps,
             std::vector<int>& queue)
 {
-  const CSRAdjacency& adj = mesh.vertexNeighbors ();
-  const auto& p = mesh.vertices ();
+  const CSRAdjacency& adj = mesh.vertexNeighbors();
+  const auto& p = mesh.vertices();
   const double r2 = radius * radius;
   const double mine = value[v];
   auto beaten = [&] (int u) {
     return eligible[u] && (value[u] > mine || (value[u] == mine && u < v));
   };
   for (const int* u = adj.begin (v); u != adj.end (v); ++u)
-    if ((p[*u] - p[v]).squaredNorm () <= r2 && beaten (*u))
+    if ((p[*u] - p[v]).squaredNorm() <= r2 && beaten (*u))
       return false;
-  stamps.next ();
+  stamps.next();
   stamps.visit (v);
   queue.assign (1, v);
-  for (std::size_t q = 0; q < queue.size (); ++q) {
+  for (std::size_t q = 0; q < queue.size(); ++q) {
     const int x = queue[q];
     for (const int* u = adj.begin (x); u != adj.end (x); ++u) {
-      if (!stamps.visit (*u) || (p[*u] - p[v]).squaredNorm () > r2)
+      if (!stamps.visit (*u) || (p[*u] - p[v]).squaredNorm() > r2)
         continue;
       if (beaten (*u))
         return false;
@@ -434,15 +444,15 @@ collectBall (const TriangleMesh& mesh,
              Stamps& stamps,
              std::vector<int>& out)
 {
-  const CSRAdjacency& adj = mesh.vertexNeighbors ();
-  const auto& p = mesh.vertices ();
+  const CSRAdjacency& adj = mesh.vertexNeighbors();
+  const auto& p = mesh.vertices();
   const double r2 = radius * radius;
-  stamps.next ();
+  stamps.next();
   stamps.visit (seed);
   out.assign (1, seed);
-  for (std::size_t q = 0; q < out.size (); ++q)
+  for (std::size_t q = 0; q < out.size(); ++q)
     for (const int* u = adj.begin (out[q]); u != adj.end (out[q]); ++u)
-      if (stamps.visit (*u) && (p[*u] - p[seed]).squaredNorm () <= r2)
+      if (stamps.visit (*u) && (p[*u] - p[seed]).squaredNorm() <= r2)
         out.push_back (*u);
 }
 
@@ -455,29 +465,30 @@ localMaxima (const TriangleMesh& mesh,
              double min_value,
              int num_threads)
 {
-  const int n = mesh.numVertices ();
+  const int n = mesh.numVertices();
   std::vector<char> flag (n, 0);
-#pragma omp parallel num_threads(clampThreads (num_threads))
+#pragma omp parallel num_threads(clampThreads(num_threads))
   {
     Stamps stamps (n);
     std::vector<int> queue;
 #pragma omp for schedule(dynamic, 1024)
     for (int v = 0; v < n; ++v)
-      if (eligible[v] && value[v] >= min_value && mesh.vertexFaces ().degree (v) > 0)
+      if (eligible[v] && value[v] >= min_value && mesh.vertexFaces().degree (v) > 0)
         flag[v] = isLocalMax (mesh, value, eligible, v, radius, stamps, queue) ? 1 : 0;
   }
   return flag;
 }
 
-/** eligible[v] = edge-path distance from v to the mesh boundary >= margin (Dijkstra). */
+/** eligible[v] = edge-path distance from v to the mesh boundary >= margin (Dijkstra).
+ */
 std::vector<char>
 borderEligibility (const TriangleMesh& mesh, double margin)
 {
-  const int n = mesh.numVertices ();
+  const int n = mesh.numVertices();
   std::vector<char> eligible (n, 1);
-  if (mesh.diagnostics ().boundary_edges == 0 || !(margin > 0.0))
+  if (mesh.diagnostics().boundary_edges == 0 || !(margin > 0.0))
     return eligible;
-  std::vector<double> dist (n, std::numeric_limits<double>::infinity ());
+  std::vector<double> dist (n, std::numeric_limits<double>::infinity());
   using Entry = std::pair<double, int>;
   std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> heap;
   for (int v = 0; v < n; ++v)
@@ -485,15 +496,15 @@ borderEligibility (const TriangleMesh& mesh, double margin)
       dist[v] = 0.0;
       heap.emplace (0.0, v);
     }
-  const CSRAdjacency& adj = mesh.vertexNeighbors ();
-  const auto& p = mesh.vertices ();
-  while (!heap.empty ()) {
-    const auto [d, v] = heap.top ();
-    heap.pop ();
+  const CSRAdjacency& adj = mesh.vertexNeighbors();
+  const auto& p = mesh.vertices();
+  while (!heap.empty()) {
+    const auto [d, v] = heap.top();
+    heap.pop();
     if (d > dist[v])
       continue;
     for (const int* u = adj.begin (v); u != adj.end (v); ++u) {
-      const double nd = d + (p[*u] - p[v]).norm ();
+      const double nd = d + (p[*u] - p[v]).norm();
       if (nd < dist[*u] && nd < margin) {
         dist[*u] = nd;
         heap.emplace (nd, *u);
@@ -515,15 +526,22 @@ bool
 validate (const TriangleMesh& mesh, const SaliencySettings& s, std::string* error)
 {
   const std::string who = "MeshSaliencyDetector: ";
-  if (mesh.empty () || mesh.numVertices () == 0) {
+  if (mesh.empty() || mesh.numVertices() == 0) {
     setError (error, who + "the mesh is empty");
     return false;
   }
-  if (!positiveFinite (mesh.boundingBoxDiagonal ()) || !positiveFinite (mesh.meanEdgeLength ())) {
-    setError (error, who + "the mesh has a zero or non-finite bounding-box diagonal / mean edge length");
+  if (!positiveFinite (mesh.boundingBoxDiagonal()) ||
+      !positiveFinite (mesh.meanEdgeLength())) {
+    setError (error,
+              who + "the mesh has a zero or non-finite bounding-box diagonal / mean "
+                    "edge length");
     return false;
   }
-  if (s.scales.empty ()) {
+  if (!std::isfinite (s.diagonal)) {
+    setError (error, who + "diagonal must be finite");
+    return false;
+  }
+  if (s.scales.empty()) {
     setError (error, who + "scales is empty");
     return false;
   }
@@ -532,13 +550,18 @@ validate (const TriangleMesh& mesh, const SaliencySettings& s, std::string* erro
       setError (error, who + "every scale must be positive and finite");
       return false;
     }
-  if (!std::isfinite (s.eps_ratio) || s.eps_ratio < 0.0 || !std::isfinite (s.eps_resolution) ||
-      s.eps_resolution < 0.0 || !(s.eps_ratio > 0.0 || s.eps_resolution > 0.0)) {
-    setError (error, who + "eps_ratio and eps_resolution must be finite, >= 0 and not both 0");
+  if (!std::isfinite (s.eps_ratio) || s.eps_ratio < 0.0 ||
+      !std::isfinite (s.eps_resolution) || s.eps_resolution < 0.0 ||
+      !(s.eps_ratio > 0.0 || s.eps_resolution > 0.0)) {
+    setError (error,
+              who + "eps_ratio and eps_resolution must be finite, >= 0 and not both 0");
     return false;
   }
-  if (!std::isfinite (s.support_radius) || (s.support_radius <= 0.0 && !positiveFinite (s.support_ratio))) {
-    setError (error, who + "support_radius must be finite, and support_ratio > 0 when it is <= 0");
+  if (!std::isfinite (s.support_radius) ||
+      (s.support_radius <= 0.0 && !positiveFinite (s.support_ratio))) {
+    setError (
+        error,
+        who + "support_radius must be finite, and support_ratio > 0 when it is <= 0");
     return false;
   }
   if (!positiveFinite (s.nms_radius_ratio)) {
@@ -579,8 +602,8 @@ gaussianFilterPositions (const mesh::TriangleMesh& mesh,
                          int num_threads,
                          std::string* error)
 {
-  out.clear ();
-  if (mesh.empty () || mesh.numVertices () == 0) {
+  out.clear();
+  if (mesh.empty() || mesh.numVertices() == 0) {
     setError (error, "gaussianFilterPositions: the mesh is empty");
     return false;
   }
@@ -589,12 +612,13 @@ gaussianFilterPositions (const mesh::TriangleMesh& mesh,
     return false;
   }
   if (!(cluster_spacing_ratio >= 0.0 && cluster_spacing_ratio <= 1.0)) {
-    setError (error, "gaussianFilterPositions: cluster_spacing_ratio must be in [0, 1]");
+    setError (error,
+              "gaussianFilterPositions: cluster_spacing_ratio must be in [0, 1]");
     return false;
   }
   const std::vector<double> w = vertexWeights (mesh, area_weighted);
   filterOffsets (mesh, w, sigma, cluster_spacing_ratio, num_threads, out);
-  for (int v = 0; v < mesh.numVertices (); ++v)
+  for (int v = 0; v < mesh.numVertices(); ++v)
     out[v] += mesh.vertex (v);
   return true;
 }
@@ -604,43 +628,61 @@ MeshSaliencyDetector::compute (const mesh::TriangleMesh& mesh,
                                SaliencyResult& result,
                                std::string* error) const
 {
-  result = SaliencyResult ();
+  result = SaliencyResult();
   const SaliencySettings& s = settings_;
   if (!validate (mesh, s, error))
     return false;
-  const int n = mesh.numVertices ();
+  const int n = mesh.numVertices();
   const int threads = clampThreads (s.num_threads);
-  const double diag = mesh.boundingBoxDiagonal ();
-  const double eps = std::max (s.eps_ratio * diag, s.eps_resolution * mesh.meanEdgeLength ());
+  const double diag = s.diagonal > 0.0 ? s.diagonal : mesh.boundingBoxDiagonal();
+  const double eps =
+      std::max (s.eps_ratio * diag, s.eps_resolution * mesh.meanEdgeLength());
   const double d_k = s.support_radius > 0.0 ? s.support_radius : s.support_ratio * diag;
   result.eps = eps;
   result.support_radius = d_k;
 
-  // Distinct filters: the coarse filter of scale i (2 s_i) is often the fine one of another.
+  // Distinct filters: the coarse filter of scale i (2 s_i) is often the fine one of
+  // another.
   std::vector<double> multipliers;
   for (double x : s.scales) {
     multipliers.push_back (x);
     multipliers.push_back (2.0 * x);
   }
-  std::sort (multipliers.begin (), multipliers.end ());
-  multipliers.erase (std::unique (multipliers.begin (), multipliers.end ()), multipliers.end ());
+  std::sort (multipliers.begin(), multipliers.end());
+  multipliers.erase (std::unique (multipliers.begin(), multipliers.end()),
+                     multipliers.end());
   const std::vector<double> w = vertexWeights (mesh, s.area_weighted);
-  const auto& normals = mesh.vertexNormals ();
-  std::vector<std::vector<double>> normal_offset (multipliers.size ());
+  const auto& normals = mesh.vertexNormals();
+  std::vector<std::vector<double>> normal_offset (multipliers.size());
+  // The cluster builds are serial (greedy, vertex order) and independent: one per
+  // thread.
+  const int num_levels = static_cast<int> (multipliers.size());
+  std::vector<ClusterLevel> levels (s.cluster_spacing_ratio > 0.0 ? num_levels : 0);
+#pragma omp parallel for num_threads(threads) schedule(dynamic, 1)
+  for (int l = 0; l < static_cast<int> (levels.size()); ++l)
+    buildClusters (mesh, w, s.cluster_spacing_ratio * multipliers[l] * eps, levels[l]);
   std::vector<Eigen::Vector3d> offsets;
-  for (std::size_t l = 0; l < multipliers.size (); ++l) {
-    filterOffsets (mesh, w, multipliers[l] * eps, s.cluster_spacing_ratio, threads, offsets);
+  for (std::size_t l = 0; l < multipliers.size(); ++l) {
+    filterOffsets (mesh,
+                   w,
+                   multipliers[l] * eps,
+                   s.cluster_spacing_ratio,
+                   threads,
+                   offsets,
+                   levels.empty() ? nullptr : &levels[l]);
     normal_offset[l].resize (n);
     for (int v = 0; v < n; ++v)
       normal_offset[l][v] = normals[v].dot (offsets[v]);
   }
   auto levelOf = [&] (double m) {
     return static_cast<std::size_t> (
-        std::lower_bound (multipliers.begin (), multipliers.end (), m) - multipliers.begin ());
+        std::lower_bound (multipliers.begin(), multipliers.end(), m) -
+        multipliers.begin());
   };
 
-  const std::vector<char> eligible = borderEligibility (mesh, s.border_margin_ratio * d_k);
-  const std::size_t num_scales = s.scales.size ();
+  const std::vector<char> eligible =
+      borderEligibility (mesh, s.border_margin_ratio * d_k);
+  const std::size_t num_scales = s.scales.size();
   std::vector<double> total (n, 0.0), mh (n);
   result.scale_weights.assign (num_scales, 0.0);
   for (std::size_t i = 0; i < num_scales; ++i) {
@@ -688,30 +730,36 @@ MeshSaliencyDetector::compute (const mesh::TriangleMesh& mesh,
   if (result.peak_strength < s.min_peak_strength)
     return true; // every scale map is nearly uniform: nothing stands out
 
-  // Candidates: local maxima of S within r_nms above tau, then greedy suppression so that
-  // no kept point lies in another's ball (the connected ball is not symmetric).
+  // Candidates: local maxima of S within r_nms above tau, then greedy suppression so
+  // that no kept point lies in another's ball (the connected ball is not symmetric).
   const double r_nms = s.nms_radius_ratio * d_k;
-  const std::vector<char> cand =
-      localMaxima (mesh, result.saliency, eligible, r_nms, s.threshold, threads);
+  // Competitors are all vertices (method.md §2.3 step 4: local maxima first, then the
+  // border filter), so a salient part cut by the margin cannot leave a spurious maximum
+  // on its flank just inside it.
+  const std::vector<char> everyone (n, 1);
+  std::vector<char> cand =
+      localMaxima (mesh, result.saliency, everyone, r_nms, s.threshold, threads);
+  for (int v = 0; v < n; ++v)
+    cand[v] = cand[v] && eligible[v];
   std::vector<int> order;
   for (int v = 0; v < n; ++v)
     if (cand[v])
       order.push_back (v);
-  std::sort (order.begin (), order.end (), [&] (int a, int b) {
+  std::sort (order.begin(), order.end(), [&] (int a, int b) {
     const double sa = result.saliency[a], sb = result.saliency[b];
     return sa > sb || (sa == sb && a < b);
   });
-  result.num_candidates = static_cast<int> (order.size ());
+  result.num_candidates = static_cast<int> (order.size());
   std::vector<char> suppressed (n, 0), is_key (n, 0);
   Stamps stamps (n);
   std::vector<int> ball;
   for (int c : order) {
-    if (static_cast<int> (result.keypoints.size ()) >= s.max_keypoints)
+    if (static_cast<int> (result.keypoints.size()) >= s.max_keypoints)
       break;
     if (suppressed[c])
       continue;
     collectBall (mesh, c, r_nms, stamps, ball);
-    if (std::any_of (ball.begin (), ball.end (), [&] (int u) { return is_key[u] != 0; }))
+    if (std::any_of (ball.begin(), ball.end(), [&] (int u) { return is_key[u] != 0; }))
       continue;
     result.keypoints.push_back (c);
     is_key[c] = 1;

@@ -1,7 +1,9 @@
 #include <pcl_mchmm/common/atomic_write.h>
 #include <pcl_mchmm/mesh/off_io.h>
 
+#include <algorithm>
 #include <cctype>
+#include <iterator>
 #include <cerrno>
 #include <cstdio>
 #include <cstdlib>
@@ -133,11 +135,15 @@ parseOFF (const std::string& text,
   std::string token;
   if (!tok.next (token))
     return fail (error, source_name + ": empty file (expected the OFF keyword)");
-  if (token != "OFF") {
+  // Variants whose per-vertex extras (colours, normals, texture coordinates) follow x y z on the vertex
+  // line are read by ignoring the extras (CGAL's dino.off is COFF); 4OFF / nOFF change the dimension.
+  static const char* const kAccepted[] = {"OFF", "COFF", "NOFF", "CNOFF", "STOFF", "STCOFF", "STNOFF",
+                                          "STCNOFF"};
+  if (std::find (std::begin (kAccepted), std::end (kAccepted), token) == std::end (kAccepted)) {
     if (token.size () > 3 && token.compare (token.size () - 3, 3, "OFF") == 0)
       return fail (error,
                    tok.where () + "the " + token +
-                       " variant (per-vertex extras) is not supported; convert to plain OFF");
+                       " variant (not 3-D vertices) is not supported; convert to plain OFF");
     return fail (error, tok.where () + "expected the OFF keyword, found '" + token + "'");
   }
   long counts[3];

@@ -18,16 +18,16 @@ CorrespondenceRejectorOneToOneAssignment::getRemainingCorrespondences (
     const pcl::Correspondences& original_correspondences,
     pcl::Correspondences& remaining_correspondences)
 {
-  remaining_correspondences.clear ();
-  dummy_cost_ = std::numeric_limits<double>::quiet_NaN ();
-  total_cost_ = std::numeric_limits<double>::quiet_NaN ();
+  remaining_correspondences.clear();
+  dummy_cost_ = std::numeric_limits<double>::quiet_NaN();
+  total_cost_ = std::numeric_limits<double>::quiet_NaN();
 
   // Compact row / column numbering: sorted distinct indices (deterministic).
   std::vector<pcl::index_t> rows, cols;
   std::size_t ignored = 0;
   auto usable = [] (const pcl::Correspondence& c) {
     return c.index_query >= 0 && c.index_match >= 0 && !std::isnan (c.distance) &&
-           c.distance != -std::numeric_limits<float>::infinity ();
+           c.distance != -std::numeric_limits<float>::infinity();
   };
   for (const auto& c : original_correspondences) {
     if (!usable (c)) {
@@ -38,23 +38,25 @@ CorrespondenceRejectorOneToOneAssignment::getRemainingCorrespondences (
     cols.push_back (c.index_match);
   }
   if (ignored > 0)
-    PCL_WARN ("[pcl_mchmm::%s::getRemainingCorrespondences] ignored %zu correspondences with a "
+    PCL_WARN ("[pcl_mchmm::%s::getRemainingCorrespondences] ignored %zu "
+              "correspondences with a "
               "negative index or a NaN / -inf distance.\n",
-              getClassName ().c_str (),
+              getClassName().c_str(),
               ignored);
-  std::sort (rows.begin (), rows.end ());
-  rows.erase (std::unique (rows.begin (), rows.end ()), rows.end ());
-  std::sort (cols.begin (), cols.end ());
-  cols.erase (std::unique (cols.begin (), cols.end ()), cols.end ());
+  std::sort (rows.begin(), rows.end());
+  rows.erase (std::unique (rows.begin(), rows.end()), rows.end());
+  std::sort (cols.begin(), cols.end());
+  cols.erase (std::unique (cols.begin(), cols.end()), cols.end());
   const auto rank = [] (const std::vector<pcl::index_t>& v, pcl::index_t x) {
-    return static_cast<int> (std::lower_bound (v.begin (), v.end (), x) - v.begin ());
+    return static_cast<int> (std::lower_bound (v.begin(), v.end(), x) - v.begin());
   };
 
-  const int M = static_cast<int> (rows.size ()), N = static_cast<int> (cols.size ());
+  const int M = static_cast<int> (rows.size()), N = static_cast<int> (cols.size());
   Eigen::MatrixXd cost =
-      Eigen::MatrixXd::Constant (M, N, std::numeric_limits<double>::infinity ());
-  Eigen::MatrixXi which = Eigen::MatrixXi::Constant (M, N, -1); // correspondence behind each entry
-  for (std::size_t k = 0; k < original_correspondences.size (); ++k) {
+      Eigen::MatrixXd::Constant (M, N, std::numeric_limits<double>::infinity());
+  Eigen::MatrixXi which =
+      Eigen::MatrixXi::Constant (M, N, -1); // correspondence behind each entry
+  for (std::size_t k = 0; k < original_correspondences.size(); ++k) {
     const auto& c = original_correspondences[k];
     if (!usable (c))
       continue;
@@ -68,9 +70,10 @@ CorrespondenceRejectorOneToOneAssignment::getRemainingCorrespondences (
   std::vector<int> row_to_col;
   std::string error;
   if (!solveAssignment (cost, row_to_col, &total_cost_, settings_, &error)) {
-    PCL_ERROR ("[pcl_mchmm::%s::getRemainingCorrespondences] %s; returning no correspondences.\n",
-               getClassName ().c_str (),
-               error.c_str ());
+    PCL_ERROR ("[pcl_mchmm::%s::getRemainingCorrespondences] %s; returning no "
+               "correspondences.\n",
+               getClassName().c_str(),
+               error.c_str());
     return;
   }
   if (!(settings_.dummy_quantile < 0.0))
@@ -78,9 +81,10 @@ CorrespondenceRejectorOneToOneAssignment::getRemainingCorrespondences (
 
   for (int i = 0; i < M; ++i)
     if (row_to_col[i] >= 0)
-      remaining_correspondences.push_back (original_correspondences[which (i, row_to_col[i])]);
-  std::sort (remaining_correspondences.begin (),
-             remaining_correspondences.end (),
+      remaining_correspondences.push_back (
+          original_correspondences[which (i, row_to_col[i])]);
+  std::sort (remaining_correspondences.begin(),
+             remaining_correspondences.end(),
              [] (const pcl::Correspondence& a, const pcl::Correspondence& b) {
                if (a.distance != b.distance)
                  return a.distance < b.distance;

@@ -22,50 +22,57 @@ kabschIndexed (const std::vector<Eigen::Vector3d>& P,
                Eigen::Matrix3d& R,
                Eigen::Vector3d& t)
 {
-  R.setIdentity ();
-  t.setZero ();
+  R.setIdentity();
+  t.setZero();
   if (n < 3)
     return false;
-  Eigen::Vector3d pc = Eigen::Vector3d::Zero (), qc = Eigen::Vector3d::Zero ();
+  Eigen::Vector3d pc = Eigen::Vector3d::Zero(), qc = Eigen::Vector3d::Zero();
   for (int k = 0; k < n; ++k) {
     pc += P[idx[k]];
     qc += Q[idx[k]];
   }
   pc /= n;
   qc /= n;
-  Eigen::Matrix3d H = Eigen::Matrix3d::Zero ();
+  Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
   for (int k = 0; k < n; ++k)
-    H.noalias () += (P[idx[k]] - pc) * (Q[idx[k]] - qc).transpose ();
-  if (!H.allFinite ())
+    H.noalias() += (P[idx[k]] - pc) * (Q[idx[k]] - qc).transpose();
+  if (!H.allFinite())
     return false;
-  const Eigen::JacobiSVD<Eigen::Matrix3d> svd (H, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  const Eigen::Vector3d s = svd.singularValues ();
-  // Rank <= 1 (collinear or coincident points): the rotation about the line is free. Rank 2 (planar) is
-  // fine: with the sign fix below the optimal proper rotation is unique.
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd (
+      H, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Eigen::Vector3d s = svd.singularValues();
+  // Rank <= 1 (collinear or coincident points): the rotation about the line is free.
+  // Rank 2 (planar) is fine: with the sign fix below the optimal proper rotation is
+  // unique.
   if (!(s (0) > 0.0) || !(s (1) > 1e-10 * s (0)))
     return false;
-  const Eigen::Matrix3d U = svd.matrixU ();
-  const Eigen::Matrix3d V = svd.matrixV ();
-  Eigen::Matrix3d D = Eigen::Matrix3d::Identity ();
-  D (2, 2) = (V * U.transpose ()).determinant () < 0.0 ? -1.0 : 1.0; // never a reflection
-  R = V * D * U.transpose ();
+  const Eigen::Matrix3d U = svd.matrixU();
+  const Eigen::Matrix3d V = svd.matrixV();
+  Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
+  D (2, 2) = (V * U.transpose()).determinant() < 0.0 ? -1.0 : 1.0; // never a reflection
+  R = V * D * U.transpose();
   t = qc - R * pc;
-  return R.allFinite () && t.allFinite ();
+  return R.allFinite() && t.allFinite();
 }
 
 double
-triangleArea (const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c)
+triangleArea (const Eigen::Vector3d& a,
+              const Eigen::Vector3d& b,
+              const Eigen::Vector3d& c)
 {
-  return 0.5 * (b - a).cross (c - a).norm ();
+  return 0.5 * (b - a).cross (c - a).norm();
 }
 
-/// Orthonormal frame [e1 e2 e3] of a non-degenerate triangle: e1 along ab, e3 its normal.
+/// Orthonormal frame [e1 e2 e3] of a non-degenerate triangle: e1 along ab, e3 its
+/// normal.
 Eigen::Matrix3d
-triangleFrame (const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c)
+triangleFrame (const Eigen::Vector3d& a,
+               const Eigen::Vector3d& b,
+               const Eigen::Vector3d& c)
 {
   Eigen::Matrix3d F;
-  const Eigen::Vector3d e1 = (b - a).normalized ();
-  const Eigen::Vector3d e3 = e1.cross (c - a).normalized ();
+  const Eigen::Vector3d e1 = (b - a).normalized();
+  const Eigen::Vector3d e3 = e1.cross (c - a).normalized();
   F.col (0) = e1;
   F.col (1) = e3.cross (e1);
   F.col (2) = e3;
@@ -79,14 +86,14 @@ logBinomialTail (int n, int k, double p)
   if (k <= 0)
     return 0.0;
   if (k > n || p <= 0.0)
-    return -std::numeric_limits<double>::infinity ();
+    return -std::numeric_limits<double>::infinity();
   if (p >= 1.0)
     return 0.0;
   const double lp = std::log (p), lq = std::log1p (-p);
   const double lgn = std::lgamma (n + 1.0);
   std::vector<double> terms;
   terms.reserve (n - k + 1);
-  double top = -std::numeric_limits<double>::infinity ();
+  double top = -std::numeric_limits<double>::infinity();
   for (int x = k; x <= n; ++x) {
     const double term =
         lgn - std::lgamma (x + 1.0) - std::lgamma (n - x + 1.0) + x * lp + (n - x) * lq;
@@ -100,10 +107,10 @@ logBinomialTail (int n, int k, double p)
 }
 
 struct Hypothesis {
-  Eigen::Matrix3d R = Eigen::Matrix3d::Identity ();
-  Eigen::Vector3d t = Eigen::Vector3d::Zero ();
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d t = Eigen::Vector3d::Zero();
   int count = -1;
-  double residual = std::numeric_limits<double>::infinity ();
+  double residual = std::numeric_limits<double>::infinity();
 
   bool
   betterThan (const Hypothesis& other) const
@@ -121,12 +128,12 @@ public:
            double tau)
   : tau_ (tau)
   {
-    p_.reserve (pairs.size ());
-    q_.reserve (pairs.size ());
-    for (std::size_t k = 0; k < pairs.size (); ++k) {
+    p_.reserve (pairs.size());
+    q_.reserve (pairs.size());
+    for (std::size_t k = 0; k < pairs.size(); ++k) {
       p_.push_back (source[pairs[k].first]);
       q_.push_back (target[pairs[k].second]);
-      if (p_.back ().allFinite () && q_.back ().allFinite ())
+      if (p_.back().allFinite() && q_.back().allFinite())
         valid_.push_back (static_cast<int> (k));
     }
   }
@@ -148,16 +155,17 @@ public:
     return q_;
   }
 
-  /// Counts the inliers of (R, t), sums their residuals, optionally lists them (ascending).
+  /// Counts the inliers of (R, t), sums their residuals, optionally lists them
+  /// (ascending).
   void
   score (Hypothesis& h, std::vector<int>* inliers = nullptr) const
   {
     h.count = 0;
     h.residual = 0.0;
     if (inliers != nullptr)
-      inliers->clear ();
+      inliers->clear();
     for (const int k : valid_) {
-      const double r = (h.R * p_[k] + h.t - q_[k]).norm ();
+      const double r = (h.R * p_[k] + h.t - q_[k]).norm();
       if (r < tau_) {
         ++h.count;
         h.residual += r;
@@ -166,14 +174,14 @@ public:
       }
     }
     if (inliers != nullptr)
-      std::sort (inliers->begin (), inliers->end ());
+      std::sort (inliers->begin(), inliers->end());
   }
 
   /// Edge-length agreement of two pairs.
   bool
   edgeCompatible (int a, int b) const
   {
-    return std::abs ((p_[a] - p_[b]).norm () - (q_[a] - q_[b]).norm ()) < 2.0 * tau_;
+    return std::abs ((p_[a] - p_[b]).norm() - (q_[a] - q_[b]).norm()) < 2.0 * tau_;
   }
 
   bool
@@ -201,26 +209,30 @@ private:
   std::vector<int> valid_;
 };
 
-/** Empirical chance-inlier probability. The target sides of the pairs are randomly permuted (destroying
- *  every correspondence but keeping both point sets, tau and the pair count), random non-degenerate triplets
- *  of the permuted pairs are solved, and the fraction of the other pairs that fall within tau is counted.
- *  Returns (hits + 1) / (trials + 1), so that it is never 0 and is 1 without any usable sample. */
+/** Empirical chance-inlier probability. The target sides of the pairs are randomly
+ * permuted (destroying every correspondence but keeping both point sets, tau and the
+ * pair count), random non-degenerate triplets of the permuted pairs are solved, and the
+ * fraction of the other pairs that fall within tau is counted. Returns (hits + 1) /
+ * (trials + 1), so that it is never 0 and is 1 without any usable sample. */
 double
-chanceInlierProbability (const PairSet& set, double tau, const RigidRANSACSettings& settings)
+chanceInlierProbability (const PairSet& set,
+                         double tau,
+                         const RigidRANSACSettings& settings)
 {
-  const std::vector<int>& order = set.valid ();
-  const int m = static_cast<int> (order.size ());
-  const std::vector<Eigen::Vector3d>& P = set.p ();
-  const std::vector<Eigen::Vector3d>& Qin = set.q ();
+  const std::vector<int>& order = set.valid();
+  const int m = static_cast<int> (order.size());
+  const std::vector<Eigen::Vector3d>& P = set.p();
+  const std::vector<Eigen::Vector3d>& Qin = set.q();
   double hits = 0.0, trials = 0.0;
   std::vector<Eigen::Vector3d> p (m), q (m);
   for (int k = 0; k < m; ++k)
     p[k] = P[order[k]];
   const double min_area = tau * tau;
   for (int r = 0; r < settings.null_shuffles; ++r) {
-    mesh::SplitMix64 rng (settings.seed ^ (0x5bd1e9955bd1e995ULL * static_cast<std::uint64_t> (r + 1)));
+    mesh::SplitMix64 rng (settings.seed ^
+                          (0x5bd1e9955bd1e995ULL * static_cast<std::uint64_t> (r + 1)));
     auto draw = [&rng] (int range) {
-      return std::min (range - 1, static_cast<int> (rng.uniform () * range));
+      return std::min (range - 1, static_cast<int> (rng.uniform() * range));
     };
     std::vector<int> perm (m);
     for (int k = 0; k < m; ++k)
@@ -230,7 +242,8 @@ chanceInlierProbability (const PairSet& set, double tau, const RigidRANSACSettin
     for (int k = 0; k < m; ++k)
       q[k] = Qin[order[perm[k]]];
     int solved = 0;
-    for (int attempt = 0; attempt < 4 * settings.null_samples && solved < settings.null_samples;
+    for (int attempt = 0;
+         attempt < 4 * settings.null_samples && solved < settings.null_samples;
          ++attempt) {
       int idx[3];
       idx[0] = draw (m);
@@ -243,20 +256,21 @@ chanceInlierProbability (const PairSet& set, double tau, const RigidRANSACSettin
       if (!(triangleArea (p[idx[0]], p[idx[1]], p[idx[2]]) > min_area) ||
           !(triangleArea (q[idx[0]], q[idx[1]], q[idx[2]]) > min_area))
         continue;
-      // Pose of the triplet by aligning the triangles' frames (edge ab, normal, centroid): a proper
-      // rotation in ~30 flops, equal to Kabsch for congruent triangles. The exact least-squares fit is
-      // not needed here: only the spread of plausible 3-pair poses matters, and the SVD would cost ~10x.
+      // Pose of the triplet by aligning the triangles' frames (edge ab, normal,
+      // centroid): a proper rotation in ~30 flops, equal to Kabsch for congruent
+      // triangles. The exact least-squares fit is not needed here: only the spread of
+      // plausible 3-pair poses matters, and the SVD would cost ~10x.
       const Eigen::Matrix3d Fp = triangleFrame (p[idx[0]], p[idx[1]], p[idx[2]]);
       const Eigen::Matrix3d Fq = triangleFrame (q[idx[0]], q[idx[1]], q[idx[2]]);
-      const Eigen::Matrix3d R = Fq * Fp.transpose ();
-      const Eigen::Vector3d t =
-          (q[idx[0]] + q[idx[1]] + q[idx[2]]) / 3.0 - R * ((p[idx[0]] + p[idx[1]] + p[idx[2]]) / 3.0);
+      const Eigen::Matrix3d R = Fq * Fp.transpose();
+      const Eigen::Vector3d t = (q[idx[0]] + q[idx[1]] + q[idx[2]]) / 3.0 -
+                                R * ((p[idx[0]] + p[idx[1]] + p[idx[2]]) / 3.0);
       ++solved;
       for (int k = 0; k < m; ++k) {
         if (k == idx[0] || k == idx[1] || k == idx[2])
           continue;
         trials += 1.0;
-        if ((R * p[k] + t - q[k]).norm () < tau)
+        if ((R * p[k] + t - q[k]).norm() < tau)
           hits += 1.0;
       }
     }
@@ -268,8 +282,8 @@ bool
 fail (RigidRANSACResult& result, const std::string& message)
 {
   result.converged = false;
-  result.transformation.setIdentity ();
-  result.inliers.clear ();
+  result.transformation.setIdentity();
+  result.inliers.clear();
   result.residual_sum = 0.0;
   result.message = message;
   return false;
@@ -305,11 +319,12 @@ estimateRigidKabsch (const Eigen::Matrix3Xd& src,
                      Eigen::Matrix3d& rotation,
                      Eigen::Vector3d& translation)
 {
-  rotation.setIdentity ();
-  translation.setZero ();
-  if (src.cols () != tgt.cols () || src.cols () < 3 || !src.allFinite () || !tgt.allFinite ())
+  rotation.setIdentity();
+  translation.setZero();
+  if (src.cols() != tgt.cols() || src.cols() < 3 || !src.allFinite() ||
+      !tgt.allFinite())
     return false;
-  const int n = static_cast<int> (src.cols ());
+  const int n = static_cast<int> (src.cols());
   std::vector<Eigen::Vector3d> P (n), Q (n);
   std::vector<int> idx (n);
   for (int k = 0; k < n; ++k) {
@@ -317,7 +332,7 @@ estimateRigidKabsch (const Eigen::Matrix3Xd& src,
     Q[k] = tgt.col (k);
     idx[k] = k;
   }
-  return kabschIndexed (P, Q, idx.data (), n, rotation, translation);
+  return kabschIndexed (P, Q, idx.data(), n, rotation, translation);
 }
 
 bool
@@ -327,38 +342,41 @@ estimateRigidRANSAC (const std::vector<Eigen::Vector3d>& source,
                      const RigidRANSACSettings& settings,
                      RigidRANSACResult& result)
 {
-  result = RigidRANSACResult ();
+  result = RigidRANSACResult();
   const std::string bad = validateSettings (settings);
-  if (!bad.empty ())
+  if (!bad.empty())
     return fail (result, "invalid settings: " + bad);
-  for (std::size_t k = 0; k < pairs.size (); ++k) {
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
     const auto& pr = pairs[k];
-    if (pr.first < 0 || pr.first >= static_cast<int> (source.size ()) || pr.second < 0 ||
-        pr.second >= static_cast<int> (target.size ())) {
+    if (pr.first < 0 || pr.first >= static_cast<int> (source.size()) || pr.second < 0 ||
+        pr.second >= static_cast<int> (target.size())) {
       std::ostringstream msg;
-      msg << "pair " << k << " (" << pr.first << ", " << pr.second << ") is out of range (source "
-          << source.size () << " points, target " << target.size () << " points)";
-      return fail (result, msg.str ());
+      msg << "pair " << k << " (" << pr.first << ", " << pr.second
+          << ") is out of range (source " << source.size() << " points, target "
+          << target.size() << " points)";
+      return fail (result, msg.str());
     }
   }
   const double tau = settings.inlier_threshold;
   const PairSet set (source, target, pairs, tau);
-  const std::vector<int>& order = set.valid ();
-  const int m = static_cast<int> (order.size ());
+  const std::vector<int>& order = set.valid();
+  const int m = static_cast<int> (order.size());
   if (m < 3) {
     std::ostringstream msg;
     msg << "at least 3 correspondences with finite points are needed, got " << m;
-    return fail (result, msg.str ());
+    return fail (result, msg.str());
   }
 
   Hypothesis best;
   result.exhaustive = m <= settings.exhaustive_limit;
   if (result.exhaustive) {
-    // Every triplet, lexicographically in PROSAC order; the pairwise edge test is tabulated once.
+    // Every triplet, lexicographically in PROSAC order; the pairwise edge test is
+    // tabulated once.
     std::vector<char> compatible (static_cast<std::size_t> (m) * m, 0);
     for (int a = 0; a < m; ++a)
       for (int b = a + 1; b < m; ++b)
-        compatible[static_cast<std::size_t> (a) * m + b] = set.edgeCompatible (order[a], order[b]);
+        compatible[static_cast<std::size_t> (a) * m + b] =
+            set.edgeCompatible (order[a], order[b]);
     for (int a = 0; a < m; ++a) {
       const char* ca = &compatible[static_cast<std::size_t> (a) * m];
       for (int b = a + 1; b < m; ++b) {
@@ -377,20 +395,22 @@ estimateRigidRANSAC (const std::vector<Eigen::Vector3d>& source,
             best = h;
         }
       }
-      // Samples skipped wholesale by an incompatible first edge are still counted as enumerated.
+      // Samples skipped wholesale by an incompatible first edge are still counted as
+      // enumerated.
       for (int b = a + 1; b < m; ++b)
         if (!ca[b])
           result.samples += m - 1 - b;
     }
   }
   else {
-    // PROSAC (Chum & Matas, CVPR 2005): the sampling pool grows from the best 3 pairs to all m, following
-    // T_n = T_N * C(n, 3) / C(m, 3); each draw takes the newest pair of the pool plus 2 from the rest,
-    // until the pool is complete (then plain uniform sampling). Stopping: the usual adaptive RANSAC
-    // count for the best inlier ratio, capped by max_iterations.
+    // PROSAC (Chum & Matas, CVPR 2005): the sampling pool grows from the best 3 pairs
+    // to all m, following T_n = T_N * C(n, 3) / C(m, 3); each draw takes the newest
+    // pair of the pool plus 2 from the rest, until the pool is complete (then plain
+    // uniform sampling). Stopping: the usual adaptive RANSAC count for the best inlier
+    // ratio, capped by max_iterations.
     mesh::SplitMix64 rng (settings.seed);
     auto draw = [&rng] (int range) {
-      return std::min (range - 1, static_cast<int> (rng.uniform () * range));
+      return std::min (range - 1, static_cast<int> (rng.uniform() * range));
     };
     const double T_N = settings.max_iterations;
     int pool = 3;
@@ -425,8 +445,8 @@ estimateRigidRANSAC (const std::vector<Eigen::Vector3d>& source,
       }
       ++result.samples;
       const int a = order[s[0]], b = order[s[1]], c = order[s[2]];
-      if (!set.edgeCompatible (a, b) || !set.edgeCompatible (a, c) || !set.edgeCompatible (b, c) ||
-          !set.areaOk (a, b, c))
+      if (!set.edgeCompatible (a, b) || !set.edgeCompatible (a, c) ||
+          !set.edgeCompatible (b, c) || !set.areaOk (a, b, c))
         continue;
       Hypothesis h;
       if (!set.solve (a, b, c, h))
@@ -440,7 +460,8 @@ estimateRigidRANSAC (const std::vector<Eigen::Vector3d>& source,
         if (w3 >= 1.0)
           needed = it;
         else if (w3 > 0.0) {
-          const double n_adapt = std::ceil (std::log (1.0 - settings.confidence) / std::log1p (-w3));
+          const double n_adapt =
+              std::ceil (std::log (1.0 - settings.confidence) / std::log1p (-w3));
           if (n_adapt < static_cast<double> (settings.max_iterations))
             needed = static_cast<long long> (n_adapt);
         }
@@ -451,16 +472,21 @@ estimateRigidRANSAC (const std::vector<Eigen::Vector3d>& source,
 
   if (result.hypotheses == 0)
     return fail (result,
-                 "no triplet passed the edge-length / area pre-checks (no rigidly consistent sample)");
+                 "no triplet passed the edge-length / area pre-checks (no rigidly "
+                 "consistent sample)");
 
-  // Least-squares refinement on the inlier set until it is stable. A refit that loses inliers is
-  // discarded (keeps the previous pose).
+  // Least-squares refinement on the inlier set until it is stable. A refit that loses
+  // inliers is discarded (keeps the previous pose).
   std::vector<int> inliers;
   set.score (best, &inliers);
-  for (int it = 0; it < settings.refine_iterations && inliers.size () >= 3; ++it) {
+  for (int it = 0; it < settings.refine_iterations && inliers.size() >= 3; ++it) {
     Hypothesis refit;
-    if (!kabschIndexed (set.p (), set.q (), inliers.data (), static_cast<int> (inliers.size ()),
-                        refit.R, refit.t))
+    if (!kabschIndexed (set.p(),
+                        set.q(),
+                        inliers.data(),
+                        static_cast<int> (inliers.size()),
+                        refit.R,
+                        refit.t))
       break;
     std::vector<int> refit_inliers;
     set.score (refit, &refit_inliers);
@@ -474,10 +500,10 @@ estimateRigidRANSAC (const std::vector<Eigen::Vector3d>& source,
   }
   result.best_inlier_count = best.count;
 
-  // Chance level: p0 = probability that a pair is an inlier by chance, measured on this very geometry
-  // with the correspondences destroyed (see RigidRANSACSettings::null_shuffles).
-  // (Skipped when the test is disabled.)
-  double p0 = std::numeric_limits<double>::quiet_NaN ();
+  // Chance level: p0 = probability that a pair is an inlier by chance, measured on this
+  // very geometry with the correspondences destroyed (see
+  // RigidRANSACSettings::null_shuffles). (Skipped when the test is disabled.)
+  double p0 = std::numeric_limits<double>::quiet_NaN();
   if (std::isfinite (settings.max_false_alarms)) {
     p0 = chanceInlierProbability (set, tau, settings);
     result.false_alarms = std::exp (std::log (static_cast<double> (result.hypotheses)) +
@@ -488,24 +514,25 @@ estimateRigidRANSAC (const std::vector<Eigen::Vector3d>& source,
   std::ostringstream why;
   const int min_inliers = std::max (3, settings.min_inliers);
   if (best.count < min_inliers)
-    why << "best consensus has " << best.count << " inliers of " << m << " (need " << min_inliers
-        << ")";
+    why << "best consensus has " << best.count << " inliers of " << m << " (need "
+        << min_inliers << ")";
   else if (best.count < settings.min_inlier_ratio * m)
-    why << "best consensus has " << best.count << " inliers of " << m << ", below min_inlier_ratio "
-        << settings.min_inlier_ratio;
+    why << "best consensus has " << best.count << " inliers of " << m
+        << ", below min_inlier_ratio " << settings.min_inlier_ratio;
   else if (std::isfinite (settings.max_false_alarms) &&
            !(result.false_alarms < settings.max_false_alarms))
     why << "best consensus (" << best.count << " inliers of " << m
-        << ") is explainable by chance: NFA " << result.false_alarms << " >= max_false_alarms "
-        << settings.max_false_alarms << " (chance inlier probability " << p0 << ", "
-        << result.hypotheses << " hypotheses)";
-  if (!why.str ().empty ())
-    return fail (result, why.str ());
+        << ") is explainable by chance: NFA " << result.false_alarms
+        << " >= max_false_alarms " << settings.max_false_alarms
+        << " (chance inlier probability " << p0 << ", " << result.hypotheses
+        << " hypotheses)";
+  if (!why.str().empty())
+    return fail (result, why.str());
 
   result.converged = true;
-  result.transformation.setIdentity ();
-  result.transformation.topLeftCorner<3, 3> () = best.R;
-  result.transformation.topRightCorner<3, 1> () = best.t;
+  result.transformation.setIdentity();
+  result.transformation.topLeftCorner<3, 3>() = best.R;
+  result.transformation.topRightCorner<3, 1>() = best.t;
   result.inliers = inliers;
   result.residual_sum = best.residual;
   return true;

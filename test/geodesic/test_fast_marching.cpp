@@ -1,9 +1,9 @@
-#include "geodesic_test_utils.h"
-
 #include <pcl_mchmm/geodesic/fast_marching.h>
 #include <pcl_mchmm/mesh/primitives.h>
 
 #include <gtest/gtest.h>
+
+#include "geodesic_test_utils.h"
 
 #include <cmath>
 #include <cstdio>
@@ -20,17 +20,23 @@ struct ErrorStats {
   int count = 0;
 };
 
-/// Error of `d` against `truth(v)` over the vertices with truth in (min_truth, max_truth].
+/// Error of `d` against `truth(v)` over the vertices with truth in (min_truth,
+/// max_truth].
 template <typename Truth>
 ErrorStats
-compare (const mesh::TriangleMesh& m, const std::vector<double>& d, Truth truth, double min_truth, double max_truth)
+compare (const mesh::TriangleMesh& m,
+         const std::vector<double>& d,
+         Truth truth,
+         double min_truth,
+         double max_truth)
 {
   ErrorStats s;
-  for (int v = 0; v < m.numVertices (); ++v) {
+  for (int v = 0; v < m.numVertices(); ++v) {
     const double t = truth (v);
     if (!(t > min_truth && t <= max_truth))
       continue;
-    EXPECT_TRUE (std::isfinite (d[v])) << "vertex " << v << " not reached (truth " << t << ")";
+    EXPECT_TRUE (std::isfinite (d[v]))
+        << "vertex " << v << " not reached (truth " << t << ")";
     const double err = std::abs (d[v] - t);
     s.mean_rel += err / t;
     s.max_abs = std::max (s.max_abs, err);
@@ -44,16 +50,23 @@ compare (const mesh::TriangleMesh& m, const std::vector<double>& d, Truth truth,
 
 TEST (TriangleUpdate, PlaneWaveIsExact)
 {
-  // A plane wave T(x) = T0 + w . x is reproduced exactly when its direction lies inside the face.
+  // A plane wave T(x) = T0 + w . x is reproduced exactly when its direction lies inside
+  // the face.
   const Eigen::Vector2d c (0.0, 0.0), a (1.0, 0.2), b (0.3, 1.1);
-  const Eigen::Vector2d w = Eigen::Vector2d (-1.0, -0.9).normalized (); // arrives from inside the angle at C
+  const Eigen::Vector2d w =
+      Eigen::Vector2d (-1.0, -0.9).normalized(); // arrives from inside the angle at C
   const double t0 = 5.0;
-  const double ta = t0 - w.dot (c - a), tb = t0 - w.dot (c - b); // T(x) = t0 + w.(x - c) read at a, b
-  const double cos_c = (a - c).dot (b - c) / ((a - c).norm () * (b - c).norm ());
-  const double tc = FastMarching::triangleUpdate (ta, tb, (b - c).norm (), (a - c).norm (), cos_c);
+  const double ta = t0 - w.dot (c - a),
+               tb = t0 - w.dot (c - b); // T(x) = t0 + w.(x - c) read at a, b
+  const double cos_c = (a - c).dot (b - c) / ((a - c).norm() * (b - c).norm());
+  const double tc =
+      FastMarching::triangleUpdate (ta, tb, (b - c).norm(), (a - c).norm(), cos_c);
   EXPECT_NEAR (tc, t0, 1e-12);
   // Same with A and B swapped.
-  EXPECT_NEAR (FastMarching::triangleUpdate (tb, ta, (a - c).norm (), (b - c).norm (), cos_c), t0, 1e-12);
+  EXPECT_NEAR (
+      FastMarching::triangleUpdate (tb, ta, (a - c).norm(), (b - c).norm(), cos_c),
+      t0,
+      1e-12);
   // A wave from outside the face falls back to the edge update.
   const double far = FastMarching::triangleUpdate (0.0, 10.0, 1.0, 1.0, 0.5);
   EXPECT_DOUBLE_EQ (far, 1.0);
@@ -62,26 +75,31 @@ TEST (TriangleUpdate, PlaneWaveIsExact)
 TEST (FastMarching, RegularPlaneMatchesEuclidean)
 {
   const mesh::TriangleMesh m = mesh::makeGridPlane (1.0, 40);
-  const int src = test::closestVertex (m, Eigen::Vector3d::Zero ());
+  const int src = test::closestVertex (m, Eigen::Vector3d::Zero());
   FastMarching fmm;
   std::vector<double> d;
   ASSERT_TRUE (fmm.compute (m, src, 0.9, d));
-  const auto truth = [&] (int v) { return (m.vertex (v) - m.vertex (src)).norm (); };
+  const auto truth = [&] (int v) { return (m.vertex (v) - m.vertex (src)).norm(); };
   const ErrorStats s = compare (m, d, truth, 0.25, 0.8);
-  std::printf ("[ regular plane ] mean rel %.4f%%, max rel %.4f%%, max abs %.2e (%d vertices)\n",
-               100 * s.mean_rel, 100 * s.max_rel, s.max_abs, s.count);
-  // Point source, first-order scheme: the relative error decays like (h / r) log(r / h); here r / h = 5..16.
+  std::printf (
+      "[ regular plane ] mean rel %.4f%%, max rel %.4f%%, max abs %.2e (%d vertices)\n",
+      100 * s.mean_rel,
+      100 * s.max_rel,
+      s.max_abs,
+      s.count);
+  // Point source, first-order scheme: the relative error decays like (h / r) log(r /
+  // h); here r / h = 5..16.
   EXPECT_GT (s.count, 700);
   EXPECT_LT (s.mean_rel, 0.02);
   EXPECT_LT (s.max_rel, 0.04);
   // FMM never undershoots the Euclidean distance by more than round-off on a plane.
-  for (int v = 0; v < m.numVertices (); ++v) {
+  for (int v = 0; v < m.numVertices(); ++v) {
     if (std::isfinite (d[v])) {
       EXPECT_GE (d[v], truth (v) - 1e-9);
     }
   }
   // Stop distance: everything beyond is +inf, everything final is <= stop.
-  for (int v = 0; v < m.numVertices (); ++v) {
+  for (int v = 0; v < m.numVertices(); ++v) {
     if (std::isfinite (d[v])) {
       EXPECT_LE (d[v], 0.9);
     }
@@ -97,11 +115,11 @@ TEST (FastMarching, PointSourceErrorConverges)
   double previous = 1.0;
   for (int n : {40, 80, 160}) {
     const mesh::TriangleMesh m = mesh::makeGridPlane (1.0, n);
-    const int src = test::closestVertex (m, Eigen::Vector3d::Zero ());
+    const int src = test::closestVertex (m, Eigen::Vector3d::Zero());
     FastMarching fmm;
     std::vector<double> d;
     ASSERT_TRUE (fmm.compute (m, src, 0.9, d));
-    const auto truth = [&] (int v) { return (m.vertex (v) - m.vertex (src)).norm (); };
+    const auto truth = [&] (int v) { return (m.vertex (v) - m.vertex (src)).norm(); };
     const ErrorStats s = compare (m, d, truth, 0.5, 0.8);
     std::printf ("[ convergence ] n = %d: mean rel %.4f%%\n", n, 100 * s.mean_rel);
     EXPECT_LT (s.mean_rel, 0.7 * previous);
@@ -111,9 +129,10 @@ TEST (FastMarching, PointSourceErrorConverges)
 
 TEST (FastMarching, PlaneWaveIsReproduced)
 {
-  // Sources on the left border with values of a plane wave T = w . x: KS98 updates are exact for plane
-  // waves wherever causality holds, with unfolding also on obtuse (jittered) meshes; without unfolding the
-  // obtuse corners fall back to edge updates and the error is two orders of magnitude larger.
+  // Sources on the left border with values of a plane wave T = w . x: KS98 updates are
+  // exact for plane waves wherever causality holds, with unfolding also on obtuse
+  // (jittered) meshes; without unfolding the obtuse corners fall back to edge updates
+  // and the error is two orders of magnitude larger.
   const double angle = 0.46;
   const Eigen::Vector3d w (std::cos (angle), std::sin (angle), 0.0);
   for (double jitter : {0.0, 0.3})
@@ -121,8 +140,8 @@ TEST (FastMarching, PlaneWaveIsReproduced)
       const mesh::TriangleMesh m = mesh::makeGridPlane (1.0, 40, jitter, 3);
       std::vector<int> src;
       std::vector<double> val;
-      for (int v = 0; v < m.numVertices (); ++v)
-        if (m.vertex (v).x () < -0.999) {
+      for (int v = 0; v < m.numVertices(); ++v)
+        if (m.vertex (v).x() < -0.999) {
           src.push_back (v);
           val.push_back (w.dot (m.vertex (v)) + 2.0);
         }
@@ -133,15 +152,19 @@ TEST (FastMarching, PlaneWaveIsReproduced)
       ASSERT_TRUE (fmm.compute (m, src, val, 100.0, d));
       double sum = 0.0;
       int count = 0;
-      for (int v = 0; v < m.numVertices (); ++v) {
+      for (int v = 0; v < m.numVertices(); ++v) {
         const Eigen::Vector3d& p = m.vertex (v);
-        if (p.y () < -1.0 + std::tan (angle) * (p.x () + 1.0) + 0.1)
-          continue; // outside the domain of dependence of the left border (influenced by the bottom border)
+        if (p.y() < -1.0 + std::tan (angle) * (p.x() + 1.0) + 0.1)
+          continue; // outside the domain of dependence of the left border (influenced
+                    // by the bottom border)
         sum += std::abs (d[v] - (w.dot (p) + 2.0));
         ++count;
       }
       const double mean = sum / count;
-      std::printf ("[ plane wave ] jitter %.1f, unfolding %d: mean abs error %.2e\n", jitter, unfold, mean);
+      std::printf ("[ plane wave ] jitter %.1f, unfolding %d: mean abs error %.2e\n",
+                   jitter,
+                   unfold,
+                   mean);
       if (unfold || jitter == 0.0) {
         EXPECT_LT (mean, 3e-4);
       }
@@ -151,12 +174,16 @@ TEST (FastMarching, PlaneWaveIsReproduced)
     }
 }
 
-/// Plane with obtuse triangles: jittered, or sheared so that half of the angles are obtuse.
+/// Plane with obtuse triangles: jittered, or sheared so that half of the angles are
+/// obtuse.
 void
-planeWithAndWithoutUnfolding (const mesh::TriangleMesh& m, const char* name, double* err_on, double* err_off)
+planeWithAndWithoutUnfolding (const mesh::TriangleMesh& m,
+                              const char* name,
+                              double* err_on,
+                              double* err_off)
 {
-  const int src = test::closestVertex (m, Eigen::Vector3d::Zero ());
-  const auto truth = [&] (int v) { return (m.vertex (v) - m.vertex (src)).norm (); };
+  const int src = test::closestVertex (m, Eigen::Vector3d::Zero());
+  const auto truth = [&] (int v) { return (m.vertex (v) - m.vertex (src)).norm(); };
   std::vector<double> d_on, d_off;
   FastMarchingSettings on, off;
   off.unfold_obtuse = false;
@@ -165,12 +192,18 @@ planeWithAndWithoutUnfolding (const mesh::TriangleMesh& m, const char* name, dou
   ASSERT_TRUE (fmm_off.compute (m, src, 0.8, d_off));
   const ErrorStats s_on = compare (m, d_on, truth, 0.25, 0.6);
   const ErrorStats s_off = compare (m, d_off, truth, 0.25, 0.6);
-  std::printf ("[ %s ] with unfolding: mean rel %.4f%%, max rel %.4f%% (%d obtuse updates, %d unfolded, "
+  std::printf ("[ %s ] with unfolding: mean rel %.4f%%, max rel %.4f%% (%d obtuse "
+               "updates, %d unfolded, "
                "%d fallbacks); without: mean rel %.4f%%, max rel %.4f%%\n",
-               name, 100 * s_on.mean_rel, 100 * s_on.max_rel, fmm_on.stats ().obtuse_updates,
-               fmm_on.stats ().unfold_success, fmm_on.stats ().unfold_fallback, 100 * s_off.mean_rel,
+               name,
+               100 * s_on.mean_rel,
+               100 * s_on.max_rel,
+               fmm_on.stats().obtuse_updates,
+               fmm_on.stats().unfold_success,
+               fmm_on.stats().unfold_fallback,
+               100 * s_off.mean_rel,
                100 * s_off.max_rel);
-  EXPECT_GT (fmm_on.stats ().unfold_success, 0);
+  EXPECT_GT (fmm_on.stats().unfold_success, 0);
   *err_on = s_on.mean_rel;
   *err_off = s_off.mean_rel;
 }
@@ -187,10 +220,10 @@ TEST (FastMarching, JitteredPlaneUnfoldingHelps)
 TEST (FastMarching, ShearedPlaneUnfoldingHelps)
 {
   const mesh::TriangleMesh grid = mesh::makeGridPlane (1.5, 60);
-  std::vector<Eigen::Vector3d> v = grid.vertices ();
+  std::vector<Eigen::Vector3d> v = grid.vertices();
   for (auto& p : v)
-    p.x () += 0.8 * p.y (); // shear: half of the right angles become obtuse (~129 deg)
-  const mesh::TriangleMesh m = test::buildKeepingWinding (v, grid.faces ());
+    p.x() += 0.8 * p.y(); // shear: half of the right angles become obtuse (~129 deg)
+  const mesh::TriangleMesh m = test::buildKeepingWinding (v, grid.faces());
   double on = 0, off = 0;
   planeWithAndWithoutUnfolding (m, "sheared plane", &on, &off);
   EXPECT_LT (on, 0.025);
@@ -205,13 +238,16 @@ TEST (FastMarching, SphereMatchesGreatCircle)
   FastMarching fmm;
   std::vector<double> d;
   ASSERT_TRUE (fmm.compute (m, src, 2.0, d));
-  const Eigen::Vector3d n0 = m.vertex (src).normalized ();
+  const Eigen::Vector3d n0 = m.vertex (src).normalized();
   const auto truth = [&] (int v) {
-    return R * std::acos (std::max (-1.0, std::min (1.0, n0.dot (m.vertex (v).normalized ()))));
+    return R * std::acos (
+                   std::max (-1.0, std::min (1.0, n0.dot (m.vertex (v).normalized()))));
   };
   const ErrorStats s = compare (m, d, truth, 0.25, 1.5);
-  std::printf ("[ sphere ] mean rel %.4f%%, max rel %.4f%% (%d vertices)\n", 100 * s.mean_rel,
-               100 * s.max_rel, s.count);
+  std::printf ("[ sphere ] mean rel %.4f%%, max rel %.4f%% (%d vertices)\n",
+               100 * s.mean_rel,
+               100 * s.max_rel,
+               s.count);
   EXPECT_GT (s.count, 3000);
   EXPECT_LT (s.mean_rel, 0.02);
   EXPECT_LT (s.max_rel, 0.06);
@@ -227,19 +263,23 @@ TEST (FastMarching, CylinderMatchesUnrolledDistance)
   std::vector<double> d;
   ASSERT_TRUE (fmm.compute (m, src, 2.5, d));
   const Eigen::Vector3d ps = m.vertex (src);
-  // The polygonal tube has circumference 2 n R sin(pi/n): unroll with that effective radius.
+  // The polygonal tube has circumference 2 n R sin(pi/n): unroll with that effective
+  // radius.
   const double r_eff = around * R * std::sin (M_PI / around) / M_PI;
   const auto truth = [&] (int v) {
     const Eigen::Vector3d& p = m.vertex (v);
-    double dphi = std::atan2 (p.y (), p.x ()) - std::atan2 (ps.y (), ps.x ());
+    double dphi = std::atan2 (p.y(), p.x()) - std::atan2 (ps.y(), ps.x());
     dphi = std::remainder (dphi, 2.0 * M_PI);
-    return std::hypot (r_eff * dphi, p.z () - ps.z ());
+    return std::hypot (r_eff * dphi, p.z() - ps.z());
   };
   const ErrorStats s = compare (m, d, truth, 0.25, 1.8);
-  std::printf ("[ cylinder ] mean rel %.4f%%, max rel %.4f%% (%d vertices)\n", 100 * s.mean_rel,
-               100 * s.max_rel, s.count);
-  // Max error along the anti-diagonal of this one-diagonal-direction grid: there the KS98 plane-wave
-  // update of a curved (point-source) front is worst; it decays as 1/r (4.5 % at r = 1..1.8).
+  std::printf ("[ cylinder ] mean rel %.4f%%, max rel %.4f%% (%d vertices)\n",
+               100 * s.mean_rel,
+               100 * s.max_rel,
+               s.count);
+  // Max error along the anti-diagonal of this one-diagonal-direction grid: there the
+  // KS98 plane-wave update of a curved (point-source) front is worst; it decays as 1/r
+  // (4.5 % at r = 1..1.8).
   EXPECT_GT (s.count, 1000);
   EXPECT_LT (s.mean_rel, 0.025);
   EXPECT_LT (s.max_rel, 0.11);
@@ -247,22 +287,24 @@ TEST (FastMarching, CylinderMatchesUnrolledDistance)
 
 TEST (FastMarching, FrontGoesAroundAHole)
 {
-  // Square hole [-0.2, 0.2] x [-0.1, 0.1] (on grid lines, spacing 0.025); source below it.
+  // Square hole [-0.2, 0.2] x [-0.1, 0.1] (on grid lines, spacing 0.025); source below
+  // it.
   const double x0 = -0.2, x1 = 0.2, y0 = -0.1, y1 = 0.1;
-  const mesh::TriangleMesh m = test::punchSquareHole (mesh::makeGridPlane (1.0, 80), x0, x1, y0, y1);
-  ASSERT_GT (m.diagnostics ().boundary_edges, 0u);
+  const mesh::TriangleMesh m =
+      test::punchSquareHole (mesh::makeGridPlane (1.0, 80), x0, x1, y0, y1);
+  ASSERT_GT (m.diagnostics().boundary_edges, 0u);
   const int src = test::closestVertex (m, Eigen::Vector3d (0.0, -0.3, 0.0));
   FastMarching fmm;
   std::vector<double> d;
   ASSERT_TRUE (fmm.compute (m, src, 1.2, d));
-  const Eigen::Vector2d s2 = m.vertex (src).head<2> ();
+  const Eigen::Vector2d s2 = m.vertex (src).head<2>();
   int behind = 0;
   double worst_rel = 0.0, mean_rel = 0.0;
   int count = 0;
-  for (int v = 0; v < m.numVertices (); ++v) {
-    if (m.vertexFaces ().degree (v) == 0)
+  for (int v = 0; v < m.numVertices(); ++v) {
+    if (m.vertexFaces().degree (v) == 0)
       continue; // vertices of the removed interior
-    const Eigen::Vector2d p = m.vertex (v).head<2> ();
+    const Eigen::Vector2d p = m.vertex (v).head<2>();
     const double truth = test::distanceAroundSquare (s2, p, x0, x1, y0, y1);
     if (!(truth > 0.1 && truth < 0.9))
       continue;
@@ -271,14 +313,18 @@ TEST (FastMarching, FrontGoesAroundAHole)
     worst_rel = std::max (worst_rel, rel);
     mean_rel += rel;
     ++count;
-    if (truth > (p - s2).norm () + 0.05) {
+    if (truth > (p - s2).norm() + 0.05) {
       ++behind;
-      EXPECT_GT (d[v], (p - s2).norm () + 0.03); // the front went around, not through
+      EXPECT_GT (d[v], (p - s2).norm() + 0.03); // the front went around, not through
     }
   }
   mean_rel /= count;
-  std::printf ("[ holed plane ] mean rel %.4f%%, max rel %.4f%% (%d vertices, %d shadowed by the hole)\n",
-               100 * mean_rel, 100 * worst_rel, count, behind);
+  std::printf ("[ holed plane ] mean rel %.4f%%, max rel %.4f%% (%d vertices, %d "
+               "shadowed by the hole)\n",
+               100 * mean_rel,
+               100 * worst_rel,
+               count,
+               behind);
   EXPECT_GT (behind, 50);
   EXPECT_LT (mean_rel, 0.01);
   EXPECT_LT (worst_rel, 0.04);
@@ -286,18 +332,21 @@ TEST (FastMarching, FrontGoesAroundAHole)
 
 TEST (FastMarching, MultipleSourcesWithInitialValues)
 {
-  // Two sources with offsets: T = min(|x - a| + 0.1, |x - b|) on a plane (approximately).
+  // Two sources with offsets: T = min(|x - a| + 0.1, |x - b|) on a plane
+  // (approximately).
   const mesh::TriangleMesh m = mesh::makeGridPlane (1.0, 40);
   const int a = test::closestVertex (m, Eigen::Vector3d (-0.5, 0.0, 0.0));
   const int b = test::closestVertex (m, Eigen::Vector3d (0.5, 0.0, 0.0));
   FastMarching fmm;
   std::vector<double> d;
-  ASSERT_TRUE (fmm.compute (m, std::vector<int>{a, b}, std::vector<double>{0.1, 0.0}, 10.0, d));
+  ASSERT_TRUE (
+      fmm.compute (m, std::vector<int>{a, b}, std::vector<double>{0.1, 0.0}, 10.0, d));
   EXPECT_DOUBLE_EQ (d[a], 0.1);
   EXPECT_DOUBLE_EQ (d[b], 0.0);
   double worst = 0.0;
-  for (int v = 0; v < m.numVertices (); ++v) {
-    const double t = std::min ((m.vertex (v) - m.vertex (a)).norm () + 0.1, (m.vertex (v) - m.vertex (b)).norm ());
+  for (int v = 0; v < m.numVertices(); ++v) {
+    const double t = std::min ((m.vertex (v) - m.vertex (a)).norm() + 0.1,
+                               (m.vertex (v) - m.vertex (b)).norm());
     worst = std::max (worst, std::abs (d[v] - t));
   }
   EXPECT_LT (worst, 0.03);
@@ -310,19 +359,23 @@ TEST (FastMarching, BadInput)
   std::vector<double> d;
   std::string error;
   EXPECT_FALSE (fmm.compute (m, -1, 1.0, d, &error));
-  EXPECT_FALSE (error.empty ());
-  EXPECT_EQ (d.size (), static_cast<std::size_t> (m.numVertices ()));
-  EXPECT_FALSE (fmm.compute (m, m.numVertices (), 1.0, d, &error));
-  EXPECT_FALSE (fmm.compute (m, 0, std::numeric_limits<double>::quiet_NaN (), d, &error));
-  EXPECT_FALSE (fmm.compute (m, std::vector<int>{0}, std::vector<double>{-1.0}, 1.0, d, &error));
-  EXPECT_FALSE (fmm.compute (m, std::vector<int>{0, 1}, std::vector<double>{0.0}, 1.0, d, &error));
-  EXPECT_FALSE (fmm.compute (m, std::vector<int>{}, std::vector<double>{}, 1.0, d, &error));
+  EXPECT_FALSE (error.empty());
+  EXPECT_EQ (d.size(), static_cast<std::size_t> (m.numVertices()));
+  EXPECT_FALSE (fmm.compute (m, m.numVertices(), 1.0, d, &error));
+  EXPECT_FALSE (
+      fmm.compute (m, 0, std::numeric_limits<double>::quiet_NaN(), d, &error));
+  EXPECT_FALSE (
+      fmm.compute (m, std::vector<int>{0}, std::vector<double>{-1.0}, 1.0, d, &error));
+  EXPECT_FALSE (fmm.compute (
+      m, std::vector<int>{0, 1}, std::vector<double>{0.0}, 1.0, d, &error));
+  EXPECT_FALSE (
+      fmm.compute (m, std::vector<int>{}, std::vector<double>{}, 1.0, d, &error));
   // An isolated vertex as source: only itself is reached.
-  std::vector<Eigen::Vector3d> v = m.vertices ();
+  std::vector<Eigen::Vector3d> v = m.vertices();
   v.emplace_back (5.0, 5.0, 0.0);
-  const mesh::TriangleMesh iso = test::buildKeepingWinding (v, m.faces ());
-  ASSERT_TRUE (fmm.compute (iso, iso.numVertices () - 1, 10.0, d, &error));
-  EXPECT_EQ (d.back (), 0.0);
+  const mesh::TriangleMesh iso = test::buildKeepingWinding (v, m.faces());
+  ASSERT_TRUE (fmm.compute (iso, iso.numVertices() - 1, 10.0, d, &error));
+  EXPECT_EQ (d.back(), 0.0);
   EXPECT_FALSE (std::isfinite (d[0]));
 }
 

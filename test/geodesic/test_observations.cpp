@@ -1,0 +1,210 @@
+#include <pcl_mchmm/geodesic/observations.h>
+#include <pcl_mchmm/geodesic/rings.h>
+#include <pcl_mchmm/mesh/primitives.h>
+
+#include <gtest/gtest.h>
+
+#include "geodesic_test_utils.h"
+
+#include <cmath>
+#include <cstdio>
+
+namespace pcl_mchmm {
+namespace geodesic {
+namespace {
+
+TEST (Observations, SphereMatchesClosedForm)
+{
+  // Sphere of radius R, exact radial normals, si = 1 (a cap), saliency = x coordinate
+  // (linear: barycentric interpolation is exact). At geodesic distance d: bv = R
+  // (cos(d/R) - 1) / d_K, nd = 2 sin(d / 2R).
+  const double R = 1.0;
+  const mesh::TriangleMesh m = mesh::makeIcosphere (R, 4);
+  RingSettings rs;
+  rs.support_radius = 0.6;
+  GeodesicRingExtractor ex (m, rs);
+  KeypointRings kp;
+  const int v = 0;
+  const Eigen::Vector3d n0 = m.vertex (v).normalized();
+  ASSERT_TRUE (ex.compute (v, n0, kp));
+  std::vector<double> si (m.numVertices(), 1.0), sal (m.numVertices());
+  std::vector<Eigen::Vector3d> normals (m.numVertices());
+  for (int i = 0; i < m.numVertices(); ++i) {
+    normals[i] = m.vertex (i).normalized();
+    sal[i] = m.vertex (i).x();
+  }
+  VertexFields fields;
+  fields.shape_index = &si;
+  fields.normals = &normals;
+  fields.saliency = &sal;
+  std::vector<Eigen::MatrixXd> obs;
+  std::string error;
+  ASSERT_TRUE (computeObservations (m, kp, fields, ObservationSettings(), obs, &error))
+      << error;
+  ASSERT_EQ (obs.size(), 15u);
+  double worst_bv = 0.0, worst_nd = 0.0;
+  for (int r = 0; r < 15; ++r) {
+    const GeodesicRing& ring = kp.rings[r];
+    ASSERT_EQ (obs[r].rows(), 4);
+    ASSERT_EQ (obs[r].cols(), 150);
+    for (int t = 0; t < 150; ++t) {
+      const RingSample& s = ring.samples[t];
+      EXPECT_NEAR (obs[r](0, t), 1.0, 1e-12);
+      EXPECT_NEAR (obs[r](1, t), n0.dot (s.position - m.vertex (v)) / 0.6, 1e-12);
+      EXPECT_NEAR (obs[r](2, t), s.position.x(), 1e-12);
+      // Against the smooth sphere at the ring's geodesic radius (includes the geodesic
+      // and the chordal error of the polyhedral sphere).
+      const double d = ring.radius;
+      const double bv_sphere = R * (std::cos (d / R) - 1.0) / 0.6;
+      worst_bv = std::max (worst_bv, std::abs (obs[r](1, t) - bv_sphere));
+      worst_nd =
+          std::max (worst_nd, std::abs (obs[r](3, t) - 2.0 * std::sin (d / (2 * R))));
+      EXPECT_LT (obs[r](1, t), 0.0); // convex dome with outward normals: bv < 0
+    }
+  }
+  std::printf ("[ sphere observations ] max |bv - closed form| %.2e, max |nd - closed "
+               "form| %.2e\n",
+               worst_bv,
+               worst_nd);
+  EXPECT_LT (
+      worst_bv,
+      5e-3); // faces lie up to ~1e-3 inside the unit sphere; ~0.5 % geodesic error
+  EXPECT_LT (worst_nd, 1e-2);
+}
+
+TEST (Observations, InvariantToRigidMotionUpToCyclicShift)
+{
+  const mesh::TriangleMesh m = mesh::makeBumpySphere (1.0, 4, 6, 0.15, 21);
+  mesh::TriangleMesh moved = m;
+  Eigen::Isometry3d motion = Eigen::Isometry3d::Identity();
+  motion.linear() =
+      Eigen::AngleAxisd (0.7, Eigen::Vector3d (1.0, 2.0, -0.5).normalized())
+          .toRotationMatrix();
+  motion.translation() = Eigen::Vector3d (3.0, -1.0, 2.0);
+  moved.transform (motion);
+  // Intrinsic per-vertex fields (same values on both meshes): a smooth "shape index"
+  // and saliency.
+  std::vector<double> si (m.numVertices()), sal (m.numVertices());
+  for (int i = 0; i < m.numVertices(); ++i) {
+    const Eigen::Vector3d& p = m.vertex (i);
+    si[i] = std::tanh (2.0 * p.x() - p.y() + 0.5 * p.z());
+    sal[i] = 1.0 + 0.5 * std::sin (3.0 * p.y() + p.z());
+  }
+  std::vector<double> sal_norm;
+  ASSERT_TRUE (normalizeByMean (sal, sal_norm));
+  // The two contours are identical up to round-off; only the start (e1 depends on the
+  // global axes) and so the arc-length phase of the resampling differ. After the best
+  // fractional cyclic shift the residual is the linear-interpolation error of
+  // piecewise-smooth sequences (kinks at the original edges): below the largest step
+  // between neighbouring samples, and first order in the spacing (checked with T = 150,
+  // 600).
+  double worst_by_t[2] = {0.0, 0.0};
+  for (int pass = 0; pass < 2; ++pass) {
+    RingSettings rs;
+    rs.support_radius = 0.5;
+    rs.samples_per_ring = pass == 0 ? 150 : 600;
+    GeodesicRingExtractor ex (m, rs), ex_moved (moved, rs);
+    for (int v : {0, 100, 777}) {
+      KeypointRings a, b;
+      ASSERT_TRUE (ex.compute (v, a));
+      ASSERT_TRUE (ex_moved.compute (v, b));
+      EXPECT_NEAR ((motion.linear() * a.normal).dot (b.normal), 1.0, 1e-12);
+      VertexFields fa{&si, nullptr, &sal_norm}, fb{&si, nullptr, &sal_norm};
+      std::vector<Eigen::MatrixXd> oa, ob;
+      ASSERT_TRUE (computeObservations (m, a, fa, ObservationSettings(), oa));
+      ASSERT_TRUE (computeObservations (moved, b, fb, ObservationSettings(), ob));
+      ASSERT_EQ (oa.size(), ob.size());
+      for (std::size_t r = 0; r < oa.size(); ++r) {
+        EXPECT_NEAR (a.rings[r].length, b.rings[r].length, 1e-9 * a.rings[r].length);
+        EXPECT_EQ (a.rings[r].components, b.rings[r].components);
+        Eigen::MatrixXd na = oa[r], nb = ob[r];
+        double max_step = 0.0;
+        const int T = static_cast<int> (na.cols());
+        for (int row = 0; row < 4; ++row) {
+          const double range =
+              std::max (1e-3, na.row (row).maxCoeff() - na.row (row).minCoeff());
+          na.row (row) /= range;
+          nb.row (row) /= range;
+          for (int t = 0; t < T; ++t)
+            max_step =
+                std::max (max_step, std::abs (na (row, (t + 1) % T) - na (row, t)));
+        }
+        const double err = test::bestFractionalCircularMatch (na, nb);
+        worst_by_t[pass] = std::max (worst_by_t[pass], err);
+        EXPECT_LT (err, max_step) << "vertex " << v << " ring " << r + 1;
+        // Reading it backwards (the wrong orientation) does not fit.
+        if (pass == 0) {
+          EXPECT_GT (test::bestCircularMatch (na, nb, true), 2 * err)
+              << "vertex " << v << " ring " << r + 1;
+        }
+      }
+    }
+  }
+  std::printf ("[ rigid motion ] worst max-abs difference after the best cyclic shift, "
+               "in row ranges: "
+               "%.4f (T = 150), %.4f (T = 600)\n",
+               worst_by_t[0],
+               worst_by_t[1]);
+  EXPECT_LT (worst_by_t[0], 0.15);
+  EXPECT_LT (worst_by_t[1], 0.04);
+  EXPECT_LT (worst_by_t[1], 0.4 * worst_by_t[0]);
+}
+
+TEST (Observations, SettingsAndBadInput)
+{
+  const mesh::TriangleMesh m = mesh::makeGridPlane (1.0, 20);
+  RingSettings rs;
+  rs.support_radius = 0.5;
+  GeodesicRingExtractor ex (m, rs);
+  KeypointRings kp;
+  ASSERT_TRUE (ex.compute (test::closestVertex (m, Eigen::Vector3d::Zero()), kp));
+  std::vector<double> sal (m.numVertices(), 2.0), short_field (3, 0.0);
+  std::vector<Eigen::MatrixXd> obs;
+  std::string error;
+  // No fields: si = sv = 0, bv = 0 on a plane, nd = 0 with the mesh normals.
+  ASSERT_TRUE (
+      computeObservations (m, kp, VertexFields(), ObservationSettings(), obs, &error));
+  ASSERT_EQ (obs.size(), 15u);
+  for (const auto& o : obs)
+    EXPECT_LT (o.cwiseAbs().maxCoeff(), 1e-12);
+  // Saliency on / off.
+  VertexFields f;
+  f.saliency = &sal;
+  ASSERT_TRUE (computeObservations (m, kp, f, ObservationSettings(), obs));
+  EXPECT_NEAR (obs[3](2, 7), 2.0, 1e-12);
+  ObservationSettings off;
+  off.use_saliency = false;
+  ASSERT_TRUE (computeObservations (m, kp, f, off, obs));
+  EXPECT_EQ (obs[3](2, 7), 0.0);
+  // beta_scale: a tilted keypoint normal gives bv = n . (s - v) / beta_scale.
+  KeypointRings tilted = kp;
+  tilted.normal = Eigen::Vector3d (0.6, 0.0, 0.8);
+  ObservationSettings beta;
+  beta.beta_scale = 2.0;
+  ASSERT_TRUE (computeObservations (m, tilted, VertexFields(), beta, obs));
+  const RingSample& s = tilted.rings[4].samples[10];
+  EXPECT_NEAR (obs[4](1, 10),
+               tilted.normal.dot (s.position - m.vertex (tilted.vertex)) / 2.0,
+               1e-12);
+  EXPECT_NEAR (obs[4](3, 10), (Eigen::Vector3d::UnitZ() - tilted.normal).norm(), 1e-12);
+  // Bad input.
+  std::vector<double> nan_field (m.numVertices(), std::nan (""));
+  VertexFields bad;
+  bad.shape_index = &short_field;
+  EXPECT_FALSE (computeObservations (m, kp, bad, ObservationSettings(), obs, &error));
+  EXPECT_TRUE (obs.empty());
+  EXPECT_FALSE (error.empty());
+  bad.shape_index = &nan_field;
+  EXPECT_FALSE (computeObservations (m, kp, bad, ObservationSettings(), obs, &error));
+  EXPECT_FALSE (computeObservations (
+      m, KeypointRings(), VertexFields(), ObservationSettings(), obs, &error));
+  std::vector<double> out;
+  EXPECT_FALSE (normalizeByMean (std::vector<double> (4, 0.0), out));
+  ASSERT_TRUE (normalizeByMean ({1.0, 3.0}, out));
+  EXPECT_DOUBLE_EQ (out[0], 0.5);
+  EXPECT_DOUBLE_EQ (out[1], 1.5);
+}
+
+} // namespace
+} // namespace geodesic
+} // namespace pcl_mchmm

@@ -1,10 +1,10 @@
-#include "geodesic_test_utils.h"
-
 #include <pcl_mchmm/geodesic/observations.h>
 #include <pcl_mchmm/geodesic/rings.h>
 #include <pcl_mchmm/mesh/primitives.h>
 
 #include <gtest/gtest.h>
+
+#include "geodesic_test_utils.h"
 
 #include <cmath>
 #include <cstdio>
@@ -26,16 +26,21 @@ wrap (double a)
   return std::remainder (a, 2.0 * M_PI);
 }
 
-/// Mean and max of | |s - v| - d_r | / d_K over all samples of all rings (planar truth).
+/// Mean and max of | |s - v| - d_r | / d_K over all samples of all rings (planar
+/// truth).
 void
-planarRadialError (const mesh::TriangleMesh& m, const KeypointRings& kp, double* mean, double* worst)
+planarRadialError (const mesh::TriangleMesh& m,
+                   const KeypointRings& kp,
+                   double* mean,
+                   double* worst)
 {
   const Eigen::Vector3d& v = m.vertex (kp.vertex);
   double sum = 0.0, mx = 0.0;
   int count = 0;
   for (const GeodesicRing& ring : kp.rings)
     for (const RingSample& s : ring.samples) {
-      const double e = std::abs ((s.position - v).norm () - ring.radius) / kp.support_radius;
+      const double e =
+          std::abs ((s.position - v).norm() - ring.radius) / kp.support_radius;
       sum += e;
       mx = std::max (mx, e);
       ++count;
@@ -50,19 +55,25 @@ checkPlaneRings (const mesh::TriangleMesh& m, const char* name)
   RingSettings settings;
   settings.support_radius = 0.5;
   GeodesicRingExtractor extractor (m, settings);
-  const int v = test::closestVertex (m, Eigen::Vector3d::Zero ());
+  const int v = test::closestVertex (m, Eigen::Vector3d::Zero());
   KeypointRings kp;
-  ASSERT_TRUE (extractor.compute (v, Eigen::Vector3d::UnitZ (), kp)) << kp.reason;
-  ASSERT_EQ (kp.rings.size (), 15u);
+  ASSERT_TRUE (extractor.compute (v, Eigen::Vector3d::UnitZ(), kp)) << kp.reason;
+  ASSERT_EQ (kp.rings.size(), 15u);
   EXPECT_EQ (kp.valid_rings, 15);
   EXPECT_DOUBLE_EQ (kp.support_radius, 0.5);
   double mean = 0, worst = 0;
   planarRadialError (m, kp, &mean, &worst);
-  std::printf ("[ %s ] patch %d -> %d faces (%d levels), mean radial error %.4f%% of d_K, max %.4f%%\n", name,
-               kp.original_patch_faces, kp.patch_faces, kp.refinement_levels, 100 * mean, 100 * worst);
+  std::printf ("[ %s ] patch %d -> %d faces (%d levels), mean radial error %.4f%% of "
+               "d_K, max %.4f%%\n",
+               name,
+               kp.original_patch_faces,
+               kp.patch_faces,
+               kp.refinement_levels,
+               100 * mean,
+               100 * worst);
   EXPECT_LT (mean, 0.005); // method.md §4.6
   EXPECT_LT (worst, 0.015);
-  EXPECT_LE (extractor.lastPatch ().max_edge_length, 0.5 * 0.5 / 15 + 1e-12);
+  EXPECT_LE (extractor.lastPatch().reference_edge_length, 0.5 * 0.5 / 15 + 1e-12);
   for (int r = 0; r < 15; ++r) {
     const GeodesicRing& ring = kp.rings[r];
     EXPECT_DOUBLE_EQ (ring.radius, (r + 1) * 0.5 / 15);
@@ -70,10 +81,12 @@ checkPlaneRings (const mesh::TriangleMesh& m, const char* name)
     EXPECT_TRUE (ring.closed);
     EXPECT_EQ (ring.components, 1);
     EXPECT_DOUBLE_EQ (ring.coverage, 1.0);
-    ASSERT_EQ (ring.samples.size (), 150u);
+    ASSERT_EQ (ring.samples.size(), 150u);
     // Circle: length 2 pi r, signed area -pi r^2 (clockwise about +z).
     EXPECT_NEAR (ring.length, 2 * M_PI * ring.radius, 0.01 * 2 * M_PI * ring.radius);
-    EXPECT_NEAR (ring.signed_area, -M_PI * ring.radius * ring.radius, 0.02 * M_PI * ring.radius * ring.radius);
+    EXPECT_NEAR (ring.signed_area,
+                 -M_PI * ring.radius * ring.radius,
+                 0.02 * M_PI * ring.radius * ring.radius);
   }
 }
 
@@ -93,11 +106,11 @@ TEST (GeodesicRings, SamplesClockwiseEquallySpacedAndOnTheirFaces)
   RingSettings settings;
   settings.support_radius = 0.5;
   GeodesicRingExtractor extractor (m, settings);
-  const int v = test::closestVertex (m, Eigen::Vector3d::Zero ());
+  const int v = test::closestVertex (m, Eigen::Vector3d::Zero());
   KeypointRings kp;
-  ASSERT_TRUE (extractor.compute (v, Eigen::Vector3d::UnitZ (), kp));
-  EXPECT_TRUE (kp.e1.isApprox (Eigen::Vector3d::UnitX ()));
-  EXPECT_TRUE (kp.e2.isApprox (Eigen::Vector3d::UnitY ()));
+  ASSERT_TRUE (extractor.compute (v, Eigen::Vector3d::UnitZ(), kp));
+  EXPECT_TRUE (kp.e1.isApprox (Eigen::Vector3d::UnitX()));
+  EXPECT_TRUE (kp.e2.isApprox (Eigen::Vector3d::UnitY()));
   const int T = 150;
   for (const GeodesicRing& ring : kp.rings) {
     const double spacing = ring.length / T;
@@ -107,29 +120,32 @@ TEST (GeodesicRings, SamplesClockwiseEquallySpacedAndOnTheirFaces)
       const RingSample& n = ring.samples[(t + 1) % T];
       // (face, barycentric) reproduce the position, on the original face.
       ASSERT_GE (s.face, 0);
-      ASSERT_LT (s.face, m.numFaces ());
-      EXPECT_GE (s.barycentric.minCoeff (), 0.0);
-      EXPECT_NEAR (s.barycentric.sum (), 1.0, 1e-12);
+      ASSERT_LT (s.face, m.numFaces());
+      EXPECT_GE (s.barycentric.minCoeff(), 0.0);
+      EXPECT_NEAR (s.barycentric.sum(), 1.0, 1e-12);
       const Eigen::Vector3i& f = m.face (s.face);
-      const Eigen::Vector3d p = s.barycentric[0] * m.vertex (f[0]) + s.barycentric[1] * m.vertex (f[1]) +
+      const Eigen::Vector3d p = s.barycentric[0] * m.vertex (f[0]) +
+                                s.barycentric[1] * m.vertex (f[1]) +
                                 s.barycentric[2] * m.vertex (f[2]);
-      EXPECT_LT ((p - s.position).norm (), 1e-12);
+      EXPECT_LT ((p - s.position).norm(), 1e-12);
       // Clockwise: the polar angle decreases by about 2 pi / T per sample.
-      const double dtheta = wrap (polarAngle (kp, m.vertex (v), n.position) - polarAngle (kp, m.vertex (v), s.position));
+      const double dtheta = wrap (polarAngle (kp, m.vertex (v), n.position) -
+                                  polarAngle (kp, m.vertex (v), s.position));
       EXPECT_LT (dtheta, 0.0);
       EXPECT_NEAR (dtheta, -2 * M_PI / T, 0.2 * 2 * M_PI / T);
-      // Equal arc length: consecutive chords are the arc spacing (the polyline is nearly straight at this
-      // scale, so chord and arc differ by far less than 1 %).
-      const double chord = (n.position - s.position).norm ();
+      // Equal arc length: consecutive chords are the arc spacing (the polyline is
+      // nearly straight at this scale, so chord and arc differ by far less than 1 %).
+      const double chord = (n.position - s.position).norm();
       EXPECT_NEAR (chord, spacing, 0.01 * spacing);
       chord_sum += chord;
     }
     EXPECT_NEAR (chord_sum, ring.length, 0.002 * ring.length);
-    // Start: the crossing with polar angle closest to 0 from below, so the first sample sits in (-2pi/T, 0].
+    // Start: the crossing with polar angle closest to 0 from below, so the first sample
+    // sits in (-2pi/T, 0].
     const double theta0 = polarAngle (kp, m.vertex (v), ring.samples[0].position);
     // The start is a contour vertex; they are at most one refined face diameter apart.
     EXPECT_LE (theta0, 1e-12);
-    EXPECT_GT (theta0, -1.5 * extractor.lastPatch ().max_edge_length / ring.radius);
+    EXPECT_GT (theta0, -1.5 * extractor.lastPatch().max_edge_length / ring.radius);
   }
 }
 
@@ -142,15 +158,16 @@ TEST (GeodesicRings, SphereRingRadiiMatchGreatCircleDistance)
   GeodesicRingExtractor extractor (m, settings);
   const int v = 0;
   KeypointRings kp;
-  ASSERT_TRUE (extractor.compute (v, m.vertex (v).normalized (), kp)) << kp.reason;
-  const Eigen::Vector3d n0 = m.vertex (v).normalized ();
+  ASSERT_TRUE (extractor.compute (v, m.vertex (v).normalized(), kp)) << kp.reason;
+  const Eigen::Vector3d n0 = m.vertex (v).normalized();
   double sum = 0.0, worst = 0.0;
   int count = 0;
   for (const GeodesicRing& ring : kp.rings) {
     EXPECT_TRUE (ring.closed);
     EXPECT_DOUBLE_EQ (ring.coverage, 1.0);
     for (const RingSample& s : ring.samples) {
-      const double gc = R * std::acos (std::min (1.0, n0.dot (s.position.normalized ())));
+      const double gc =
+          R * std::acos (std::min (1.0, n0.dot (s.position.normalized())));
       const double e = std::abs (gc - ring.radius) / kp.support_radius;
       sum += e;
       worst = std::max (worst, e);
@@ -158,8 +175,13 @@ TEST (GeodesicRings, SphereRingRadiiMatchGreatCircleDistance)
     }
     EXPECT_LT (ring.signed_area, 0.0);
   }
-  std::printf ("[ sphere rings ] %d -> %d faces (%d levels), mean |great circle - d_r| %.4f%% of d_K, max %.4f%%\n",
-               kp.original_patch_faces, kp.patch_faces, kp.refinement_levels, 100 * sum / count, 100 * worst);
+  std::printf ("[ sphere rings ] %d -> %d faces (%d levels), mean |great circle - d_r| "
+               "%.4f%% of d_K, max %.4f%%\n",
+               kp.original_patch_faces,
+               kp.patch_faces,
+               kp.refinement_levels,
+               100 * sum / count,
+               100 * worst);
   EXPECT_LT (sum / count, 0.01);
   EXPECT_LT (worst, 0.03);
 }
@@ -170,50 +192,58 @@ TEST (GeodesicRings, LastPatchCarriesDistanceAndProvenance)
   RingSettings settings;
   settings.support_radius = 0.5;
   GeodesicRingExtractor extractor (m, settings);
-  const int v = test::closestVertex (m, Eigen::Vector3d::Zero ());
+  const int v = test::closestVertex (m, Eigen::Vector3d::Zero());
   KeypointRings kp;
-  ASSERT_TRUE (extractor.compute (v, Eigen::Vector3d::UnitZ (), kp));
-  const RefinedPatch& p = extractor.lastPatch ();
-  ASSERT_EQ (p.numVertices (), kp.patch_vertices);
+  ASSERT_TRUE (extractor.compute (v, Eigen::Vector3d::UnitZ(), kp));
+  const RefinedPatch& p = extractor.lastPatch();
+  ASSERT_EQ (p.numVertices(), kp.patch_vertices);
   EXPECT_EQ (p.keypoint, 0);
   EXPECT_EQ (p.vertex_origin[0], v);
   EXPECT_EQ (p.distance[0], 0.0);
-  for (int i = 0; i < p.numVertices (); ++i) {
+  for (int i = 0; i < p.numVertices(); ++i) {
     const int of = p.vertex_origin_face[i];
     ASSERT_GE (of, 0);
     const Eigen::Vector3i& f = m.face (of);
     const Eigen::Vector3d& b = p.vertex_barycentric[i];
-    EXPECT_GE (b.minCoeff (), -1e-12);
-    const Eigen::Vector3d q = b[0] * m.vertex (f[0]) + b[1] * m.vertex (f[1]) + b[2] * m.vertex (f[2]);
-    EXPECT_LT ((q - p.vertices[i]).norm (), 1e-12);
-    const double e = (p.vertices[i] - m.vertex (v)).norm ();
-    if (std::isfinite (p.distance[i]))
+    EXPECT_GE (b.minCoeff(), -1e-12);
+    const Eigen::Vector3d q =
+        b[0] * m.vertex (f[0]) + b[1] * m.vertex (f[1]) + b[2] * m.vertex (f[2]);
+    EXPECT_LT ((q - p.vertices[i]).norm(), 1e-12);
+    const double e = (p.vertices[i] - m.vertex (v)).norm();
+    if (std::isfinite (p.distance[i])) {
       EXPECT_NEAR (p.distance[i], e, 0.03 * e + 1e-12);
-    else
+    }
+    else {
       EXPECT_GT (e, 0.5); // only vertices beyond d_K are left unreached
+    }
   }
   std::vector<double> areas;
   p.computeVertexAreas (areas);
   double patch_area = 0.0, sum = 0.0;
   for (const auto& f : p.faces)
-    patch_area += 0.5 * (p.vertices[f[1]] - p.vertices[f[0]]).cross (p.vertices[f[2]] - p.vertices[f[0]]).norm ();
+    patch_area += 0.5 * (p.vertices[f[1]] - p.vertices[f[0]])
+                            .cross (p.vertices[f[2]] - p.vertices[f[0]])
+                            .norm();
   for (double a : areas)
     sum += a;
   EXPECT_NEAR (sum, patch_area, 1e-12 * patch_area);
   // Every refined face lies in its original face.
-  for (int f = 0; f < p.numFaces (); ++f) {
-    const Eigen::Vector3d c = (p.vertices[p.faces[f][0]] + p.vertices[p.faces[f][1]] + p.vertices[p.faces[f][2]]) / 3.0;
+  for (int f = 0; f < p.numFaces(); ++f) {
+    const Eigen::Vector3d c = (p.vertices[p.faces[f][0]] + p.vertices[p.faces[f][1]] +
+                               p.vertices[p.faces[f][2]]) /
+                              3.0;
     const Eigen::Vector3i& of = m.face (p.face_origin[f]);
-    const Eigen::Vector3d b = barycentricCoordinates (c, m.vertex (of[0]), m.vertex (of[1]), m.vertex (of[2]));
-    EXPECT_GE (b.minCoeff (), -1e-12);
+    const Eigen::Vector3d b = barycentricCoordinates (
+        c, m.vertex (of[0]), m.vertex (of[1]), m.vertex (of[2]));
+    EXPECT_GE (b.minCoeff(), -1e-12);
   }
 }
 
 TEST (GeodesicRings, BorderCornerGivesOpenArcsWithAnalyticCoverage)
 {
-  // Keypoint near the corner of the square [-1, 1]^2: rings beyond the borders are clipped circles (the
-  // domain is convex, so geodesic = Euclidean distance), open arcs whose coverage is the fraction of the
-  // circle inside the square.
+  // Keypoint near the corner of the square [-1, 1]^2: rings beyond the borders are
+  // clipped circles (the domain is convex, so geodesic = Euclidean distance), open arcs
+  // whose coverage is the fraction of the circle inside the square.
   const mesh::TriangleMesh m = mesh::makeGridPlane (1.0, 40);
   RingSettings settings;
   settings.support_radius = 0.6;
@@ -221,25 +251,26 @@ TEST (GeodesicRings, BorderCornerGivesOpenArcsWithAnalyticCoverage)
   const int v = test::closestVertex (m, Eigen::Vector3d (0.8, 0.85, 0.0));
   const Eigen::Vector3d c = m.vertex (v);
   KeypointRings kp;
-  extractor.compute (v, Eigen::Vector3d::UnitZ (), kp);
-  ASSERT_EQ (kp.rings.size (), 15u);
+  extractor.compute (v, Eigen::Vector3d::UnitZ(), kp);
+  ASSERT_EQ (kp.rings.size(), 15u);
   int expected_valid = 0;
   for (const GeodesicRing& ring : kp.rings) {
-    // Truth: fraction of polar angles whose circle point lies inside the square, for the circle through
-    // the samples (the mean sample radius absorbs the ~1 % fast-marching error, so that this checks the
-    // clipping and the coverage measure, not the distances, which are checked below).
+    // Truth: fraction of polar angles whose circle point lies inside the square, for
+    // the circle through the samples (the mean sample radius absorbs the ~1 %
+    // fast-marching error, so that this checks the clipping and the coverage measure,
+    // not the distances, which are checked below).
     double radius = ring.radius;
-    if (!ring.samples.empty ()) {
+    if (!ring.samples.empty()) {
       radius = 0.0;
       for (const RingSample& s : ring.samples)
-        radius += (s.position - c).norm () / ring.samples.size ();
+        radius += (s.position - c).norm() / ring.samples.size();
     }
     int inside = 0, arcs = 0;
     const int n = 20000;
     bool prev = true;
     for (int i = 0; i <= n; ++i) {
       const double a = 2 * M_PI * (i + 0.5) / n;
-      const double x = c.x () + radius * std::cos (a), y = c.y () + radius * std::sin (a);
+      const double x = c.x() + radius * std::cos (a), y = c.y() + radius * std::sin (a);
       const bool in = std::abs (x) <= 1.0 && std::abs (y) <= 1.0;
       if (i < n)
         inside += in ? 1 : 0;
@@ -254,19 +285,24 @@ TEST (GeodesicRings, BorderCornerGivesOpenArcsWithAnalyticCoverage)
     if (crosses) {
       // Open arcs (arcs shorter than 2 % of the ring may be dropped as slivers).
       EXPECT_GE (ring.components, 1);
-      const bool tangent = std::min (std::abs (radius - (1.0 - c.x ())), std::abs (radius - (1.0 - c.y ()))) < 0.01;
-      if (!tangent) // a circle grazing a border may split there or not
+      const bool tangent = std::min (std::abs (radius - (1.0 - c.x())),
+                                     std::abs (radius - (1.0 - c.y()))) < 0.01;
+      if (!tangent) { // a circle grazing a border may split there or not
         EXPECT_LE (ring.components, arcs) << "ring " << ring.radius;
-      ASSERT_EQ (ring.samples.size (), 150u);
+      }
+      ASSERT_EQ (ring.samples.size(), 150u);
       for (const RingSample& s : ring.samples) {
-        EXPECT_NEAR ((s.position - c).norm (), ring.radius, 0.02 * settings.support_radius);
-        EXPECT_LE (std::abs (s.position.x ()), 1.0 + 1e-12);
-        EXPECT_LE (std::abs (s.position.y ()), 1.0 + 1e-12);
+        EXPECT_NEAR (
+            (s.position - c).norm(), ring.radius, 0.02 * settings.support_radius);
+        EXPECT_LE (std::abs (s.position.x()), 1.0 + 1e-12);
+        EXPECT_LE (std::abs (s.position.y()), 1.0 + 1e-12);
       }
     }
     const bool valid = truth >= settings.min_coverage;
-    if (std::abs (truth - settings.min_coverage) > 0.01)
-      EXPECT_EQ (ring.valid, valid) << "ring " << ring.radius << " coverage " << ring.coverage;
+    if (std::abs (truth - settings.min_coverage) > 0.01) {
+      EXPECT_EQ (ring.valid, valid)
+          << "ring " << ring.radius << " coverage " << ring.coverage;
+    }
     expected_valid += ring.valid ? 1 : 0;
   }
   EXPECT_EQ (kp.valid_rings, expected_valid);
@@ -276,17 +312,20 @@ TEST (GeodesicRings, BorderCornerGivesOpenArcsWithAnalyticCoverage)
 
 TEST (GeodesicRings, HoleNearKeypointOpenArcsNoCrash)
 {
-  const double x0 = 0.1, x1 = 0.25, y0 = -0.1, y1 = 0.1; // hole on grid lines (spacing 0.025)
-  const mesh::TriangleMesh m = test::punchSquareHole (mesh::makeGridPlane (1.0, 80), x0, x1, y0, y1);
+  const double x0 = 0.1, x1 = 0.25, y0 = -0.1,
+               y1 = 0.1; // hole on grid lines (spacing 0.025)
+  const mesh::TriangleMesh m =
+      test::punchSquareHole (mesh::makeGridPlane (1.0, 80), x0, x1, y0, y1);
   RingSettings settings;
   settings.support_radius = 0.45;
   GeodesicRingExtractor extractor (m, settings);
-  const int v = test::closestVertex (m, Eigen::Vector3d::Zero ());
+  const int v = test::closestVertex (m, Eigen::Vector3d::Zero());
   KeypointRings kp;
-  EXPECT_TRUE (extractor.compute (v, Eigen::Vector3d::UnitZ (), kp)) << kp.reason;
+  EXPECT_TRUE (extractor.compute (v, Eigen::Vector3d::UnitZ(), kp)) << kp.reason;
   int open_rings = 0;
   for (const GeodesicRing& ring : kp.rings) {
-    // The hole's near side is at 0.1, its farthest corner at hypot(0.25, 0.1) = 0.27 (around it further).
+    // The hole's near side is at 0.1, its farthest corner at hypot(0.25, 0.1) = 0.27
+    // (around it further).
     if (ring.radius < 0.1 - 1e-9) {
       EXPECT_TRUE (ring.closed);
       EXPECT_DOUBLE_EQ (ring.coverage, 1.0);
@@ -297,39 +336,50 @@ TEST (GeodesicRings, HoleNearKeypointOpenArcsNoCrash)
       ++open_rings;
     }
     for (const RingSample& s : ring.samples) {
-      ASSERT_TRUE (s.position.allFinite ());
-      // Never through the hole: geodesic >= Euclidean, and on the plane outside the hole.
-      EXPECT_LE ((s.position - m.vertex (v)).norm (), ring.radius + 0.01 * settings.support_radius);
-      EXPECT_FALSE (s.position.x () > x0 + 1e-9 && s.position.x () < x1 - 1e-9 && s.position.y () > y0 + 1e-9 &&
-                    s.position.y () < y1 - 1e-9);
+      ASSERT_TRUE (s.position.allFinite());
+      // Never through the hole: geodesic >= Euclidean, and on the plane outside the
+      // hole.
+      EXPECT_LE ((s.position - m.vertex (v)).norm(),
+                 ring.radius + 0.01 * settings.support_radius);
+      EXPECT_FALSE (s.position.x() > x0 + 1e-9 && s.position.x() < x1 - 1e-9 &&
+                    s.position.y() > y0 + 1e-9 && s.position.y() < y1 - 1e-9);
     }
   }
   EXPECT_GT (open_rings, 2);
 }
 
-/// Two bumps of different heights at polar angles 40 (tall) and 100 (low) degrees, radius 0.3.
+/// Two bumps of different heights at polar angles 40 (tall) and 100 (low) degrees,
+/// radius 0.3.
 mesh::TriangleMesh
 asymmetricBumps ()
 {
   const double r = 0.3, s2 = 2 * 0.05 * 0.05;
-  const Eigen::Vector2d c1 (r * std::cos (40 * M_PI / 180), r * std::sin (40 * M_PI / 180));
-  const Eigen::Vector2d c2 (r * std::cos (100 * M_PI / 180), r * std::sin (100 * M_PI / 180));
+  const Eigen::Vector2d c1 (r * std::cos (40 * M_PI / 180),
+                            r * std::sin (40 * M_PI / 180));
+  const Eigen::Vector2d c2 (r * std::cos (100 * M_PI / 180),
+                            r * std::sin (100 * M_PI / 180));
   return mesh::makeHeightField (1.0, 60, [&] (double x, double y) {
     const Eigen::Vector2d p (x, y);
-    return 0.06 * std::exp (-(p - c1).squaredNorm () / s2) + 0.03 * std::exp (-(p - c2).squaredNorm () / s2);
+    return 0.06 * std::exp (-(p - c1).squaredNorm() / s2) +
+           0.03 * std::exp (-(p - c2).squaredNorm() / s2);
   });
 }
 
-/// Index of the largest bv sample of the ring whose polar angle is within 30 degrees of `degrees`.
+/// Index of the largest bv sample of the ring whose polar angle is within 30 degrees of
+/// `degrees`.
 int
-peakIndex (const KeypointRings& kp, const Eigen::Vector3d& v, const GeodesicRing& ring, double degrees)
+peakIndex (const KeypointRings& kp,
+           const Eigen::Vector3d& v,
+           const GeodesicRing& ring,
+           double degrees)
 {
   int best = -1;
-  for (int t = 0; t < static_cast<int> (ring.samples.size ()); ++t) {
+  for (int t = 0; t < static_cast<int> (ring.samples.size()); ++t) {
     const Eigen::Vector3d& p = ring.samples[t].position;
-    if (std::abs (wrap (polarAngle (kp, v, p) - degrees * M_PI / 180)) > 30 * M_PI / 180)
+    if (std::abs (wrap (polarAngle (kp, v, p) - degrees * M_PI / 180)) >
+        30 * M_PI / 180)
       continue;
-    if (best < 0 || p.z () > ring.samples[best].position.z ())
+    if (best < 0 || p.z() > ring.samples[best].position.z())
       best = t;
   }
   return best;
@@ -337,42 +387,52 @@ peakIndex (const KeypointRings& kp, const Eigen::Vector3d& v, const GeodesicRing
 
 TEST (GeodesicRings, ClockwiseOrderOnAsymmetricBumpAndReversalWhenMirrored)
 {
-  const mesh::TriangleMesh m = asymmetricBumps ();
+  const mesh::TriangleMesh m = asymmetricBumps();
   const mesh::TriangleMesh mirrored = test::mirrorX (m);
-  ASSERT_GT (mirrored.vertexNormals ()[0].z (), 0.0);
+  ASSERT_GT (mirrored.vertexNormals()[0].z(), 0.0);
   RingSettings settings;
   settings.support_radius = 0.45;
-  const int v = test::closestVertex (m, Eigen::Vector3d::Zero ());
+  const int v = test::closestVertex (m, Eigen::Vector3d::Zero());
   KeypointRings kp, kpm;
   GeodesicRingExtractor ex (m, settings), exm (mirrored, settings);
-  ASSERT_TRUE (ex.compute (v, Eigen::Vector3d::UnitZ (), kp));
-  ASSERT_TRUE (exm.compute (v, Eigen::Vector3d::UnitZ (), kpm));
+  ASSERT_TRUE (ex.compute (v, Eigen::Vector3d::UnitZ(), kp));
+  ASSERT_TRUE (exm.compute (v, Eigen::Vector3d::UnitZ(), kpm));
   const int r = 9; // ring 10, d = 0.3 (through the bumps)
   const GeodesicRing& ring = kp.rings[r];
   const GeodesicRing& ringm = kpm.rings[r];
-  // Original: clockwise from theta = 0 meets the 100-degree bump (theta decreasing from 360) before the
-  // 40-degree one: samples ~ (360 - 100)/360 T = 108 and (360 - 40)/360 T = 133.
-  const int low = peakIndex (kp, m.vertex (v), ring, 100), tall = peakIndex (kp, m.vertex (v), ring, 40);
-  std::printf ("[ bumps ] original: low bump at sample %d, tall bump at sample %d\n", low, tall);
+  // Original: clockwise from theta = 0 meets the 100-degree bump (theta decreasing from
+  // 360) before the 40-degree one: samples ~ (360 - 100)/360 T = 108 and (360 - 40)/360
+  // T = 133.
+  const int low = peakIndex (kp, m.vertex (v), ring, 100),
+            tall = peakIndex (kp, m.vertex (v), ring, 40);
+  std::printf (
+      "[ bumps ] original: low bump at sample %d, tall bump at sample %d\n", low, tall);
   EXPECT_NEAR (low, 108, 6);
   EXPECT_NEAR (tall, 133, 6);
   EXPECT_LT (low, tall);
-  // Mirrored (x -> -x): tall bump at 140 degrees, low at 80: order reversed (tall ~92, low ~117).
-  const int lowm = peakIndex (kpm, mirrored.vertex (v), ringm, 80), tallm = peakIndex (kpm, mirrored.vertex (v), ringm, 140);
-  std::printf ("[ bumps ] mirrored: tall bump at sample %d, low bump at sample %d\n", tallm, lowm);
+  // Mirrored (x -> -x): tall bump at 140 degrees, low at 80: order reversed (tall ~92,
+  // low ~117).
+  const int lowm = peakIndex (kpm, mirrored.vertex (v), ringm, 80),
+            tallm = peakIndex (kpm, mirrored.vertex (v), ringm, 140);
+  std::printf ("[ bumps ] mirrored: tall bump at sample %d, low bump at sample %d\n",
+               tallm,
+               lowm);
   EXPECT_NEAR (tallm, 92, 6);
   EXPECT_NEAR (lowm, 117, 6);
   EXPECT_LT (tallm, lowm);
-  // Whole sequences: the mirrored bv profile is the original read backwards (up to a cyclic shift), and
-  // not a cyclic shift of it read forwards.
+  // Whole sequences: the mirrored bv profile is the original read backwards (up to a
+  // cyclic shift), and not a cyclic shift of it read forwards.
   Eigen::MatrixXd a (1, 150), b (1, 150);
   for (int t = 0; t < 150; ++t) {
-    a (0, t) = ring.samples[t].position.z () / 0.06;
-    b (0, t) = ringm.samples[t].position.z () / 0.06;
+    a (0, t) = ring.samples[t].position.z() / 0.06;
+    b (0, t) = ringm.samples[t].position.z() / 0.06;
   }
-  const double backwards = test::bestCircularMatch (a, b, true), forwards = test::bestCircularMatch (a, b, false);
-  std::printf ("[ bumps ] max mismatch of the mirrored profile: read backwards %.4f, forwards %.4f\n",
-               backwards, forwards);
+  const double backwards = test::bestCircularMatch (a, b, true),
+               forwards = test::bestCircularMatch (a, b, false);
+  std::printf ("[ bumps ] max mismatch of the mirrored profile: read backwards %.4f, "
+               "forwards %.4f\n",
+               backwards,
+               forwards);
   EXPECT_LT (backwards, 0.1);
   EXPECT_GT (forwards, 0.3);
 }
@@ -383,27 +443,28 @@ TEST (GeodesicRings, BadInput)
   KeypointRings kp;
   {
     GeodesicRingExtractor ex (m);
-    EXPECT_FALSE (ex.compute (-1, Eigen::Vector3d::UnitZ (), kp));
-    EXPECT_FALSE (kp.reason.empty ());
-    EXPECT_TRUE (kp.rings.empty ());
-    EXPECT_FALSE (ex.compute (m.numVertices (), kp));
-    EXPECT_FALSE (ex.compute (0, Eigen::Vector3d::Zero (), kp));
+    EXPECT_FALSE (ex.compute (-1, Eigen::Vector3d::UnitZ(), kp));
+    EXPECT_FALSE (kp.reason.empty());
+    EXPECT_TRUE (kp.rings.empty());
+    EXPECT_FALSE (ex.compute (m.numVertices(), kp));
+    EXPECT_FALSE (ex.compute (0, Eigen::Vector3d::Zero(), kp));
     EXPECT_FALSE (ex.compute (0, Eigen::Vector3d (std::nan (""), 0, 1), kp));
   }
-  for (double bad : {std::numeric_limits<double>::quiet_NaN (), std::numeric_limits<double>::infinity ()}) {
+  for (double bad : {std::numeric_limits<double>::quiet_NaN(),
+                     std::numeric_limits<double>::infinity()}) {
     RingSettings s;
     s.support_radius = bad;
     GeodesicRingExtractor ex (m, s);
     EXPECT_FALSE (ex.compute (60, kp));
     EXPECT_NE (kp.reason.find ("support radius"), std::string::npos) << kp.reason;
   }
-  for (double ratio : {0.0, -0.1, std::numeric_limits<double>::quiet_NaN ()}) {
+  for (double ratio : {0.0, -0.1, std::numeric_limits<double>::quiet_NaN()}) {
     RingSettings s;
     s.support_radius = -1.0; // <= 0: fall back on the ratio, which is bad too
     s.support_ratio = ratio;
     GeodesicRingExtractor ex (m, s);
     EXPECT_FALSE (ex.compute (60, kp));
-    EXPECT_FALSE (kp.reason.empty ());
+    EXPECT_FALSE (kp.reason.empty());
   }
   {
     RingSettings s;
@@ -413,20 +474,20 @@ TEST (GeodesicRings, BadInput)
   }
   {
     // Isolated vertex.
-    std::vector<Eigen::Vector3d> v = m.vertices ();
+    std::vector<Eigen::Vector3d> v = m.vertices();
     v.emplace_back (3.0, 3.0, 0.0);
-    const mesh::TriangleMesh iso = test::buildKeepingWinding (v, m.faces ());
+    const mesh::TriangleMesh iso = test::buildKeepingWinding (v, m.faces());
     GeodesicRingExtractor ex (iso);
-    EXPECT_FALSE (ex.compute (iso.numVertices () - 1, Eigen::Vector3d::UnitZ (), kp));
+    EXPECT_FALSE (ex.compute (iso.numVertices() - 1, Eigen::Vector3d::UnitZ(), kp));
     EXPECT_NE (kp.reason.find ("isolated"), std::string::npos);
     // Still usable afterwards.
-    EXPECT_TRUE (ex.compute (60, Eigen::Vector3d::UnitZ (), kp)) << kp.reason;
+    EXPECT_TRUE (ex.compute (60, Eigen::Vector3d::UnitZ(), kp)) << kp.reason;
   }
   {
     // Empty mesh.
     const mesh::TriangleMesh empty;
     GeodesicRingExtractor ex (empty);
-    EXPECT_FALSE (ex.compute (0, Eigen::Vector3d::UnitZ (), kp));
+    EXPECT_FALSE (ex.compute (0, Eigen::Vector3d::UnitZ(), kp));
   }
 }
 
@@ -434,9 +495,9 @@ TEST (GeodesicRings, DefaultSupportIsFivePercentOfTheDiagonal)
 {
   const mesh::TriangleMesh m = mesh::makeGridPlane (1.0, 40);
   GeodesicRingExtractor ex (m);
-  EXPECT_DOUBLE_EQ (ex.supportRadius (), 0.05 * m.boundingBoxDiagonal ());
+  EXPECT_DOUBLE_EQ (ex.supportRadius(), 0.05 * m.boundingBoxDiagonal());
   KeypointRings kp;
-  ASSERT_TRUE (ex.compute (test::closestVertex (m, Eigen::Vector3d::Zero ()), kp));
+  ASSERT_TRUE (ex.compute (test::closestVertex (m, Eigen::Vector3d::Zero()), kp));
   EXPECT_DOUBLE_EQ (kp.support_radius, 0.05 * std::sqrt (8.0));
 }
 

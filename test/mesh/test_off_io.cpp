@@ -25,6 +25,17 @@ TEST (OFF, ParsesCommentsBlankLinesPolygonsAndColours)
   EXPECT_DOUBLE_EQ (soup.vertices[2].y (), 1.0);
 }
 
+TEST (OFF, ColouredVariantIgnoresTheExtras)
+{
+  PolygonSoup soup;
+  std::string error;
+  ASSERT_TRUE (parseOFF ("COFF\n3 1 0\n0 0 0 192 192 192 255\n1 0 0 1 2 3 4\n0 1 0 5 6 7 8\n3 0 1 2\n",
+                         soup, &error))
+      << error;
+  EXPECT_EQ (soup.vertices[1], Eigen::Vector3d (1, 0, 0));
+  EXPECT_EQ (soup.polygons[0], (std::vector<int>{0, 1, 2}));
+}
+
 TEST (OFF, CountsOnTheKeywordLine)
 {
   PolygonSoup soup;
@@ -40,7 +51,7 @@ TEST (OFF, ErrorsCarryTheLineNumber)
   EXPECT_NE (error.find ("empty"), std::string::npos);
   EXPECT_FALSE (parseOFF ("PLY\n", soup, &error, "x.off"));
   EXPECT_NE (error.find ("x.off:1:"), std::string::npos);
-  EXPECT_FALSE (parseOFF ("COFF\n1 0 0\n", soup, &error, "x.off"));
+  EXPECT_FALSE (parseOFF ("4OFF\n1 0 0\n", soup, &error, "x.off"));
   EXPECT_NE (error.find ("not supported"), std::string::npos);
   // Truncated vertex list: the error names the line where the input ended.
   EXPECT_FALSE (parseOFF ("OFF\n3 1 0\n0 0 0\n1 0 0\n", soup, &error, "x.off"));

@@ -1,5 +1,6 @@
-// Tests of the registration area: optimal assignment (vs brute force), the one-to-one assignment
-// rejector, Kabsch, and the rigid RANSAC rejector (exact recovery, noise, crop, failure on no overlap).
+// Tests of the registration area: optimal assignment (vs brute force), the one-to-one
+// assignment rejector, Kabsch, and the rigid RANSAC rejector (exact recovery, noise,
+// crop, failure on no overlap).
 
 #include <pcl_mchmm/mesh/primitives.h>
 #include <pcl_mchmm/registration/assignment.h>
@@ -8,9 +9,9 @@
 
 #include <pcl/conversions.h>
 
-#include <Eigen/Geometry>
-
 #include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
 
 #include <algorithm>
 #include <cmath>
@@ -22,13 +23,14 @@ using namespace pcl_mchmm::registration;
 
 namespace {
 
-const double kInf = std::numeric_limits<double>::infinity ();
+const double kInf = std::numeric_limits<double>::infinity();
 
 // ---------------------------------------------------------------------------------------------------
 // Brute force over every partial one-to-one matching.
 
 struct BruteBest {
-  double value = kInf; // with dummies: the objective; without: the cost of the best max-count matching
+  double value = kInf; // with dummies: the objective; without: the cost of the best
+                       // max-count matching
   int count = -1;      // without dummies: number of finite pairs
 };
 
@@ -42,7 +44,7 @@ bruteRecurse (const Eigen::MatrixXd& C,
               double c0,
               BruteBest& best)
 {
-  const int M = static_cast<int> (C.rows ()), N = static_cast<int> (C.cols ());
+  const int M = static_cast<int> (C.rows()), N = static_cast<int> (C.cols());
   if (row == M) {
     if (dummies) {
       const double value = sum + 0.5 * c0 * (M + N - 2 * count);
@@ -69,26 +71,27 @@ BruteBest
 bruteForce (const Eigen::MatrixXd& C, double quantile)
 {
   BruteBest best;
-  std::vector<char> used (C.cols (), 0);
+  std::vector<char> used (C.cols(), 0);
   const bool dummies = quantile >= 0.0;
   const double c0 = dummies ? assignmentDummyCost (C, quantile) : 0.0;
   bruteRecurse (C, 0, used, 0, 0.0, dummies, c0, best);
   return best;
 }
 
-/// Checks that row_to_col is one-to-one and avoids +inf; returns (count, sum of matched costs).
+/// Checks that row_to_col is one-to-one and avoids +inf; returns (count, sum of matched
+/// costs).
 std::pair<int, double>
 checkMatching (const Eigen::MatrixXd& C, const std::vector<int>& row_to_col)
 {
-  EXPECT_EQ (row_to_col.size (), static_cast<std::size_t> (C.rows ()));
-  std::vector<char> used (C.cols (), 0);
+  EXPECT_EQ (row_to_col.size(), static_cast<std::size_t> (C.rows()));
+  std::vector<char> used (C.cols(), 0);
   int count = 0;
   double sum = 0.0;
-  for (int i = 0; i < C.rows (); ++i) {
+  for (int i = 0; i < C.rows(); ++i) {
     const int j = row_to_col[i];
     if (j < 0)
       continue;
-    EXPECT_LT (j, C.cols ());
+    EXPECT_LT (j, C.cols());
     EXPECT_FALSE (used[j]) << "column " << j << " used twice";
     used[j] = 1;
     EXPECT_TRUE (std::isfinite (C (i, j)));
@@ -105,17 +108,19 @@ randomCost (mesh::SplitMix64& rng, int M, int N, double inf_fraction, bool negat
   for (int i = 0; i < M; ++i)
     for (int j = 0; j < N; ++j) {
       // Coarse values (multiples of 1/8) also create ties.
-      double c = rng.uniform () < 0.3 ? std::floor (8.0 * rng.uniform ()) / 8.0 : rng.uniform ();
+      double c =
+          rng.uniform() < 0.3 ? std::floor (8.0 * rng.uniform()) / 8.0 : rng.uniform();
       if (negative)
         c = 2.0 * c - 1.0;
-      C (i, j) = rng.uniform () < inf_fraction ? kInf : c;
+      C (i, j) = rng.uniform() < inf_fraction ? kInf : c;
     }
   return C;
 }
 
 } // namespace
 
-// === Assignment ======================================================================================
+// === Assignment
+// ======================================================================================
 
 TEST (Assignment, DummyCostIsTheQuantileOfFiniteCosts)
 {
@@ -138,7 +143,8 @@ TEST (Assignment, MatchesBruteForceWithDummies)
     for (int N = 1; N <= 7; ++N)
       for (int rep = 0; rep < 6; ++rep) {
         const double q = quantiles[rep % 5];
-        const Eigen::MatrixXd C = randomCost (rng, M, N, rep >= 3 ? 0.25 : 0.0, rep % 2 == 1);
+        const Eigen::MatrixXd C =
+            randomCost (rng, M, N, rep >= 3 ? 0.25 : 0.0, rep % 2 == 1);
         AssignmentSettings settings;
         settings.dummy_quantile = q;
         std::vector<int> r2c;
@@ -154,7 +160,8 @@ TEST (Assignment, MatchesBruteForceWithDummies)
         const BruteBest best = bruteForce (C, q);
         if (std::isfinite (c0)) {
           EXPECT_NEAR (total, sum + 0.5 * c0 * (M + N - 2 * count), 1e-12);
-          EXPECT_NEAR (total, best.value, 1e-9) << M << "x" << N << " q=" << q << " rep " << rep;
+          EXPECT_NEAR (total, best.value, 1e-9)
+              << M << "x" << N << " q=" << q << " rep " << rep;
         }
         ++cases;
         with_unmatched += count < std::min (M, N);
@@ -169,7 +176,8 @@ TEST (Assignment, MatchesBruteForceWithoutDummies)
   for (int M = 1; M <= 7; ++M)
     for (int N = 1; N <= 7; ++N)
       for (int rep = 0; rep < 5; ++rep) {
-        const Eigen::MatrixXd C = randomCost (rng, M, N, rep >= 2 ? 0.35 : 0.0, rep % 2 == 0);
+        const Eigen::MatrixXd C =
+            randomCost (rng, M, N, rep >= 2 ? 0.35 : 0.0, rep % 2 == 0);
         AssignmentSettings settings;
         settings.dummy_quantile = -1.0;
         std::vector<int> r2c;
@@ -188,8 +196,9 @@ TEST (Assignment, MatchesBruteForceWithoutDummies)
 
 TEST (Assignment, RowAboveDummyCostStaysUnmatched)
 {
-  // c_0 = median of the 16 costs = 3; row 3 costs 5..8, all above it. Column 3 stays free, so without
-  // dummies row 3 would take it (cost 5); with dummies the pair is not worth c_0.
+  // c_0 = median of the 16 costs = 3; row 3 costs 5..8, all above it. Column 3 stays
+  // free, so without dummies row 3 would take it (cost 5); with dummies the pair is not
+  // worth c_0.
   Eigen::MatrixXd C (4, 4);
   C << 1, 2, 3, 9, //
       2, 1, 3, 9,  //
@@ -197,7 +206,7 @@ TEST (Assignment, RowAboveDummyCostStaysUnmatched)
       6, 7, 8, 5;
   const double c0 = assignmentDummyCost (C, 0.5);
   ASSERT_DOUBLE_EQ (c0, 3.0);
-  ASSERT_GT (C.row (3).minCoeff (), c0);
+  ASSERT_GT (C.row (3).minCoeff(), c0);
   std::vector<int> r2c;
   double total = 0.0;
   ASSERT_TRUE (solveAssignment (C, r2c, &total));
@@ -211,8 +220,8 @@ TEST (Assignment, RowAboveDummyCostStaysUnmatched)
   EXPECT_EQ (r2c, (std::vector<int>{0, 1, 2, 3}));
   EXPECT_DOUBLE_EQ (total, 8.0);
 
-  // The charge is c_0 per pair, not 2 c_0: here c_0 = 1, and (0,0) alone (0 + 2 * c_0 / 2 = 1) beats
-  // (0,1) + (1,0) (= 2) and the full diagonal (= 10).
+  // The charge is c_0 per pair, not 2 c_0: here c_0 = 1, and (0,0) alone (0 + 2 * c_0 /
+  // 2 = 1) beats (0,1) + (1,0) (= 2) and the full diagonal (= 10).
   Eigen::MatrixXd D (2, 2);
   D << 0.0, 1.0, 1.0, 10.0;
   ASSERT_TRUE (solveAssignment (D, r2c, &total));
@@ -233,7 +242,7 @@ TEST (Assignment, RectangularKnownAnswer)
   EXPECT_EQ (r2c, (std::vector<int>{3, 0}));
   EXPECT_DOUBLE_EQ (total, 3.0);
   // Transposed: 5 rows, 2 columns.
-  const Eigen::MatrixXd Ct = C.transpose ();
+  const Eigen::MatrixXd Ct = C.transpose();
   ASSERT_TRUE (solveAssignment (Ct, r2c, &total, none));
   EXPECT_EQ (r2c, (std::vector<int>{1, -1, -1, 0, -1}));
   EXPECT_DOUBLE_EQ (total, 3.0);
@@ -250,14 +259,16 @@ TEST (Assignment, InfiniteEntriesAreForbidden)
   std::vector<int> r2c;
   double total = 0.0;
   ASSERT_TRUE (solveAssignment (C, r2c, &total, none));
-  EXPECT_EQ (r2c, (std::vector<int>{1, -1, 0})); // column 2 is fully forbidden, rows 0/1 compete for 1
+  EXPECT_EQ (r2c,
+             (std::vector<int>{
+                 1, -1, 0})); // column 2 is fully forbidden, rows 0/1 compete for 1
   EXPECT_DOUBLE_EQ (total, 1.5);
 
   ASSERT_TRUE (solveAssignment (Eigen::MatrixXd::Constant (3, 2, kInf), r2c, &total));
   EXPECT_EQ (r2c, (std::vector<int>{-1, -1, -1}));
   EXPECT_EQ (total, 0.0);
   ASSERT_TRUE (solveAssignment (Eigen::MatrixXd (0, 4), r2c, &total));
-  EXPECT_TRUE (r2c.empty ());
+  EXPECT_TRUE (r2c.empty());
 }
 
 TEST (Assignment, InvalidInputFails)
@@ -266,8 +277,8 @@ TEST (Assignment, InvalidInputFails)
   std::vector<int> r2c;
   double total = 0.0;
   std::string error;
-  C (1, 2) = std::numeric_limits<double>::quiet_NaN ();
-  EXPECT_FALSE (solveAssignment (C, r2c, &total, AssignmentSettings (), &error));
+  C (1, 2) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE (solveAssignment (C, r2c, &total, AssignmentSettings(), &error));
   EXPECT_NE (error.find ("NaN"), std::string::npos);
   EXPECT_EQ (r2c, (std::vector<int>{-1, -1, -1}));
   EXPECT_TRUE (std::isnan (total));
@@ -285,14 +296,15 @@ TEST (Assignment, LargerRandomIsConsistentWithPermutationBruteForce)
   mesh::SplitMix64 rng (5);
   Eigen::MatrixXd C = randomCost (rng, 9, 9, 0.0, false);
   std::vector<int> perm (9);
-  std::iota (perm.begin (), perm.end (), 0);
+  std::iota (perm.begin(), perm.end(), 0);
   double best = kInf;
   do {
     double s = 0.0;
     for (int i = 0; i < 9; ++i)
       s += C (i, perm[i]);
     best = std::min (best, s);
-  } while (std::next_permutation (perm.begin (), perm.end ()));
+  }
+  while (std::next_permutation (perm.begin(), perm.end()));
   AssignmentSettings none;
   none.dummy_quantile = -1.0;
   std::vector<int> r2c;
@@ -301,30 +313,33 @@ TEST (Assignment, LargerRandomIsConsistentWithPermutationBruteForce)
   EXPECT_NEAR (total, best, 1e-12);
 }
 
-// === One-to-one assignment rejector ==================================================================
+// === One-to-one assignment rejector
+// ==================================================================
 
 TEST (OneToOneAssignmentRejector, RecoversThePermutationFromManyToManyCandidates)
 {
-  // 8 sources -> 8 targets by a known permutation at low cost; every source also has 3 distractors, some
-  // cheaper than the true pair individually (greedy would fail) but not jointly.
+  // 8 sources -> 8 targets by a known permutation at low cost; every source also has 3
+  // distractors, some cheaper than the true pair individually (greedy would fail) but
+  // not jointly.
   const std::vector<int> perm = {3, 0, 6, 1, 7, 2, 5, 4};
   pcl::Correspondences in;
   mesh::SplitMix64 rng (3);
   for (int i = 0; i < 8; ++i) {
     in.emplace_back (i, perm[i], static_cast<float> (1.0 + 0.1 * i));
     for (int d = 1; d <= 3; ++d)
-      in.emplace_back (i, perm[(i + d) % 8], static_cast<float> (2.0 + rng.uniform ()));
+      in.emplace_back (i, perm[(i + d) % 8], static_cast<float> (2.0 + rng.uniform()));
   }
-  // Source 0's true target 3 is also wanted by source 7 at a lower cost than source 0's... (1.0 vs 0.9)
+  // Source 0's true target 3 is also wanted by source 7 at a lower cost than source
+  // 0's... (1.0 vs 0.9)
   in.emplace_back (7, 3, 0.9f);
-  in.emplace_back (2, 6, 5.0f);                                          // duplicate pair: keeps 1.2
-  in.emplace_back (1, 1, std::numeric_limits<float>::quiet_NaN ());      // ignored
+  in.emplace_back (2, 6, 5.0f); // duplicate pair: keeps 1.2
+  in.emplace_back (1, 1, std::numeric_limits<float>::quiet_NaN()); // ignored
   CorrespondenceRejectorOneToOneAssignment rejector;
   rejector.setDummyQuantile (0.9);
   pcl::Correspondences out;
   rejector.getRemainingCorrespondences (in, out);
-  ASSERT_EQ (out.size (), 8u);
-  for (std::size_t k = 1; k < out.size (); ++k)
+  ASSERT_EQ (out.size(), 8u);
+  for (std::size_t k = 1; k < out.size(); ++k)
     EXPECT_LE (out[k - 1].distance, out[k].distance); // sorted by cost ascending
   for (const auto& c : out)
     EXPECT_EQ (c.index_match, perm[c.index_query]) << "source " << c.index_query;
@@ -333,14 +348,14 @@ TEST (OneToOneAssignmentRejector, RecoversThePermutationFromManyToManyCandidates
       EXPECT_FLOAT_EQ (c.distance, 1.2f);
     }
   }
-  EXPECT_TRUE (std::isfinite (rejector.getDummyCost ()));
+  EXPECT_TRUE (std::isfinite (rejector.getDummyCost()));
 
   // Same through the PCL base-class path.
   rejector.setInputCorrespondences (pcl::make_shared<pcl::Correspondences> (in));
   pcl::Correspondences out2;
   rejector.getCorrespondences (out2);
-  ASSERT_EQ (out2.size (), out.size ());
-  for (std::size_t k = 0; k < out.size (); ++k)
+  ASSERT_EQ (out2.size(), out.size());
+  for (std::size_t k = 0; k < out.size(); ++k)
     EXPECT_EQ (out2[k].index_query, out[k].index_query);
 }
 
@@ -353,8 +368,10 @@ TEST (OneToOneAssignmentRejector, AgreesWithSolveAssignmentAndDropsExpensivePair
   for (int i = 0; i < M; ++i)
     for (int j = 0; j < N; ++j)
       if (std::isfinite (C (i, j)))
-        in.emplace_back (10 * i, 100 + j, static_cast<float> (C (i, j))); // sparse index ranges
-  // The rejector works in float (Correspondence::distance); compare on the same float-rounded costs.
+        in.emplace_back (
+            10 * i, 100 + j, static_cast<float> (C (i, j))); // sparse index ranges
+  // The rejector works in float (Correspondence::distance); compare on the same
+  // float-rounded costs.
   for (int i = 0; i < M; ++i)
     for (int j = 0; j < N; ++j)
       if (std::isfinite (C (i, j)))
@@ -368,13 +385,13 @@ TEST (OneToOneAssignmentRejector, AgreesWithSolveAssignmentAndDropsExpensivePair
   AssignmentSettings settings;
   settings.dummy_quantile = 0.2;
   ASSERT_TRUE (solveAssignment (C, r2c, &total, settings));
-  EXPECT_NEAR (rejector.getTotalCost (), total, 1e-12);
+  EXPECT_NEAR (rejector.getTotalCost(), total, 1e-12);
   const double c0 = assignmentDummyCost (C, 0.2);
-  EXPECT_NEAR (rejector.getDummyCost (), c0, 1e-12);
+  EXPECT_NEAR (rejector.getDummyCost(), c0, 1e-12);
   int matched = 0;
   for (int i = 0; i < M; ++i)
     matched += r2c[i] >= 0;
-  EXPECT_EQ (out.size (), static_cast<std::size_t> (matched));
+  EXPECT_EQ (out.size(), static_cast<std::size_t> (matched));
   EXPECT_LT (matched, std::min (M, N)); // the dummies removed some
   for (const auto& c : out)
     EXPECT_LE (c.distance, c0);
@@ -382,58 +399,61 @@ TEST (OneToOneAssignmentRejector, AgreesWithSolveAssignmentAndDropsExpensivePair
   // Invalid quantile: empty output.
   rejector.setDummyQuantile (2.0);
   rejector.getRemainingCorrespondences (in, out);
-  EXPECT_TRUE (out.empty ());
+  EXPECT_TRUE (out.empty());
 }
 
-// === Kabsch ==========================================================================================
+// === Kabsch
+// ==========================================================================================
 
 namespace {
 
 Eigen::Matrix4d
 groundTruthMotion ()
 {
-  Eigen::Matrix4d T = Eigen::Matrix4d::Identity ();
-  T.topLeftCorner<3, 3> () =
-      Eigen::AngleAxisd (0.7, Eigen::Vector3d (1.0, 2.0, 3.0).normalized ()).toRotationMatrix ();
-  T.topRightCorner<3, 1> () = Eigen::Vector3d (0.3, -0.2, 0.5);
+  Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
+  T.topLeftCorner<3, 3>() =
+      Eigen::AngleAxisd (0.7, Eigen::Vector3d (1.0, 2.0, 3.0).normalized())
+          .toRotationMatrix();
+  T.topRightCorner<3, 1>() = Eigen::Vector3d (0.3, -0.2, 0.5);
   return T;
 }
 
 void
 expectProperRotation (const Eigen::Matrix3d& R)
 {
-  EXPECT_NEAR (R.determinant (), 1.0, 1e-9);
-  EXPECT_LT ((R.transpose () * R - Eigen::Matrix3d::Identity ()).norm (), 1e-9);
+  EXPECT_NEAR (R.determinant(), 1.0, 1e-9);
+  EXPECT_LT ((R.transpose() * R - Eigen::Matrix3d::Identity()).norm(), 1e-9);
 }
 
 } // namespace
 
 TEST (Kabsch, ProperRotationForGeneralPlanarAndReflectedInput)
 {
-  const Eigen::Matrix4d T = groundTruthMotion ();
-  const Eigen::Matrix3d Rgt = T.topLeftCorner<3, 3> ();
-  const Eigen::Vector3d tgt_t = T.topRightCorner<3, 1> ();
+  const Eigen::Matrix4d T = groundTruthMotion();
+  const Eigen::Matrix3d Rgt = T.topLeftCorner<3, 3>();
+  const Eigen::Vector3d tgt_t = T.topRightCorner<3, 1>();
   mesh::SplitMix64 rng (7);
   Eigen::Matrix3Xd P (3, 10);
   for (int k = 0; k < 10; ++k)
-    P.col (k) = Eigen::Vector3d (rng.uniform (), rng.uniform (), rng.uniform ());
+    P.col (k) = Eigen::Vector3d (rng.uniform(), rng.uniform(), rng.uniform());
   Eigen::Matrix3d R;
   Eigen::Vector3d t;
 
   // General position.
-  Eigen::Matrix3Xd Q = (Rgt * P).colwise () + tgt_t;
+  Eigen::Matrix3Xd Q = (Rgt * P).colwise() + tgt_t;
   ASSERT_TRUE (estimateRigidKabsch (P, Q, R, t));
   expectProperRotation (R);
-  EXPECT_LT ((R - Rgt).norm (), 1e-12);
-  EXPECT_LT ((t - tgt_t).norm (), 1e-12);
+  EXPECT_LT ((R - Rgt).norm(), 1e-12);
+  EXPECT_LT ((t - tgt_t).norm(), 1e-12);
 
-  // Planar input (z = 0): rank-2 covariance, where an unfixed SVD can return a reflection.
+  // Planar input (z = 0): rank-2 covariance, where an unfixed SVD can return a
+  // reflection.
   Eigen::Matrix3Xd Pp = P;
-  Pp.row (2).setZero ();
-  Q = (Rgt * Pp).colwise () + tgt_t;
+  Pp.row (2).setZero();
+  Q = (Rgt * Pp).colwise() + tgt_t;
   ASSERT_TRUE (estimateRigidKabsch (Pp, Q, R, t));
   expectProperRotation (R);
-  EXPECT_LT ((R - Rgt).norm (), 1e-12);
+  EXPECT_LT ((R - Rgt).norm(), 1e-12);
 
   // Mirrored target: the best *rotation* is returned, never the reflection.
   Eigen::Matrix3Xd Qm = P;
@@ -445,33 +465,36 @@ TEST (Kabsch, ProperRotationForGeneralPlanarAndReflectedInput)
   Eigen::Matrix3Xd L (3, 5);
   for (int k = 0; k < 5; ++k)
     L.col (k) = Eigen::Vector3d (1.0, 2.0, 3.0) * k;
-  EXPECT_FALSE (estimateRigidKabsch (L, (Rgt * L).colwise () + tgt_t, R, t));
-  EXPECT_TRUE (R.isIdentity ());
-  EXPECT_FALSE (estimateRigidKabsch (Eigen::Matrix3Xd::Ones (3, 4), Eigen::Matrix3Xd::Ones (3, 4), R, t));
+  EXPECT_FALSE (estimateRigidKabsch (L, (Rgt * L).colwise() + tgt_t, R, t));
+  EXPECT_TRUE (R.isIdentity());
+  EXPECT_FALSE (estimateRigidKabsch (
+      Eigen::Matrix3Xd::Ones (3, 4), Eigen::Matrix3Xd::Ones (3, 4), R, t));
   EXPECT_FALSE (estimateRigidKabsch (P.leftCols (2), Q.leftCols (2), R, t));
 }
 
-// === Rigid RANSAC ====================================================================================
+// === Rigid RANSAC
+// ====================================================================================
 
 namespace {
 
 using CloudXYZ = pcl::PointCloud<pcl::PointXYZ>;
 
 struct Scene {
-  CloudXYZ::Ptr source = pcl::make_shared<CloudXYZ> ();
-  CloudXYZ::Ptr target = pcl::make_shared<CloudXYZ> ();
+  CloudXYZ::Ptr source = pcl::make_shared<CloudXYZ>();
+  CloudXYZ::Ptr target = pcl::make_shared<CloudXYZ>();
   pcl::Correspondences correspondences;
-  std::vector<int> correct; // positions of the correct correspondences in `correspondences`, ascending
-  Eigen::Matrix4d motion = groundTruthMotion ();
+  std::vector<int> correct; // positions of the correct correspondences in
+                            // `correspondences`, ascending
+  Eigen::Matrix4d motion = groundTruthMotion();
 };
 
 /// Quiets the expected PCL_WARNs of the many-trial tests.
 struct QuietPcl {
-  QuietPcl () : level (pcl::console::getVerbosityLevel ())
+  QuietPcl() : level (pcl::console::getVerbosityLevel())
   {
     pcl::console::setVerbosityLevel (pcl::console::L_ALWAYS);
   }
-  ~QuietPcl () { pcl::console::setVerbosityLevel (level); }
+  ~QuietPcl() { pcl::console::setVerbosityLevel (level); }
   pcl::console::VERBOSITY_LEVEL level;
 };
 
@@ -487,27 +510,30 @@ std::vector<Eigen::Vector3d>
 bumpyKeypoints (int count, std::uint64_t seed, std::uint64_t shape_seed = 4)
 {
   const mesh::TriangleMesh& sphere = bumpySphere (shape_seed);
-  std::vector<int> idx (sphere.numVertices ());
-  std::iota (idx.begin (), idx.end (), 0);
+  std::vector<int> idx (sphere.numVertices());
+  std::iota (idx.begin(), idx.end(), 0);
   mesh::SplitMix64 rng (seed);
-  for (int k = static_cast<int> (idx.size ()) - 1; k > 0; --k)
-    std::swap (idx[k], idx[std::min (k, static_cast<int> (rng.uniform () * (k + 1)))]);
+  for (int k = static_cast<int> (idx.size()) - 1; k > 0; --k)
+    std::swap (idx[k], idx[std::min (k, static_cast<int> (rng.uniform() * (k + 1)))]);
   std::vector<Eigen::Vector3d> out;
   for (int k = 0; k < count; ++k)
-    out.push_back (sphere.vertices ()[idx[k]]);
+    out.push_back (sphere.vertices()[idx[k]]);
   return out;
 }
 
 pcl::PointXYZ
 toPoint (const Eigen::Vector3d& p)
 {
-  return pcl::PointXYZ (static_cast<float> (p.x ()), static_cast<float> (p.y ()), static_cast<float> (p.z ()));
+  return pcl::PointXYZ (static_cast<float> (p.x()),
+                        static_cast<float> (p.y()),
+                        static_cast<float> (p.z()));
 }
 
-/** `num_points` keypoints on a bumpy sphere, the target their moved copy (+ noise), `num_corr`
- *  correspondences of which `inlier_fraction` are correct; wrong ones point at a target keypoint at least
- *  `min_wrong` away from the right one. Costs are random, so the PROSAC order mixes both kinds. With
- *  `crop`, only the source keypoints with x > 0 exist in the target. */
+/** `num_points` keypoints on a bumpy sphere, the target their moved copy (+ noise),
+ * `num_corr` correspondences of which `inlier_fraction` are correct; wrong ones point
+ * at a target keypoint at least `min_wrong` away from the right one. Costs are random,
+ * so the PROSAC order mixes both kinds. With `crop`, only the source keypoints with x >
+ * 0 exist in the target. */
 Scene
 makeScene (int num_points,
            int num_corr,
@@ -520,18 +546,18 @@ makeScene (int num_points,
   Scene s;
   const std::vector<Eigen::Vector3d> pts = bumpyKeypoints (num_points, seed);
   mesh::SplitMix64 rng (seed * 7 + 1);
-  const Eigen::Matrix3d R = s.motion.topLeftCorner<3, 3> ();
-  const Eigen::Vector3d t = s.motion.topRightCorner<3, 1> ();
+  const Eigen::Matrix3d R = s.motion.topLeftCorner<3, 3>();
+  const Eigen::Vector3d t = s.motion.topRightCorner<3, 1>();
   std::vector<int> twin (num_points, -1); // source -> target index
   std::vector<Eigen::Vector3d> moved;
   for (int i = 0; i < num_points; ++i) {
     s.source->push_back (toPoint (pts[i]));
-    if (crop && !(pts[i].x () > 0.0))
+    if (crop && !(pts[i].x() > 0.0))
       continue;
     Eigen::Vector3d q = R * pts[i] + t;
     for (int k = 0; k < 3; ++k)
-      q[k] += noise * rng.normal ();
-    twin[i] = static_cast<int> (moved.size ());
+      q[k] += noise * rng.normal();
+    twin[i] = static_cast<int> (moved.size());
     moved.push_back (q);
     s.target->push_back (toPoint (q));
   }
@@ -544,23 +570,23 @@ makeScene (int num_points,
     const bool correct = k < n_correct;
     int i, j;
     if (correct) {
-      i = with_twin[k % with_twin.size ()];
+      i = with_twin[k % with_twin.size()];
       j = twin[i];
     }
     else {
-      i = static_cast<int> (rng.uniform () * num_points);
+      i = static_cast<int> (rng.uniform() * num_points);
       const Eigen::Vector3d truth = R * pts[i] + t;
       do
-        j = static_cast<int> (rng.uniform () * moved.size ());
-      while ((moved[j] - truth).norm () < min_wrong);
+        j = static_cast<int> (rng.uniform() * moved.size());
+      while ((moved[j] - truth).norm() < min_wrong);
     }
-    s.correspondences.emplace_back (i, j, static_cast<float> (rng.uniform ()));
+    s.correspondences.emplace_back (i, j, static_cast<float> (rng.uniform()));
   }
   // Shuffle so that the correct ones are not a prefix of the input.
   std::vector<int> perm (num_corr);
-  std::iota (perm.begin (), perm.end (), 0);
+  std::iota (perm.begin(), perm.end(), 0);
   for (int k = num_corr - 1; k > 0; --k)
-    std::swap (perm[k], perm[std::min (k, static_cast<int> (rng.uniform () * (k + 1)))]);
+    std::swap (perm[k], perm[std::min (k, static_cast<int> (rng.uniform() * (k + 1)))]);
   pcl::Correspondences shuffled;
   for (int k = 0; k < num_corr; ++k) {
     shuffled.push_back (s.correspondences[perm[k]]);
@@ -582,8 +608,9 @@ defaultSettings ()
 double
 rotationErrorRad (const Eigen::Matrix4d& a, const Eigen::Matrix4d& b)
 {
-  const Eigen::Matrix3d dR = a.topLeftCorner<3, 3> ().transpose () * b.topLeftCorner<3, 3> ();
-  return std::acos (std::clamp ((dR.trace () - 1.0) / 2.0, -1.0, 1.0));
+  const Eigen::Matrix3d dR =
+      a.topLeftCorner<3, 3>().transpose() * b.topLeftCorner<3, 3>();
+  return std::acos (std::clamp ((dR.trace() - 1.0) / 2.0, -1.0, 1.0));
 }
 
 void
@@ -591,18 +618,19 @@ expectExactRegistration (CorrespondenceRejectorRigidRANSAC& rejector, const Scen
 {
   pcl::Correspondences out;
   rejector.getRemainingCorrespondences (s.correspondences, out);
-  ASSERT_TRUE (rejector.hasConverged ()) << rejector.getResult ().message;
-  const Eigen::Matrix4d T = rejector.getBestTransformationDouble ();
-  EXPECT_LT ((T - s.motion).norm (), 1e-5);
-  EXPECT_LT ((rejector.getBestTransformation ().cast<double> () - s.motion).norm (), 1e-5);
-  expectProperRotation (T.topLeftCorner<3, 3> ());
+  ASSERT_TRUE (rejector.hasConverged()) << rejector.getResult().message;
+  const Eigen::Matrix4d T = rejector.getBestTransformationDouble();
+  EXPECT_LT ((T - s.motion).norm(), 1e-5);
+  EXPECT_LT ((rejector.getBestTransformation().cast<double>() - s.motion).norm(), 1e-5);
+  expectProperRotation (T.topLeftCorner<3, 3>());
   pcl::Indices inliers;
   rejector.getInliersIndices (inliers);
-  EXPECT_EQ (std::vector<int> (inliers.begin (), inliers.end ()), s.correct);
-  ASSERT_EQ (out.size (), s.correct.size ());
-  for (std::size_t k = 0; k < out.size (); ++k)
+  EXPECT_EQ (std::vector<int> (inliers.begin(), inliers.end()), s.correct);
+  ASSERT_EQ (out.size(), s.correct.size());
+  for (std::size_t k = 0; k < out.size(); ++k)
     EXPECT_EQ (out[k].index_query, s.correspondences[s.correct[k]].index_query);
-  EXPECT_LT (rejector.getResult ().false_alarms, rejector.getSettings ().max_false_alarms);
+  EXPECT_LT (rejector.getResult().false_alarms,
+             rejector.getSettings().max_false_alarms);
 }
 
 } // namespace
@@ -610,40 +638,40 @@ expectExactRegistration (CorrespondenceRejectorRigidRANSAC& rejector, const Scen
 TEST (RigidRANSAC, ExhaustiveRecoversExactMotionWith40PercentInliers)
 {
   const Scene s = makeScene (60, 60, 0.4, 0.0, 1);
-  CorrespondenceRejectorRigidRANSAC rejector (defaultSettings ());
+  CorrespondenceRejectorRigidRANSAC rejector (defaultSettings());
   rejector.setInputSource (CloudXYZ::ConstPtr (s.source));
   rejector.setInputTarget (CloudXYZ::ConstPtr (s.target));
   expectExactRegistration (rejector, s);
-  EXPECT_TRUE (rejector.getResult ().exhaustive);
-  EXPECT_EQ (rejector.getResult ().samples, 60LL * 59 * 58 / 6);
+  EXPECT_TRUE (rejector.getResult().exhaustive);
+  EXPECT_EQ (rejector.getResult().samples, 60LL * 59 * 58 / 6);
 }
 
 TEST (RigidRANSAC, AdaptiveRecoversExactMotion)
 {
   // 250 candidates (> exhaustive_limit): PROSAC, 40 % inliers.
   const Scene s = makeScene (200, 250, 0.4, 0.0, 2);
-  CorrespondenceRejectorRigidRANSAC rejector (defaultSettings ());
+  CorrespondenceRejectorRigidRANSAC rejector (defaultSettings());
   rejector.setInputSource (s.source);
   rejector.setInputTarget (s.target);
   expectExactRegistration (rejector, s);
-  EXPECT_FALSE (rejector.getResult ().exhaustive);
-  EXPECT_LT (rejector.getResult ().samples, 10000); // the adaptive rule stopped early
+  EXPECT_FALSE (rejector.getResult().exhaustive);
+  EXPECT_LT (rejector.getResult().samples, 10000); // the adaptive rule stopped early
 
   // Adaptive mode forced on a small set too.
   const Scene small = makeScene (60, 60, 0.4, 0.0, 3);
-  RigidRANSACSettings settings = defaultSettings ();
+  RigidRANSACSettings settings = defaultSettings();
   settings.exhaustive_limit = 10;
   CorrespondenceRejectorRigidRANSAC adaptive (settings);
   adaptive.setInputSource (small.source);
   adaptive.setInputTarget (small.target);
   expectExactRegistration (adaptive, small);
-  EXPECT_FALSE (adaptive.getResult ().exhaustive);
+  EXPECT_FALSE (adaptive.getResult().exhaustive);
 }
 
 TEST (RigidRANSAC, SameSeedSameResult)
 {
   const Scene s = makeScene (200, 250, 0.3, 0.005, 4);
-  RigidRANSACSettings settings = defaultSettings ();
+  RigidRANSACSettings settings = defaultSettings();
   settings.seed = 99;
   CorrespondenceRejectorRigidRANSAC a (settings), b (settings);
   for (auto* r : {&a, &b}) {
@@ -653,10 +681,11 @@ TEST (RigidRANSAC, SameSeedSameResult)
   pcl::Correspondences out_a, out_b;
   a.getRemainingCorrespondences (s.correspondences, out_a);
   b.getRemainingCorrespondences (s.correspondences, out_b);
-  ASSERT_TRUE (a.hasConverged ());
-  EXPECT_EQ (a.getBestTransformationDouble (), b.getBestTransformationDouble ()); // bitwise
-  EXPECT_EQ (a.getResult ().inliers, b.getResult ().inliers);
-  EXPECT_EQ (a.getResult ().samples, b.getResult ().samples);
+  ASSERT_TRUE (a.hasConverged());
+  EXPECT_EQ (a.getBestTransformationDouble(),
+             b.getBestTransformationDouble()); // bitwise
+  EXPECT_EQ (a.getResult().inliers, b.getResult().inliers);
+  EXPECT_EQ (a.getResult().samples, b.getResult().samples);
   // Another seed still finds the motion (different sample path).
   settings.seed = 100;
   CorrespondenceRejectorRigidRANSAC c (settings);
@@ -664,45 +693,48 @@ TEST (RigidRANSAC, SameSeedSameResult)
   c.setInputTarget (s.target);
   pcl::Correspondences out_c;
   c.getRemainingCorrespondences (s.correspondences, out_c);
-  ASSERT_TRUE (c.hasConverged ());
-  EXPECT_LT (rotationErrorRad (c.getBestTransformationDouble (), s.motion), 0.02);
+  ASSERT_TRUE (c.hasConverged());
+  EXPECT_LT (rotationErrorRad (c.getBestTransformationDouble(), s.motion), 0.02);
 }
 
 TEST (RigidRANSAC, NoisyThirtyPercentInliersSucceed)
 {
-  // Noise sigma = 0.004 per axis on a unit-radius shape, tau = 0.02; 75 candidates, 30 % correct.
+  // Noise sigma = 0.004 per axis on a unit-radius shape, tau = 0.02; 75 candidates, 30
+  // % correct.
   int succeeded = 0;
   const int trials = 40;
   for (int trial = 0; trial < trials; ++trial) {
     const Scene s = makeScene (75, 75, 0.3, 0.004, 100 + trial);
-    CorrespondenceRejectorRigidRANSAC rejector (defaultSettings ());
+    CorrespondenceRejectorRigidRANSAC rejector (defaultSettings());
     rejector.setInputSource (s.source);
     rejector.setInputTarget (s.target);
     pcl::Correspondences out;
     rejector.getRemainingCorrespondences (s.correspondences, out);
-    if (!rejector.hasConverged ())
+    if (!rejector.hasConverged())
       continue;
     ++succeeded;
-    const Eigen::Matrix4d T = rejector.getBestTransformationDouble ();
-    expectProperRotation (T.topLeftCorner<3, 3> ());
+    const Eigen::Matrix4d T = rejector.getBestTransformationDouble();
+    expectProperRotation (T.topLeftCorner<3, 3>());
     EXPECT_LT (rotationErrorRad (T, s.motion), 0.01) << "trial " << trial;
-    EXPECT_LT ((T.topRightCorner<3, 1> () - s.motion.topRightCorner<3, 1> ()).norm (), 0.01);
+    EXPECT_LT ((T.topRightCorner<3, 1>() - s.motion.topRightCorner<3, 1>()).norm(),
+               0.01);
     // Inliers: most correct ones and no wrong one (wrong ones are >= 0.1 = 5 tau off).
     pcl::Indices inliers;
     rejector.getInliersIndices (inliers);
     for (const auto k : inliers)
-      EXPECT_TRUE (std::binary_search (s.correct.begin (), s.correct.end (), k));
-    EXPECT_GE (inliers.size (), s.correct.size () * 8 / 10);
+      EXPECT_TRUE (std::binary_search (s.correct.begin(), s.correct.end(), k));
+    EXPECT_GE (inliers.size(), s.correct.size() * 8 / 10);
   }
   EXPECT_EQ (succeeded, trials);
 }
 
 TEST (RigidRANSAC, CroppedMovedCopyRegistersExactly)
 {
-  // Target = the keypoints with x > 0 only, moved; correspondences of the others point anywhere.
+  // Target = the keypoints with x > 0 only, moved; correspondences of the others point
+  // anywhere.
   const Scene s = makeScene (60, 60, 0.45, 0.0, 5, true);
-  ASSERT_LT (s.target->size (), s.source->size ());
-  CorrespondenceRejectorRigidRANSAC rejector (defaultSettings ());
+  ASSERT_LT (s.target->size(), s.source->size());
+  CorrespondenceRejectorRigidRANSAC rejector (defaultSettings());
   rejector.setInputSource (s.source);
   rejector.setInputTarget (s.target);
   expectExactRegistration (rejector, s);
@@ -710,9 +742,10 @@ TEST (RigidRANSAC, CroppedMovedCopyRegistersExactly)
 
 namespace {
 
-/// Runs `trials` no-overlap cases: two unrelated uniform clouds in the unit cube, `n` random
-/// correspondences. Returns the failures; `chance_support` counts runs whose best consensus had >= 4
-/// inliers (so that only the chance-level test can reject them).
+/// Runs `trials` no-overlap cases: two unrelated uniform clouds in the unit cube, `n`
+/// random correspondences. Returns the failures; `chance_support` counts runs whose
+/// best consensus had >= 4 inliers (so that only the chance-level test can reject
+/// them).
 int
 runRandomTrials (int trials, int n, double tau, int* chance_support = nullptr)
 {
@@ -720,31 +753,34 @@ runRandomTrials (int trials, int n, double tau, int* chance_support = nullptr)
   int failed = 0;
   for (int trial = 0; trial < trials; ++trial) {
     mesh::SplitMix64 rng (1000 + trial);
-    auto src = pcl::make_shared<CloudXYZ> (), tgt = pcl::make_shared<CloudXYZ> ();
+    auto src = pcl::make_shared<CloudXYZ>(), tgt = pcl::make_shared<CloudXYZ>();
     for (int k = 0; k < n; ++k) {
-      src->push_back (toPoint (Eigen::Vector3d (rng.uniform (), rng.uniform (), rng.uniform ())));
-      tgt->push_back (toPoint (Eigen::Vector3d (rng.uniform (), rng.uniform (), rng.uniform ())));
+      src->push_back (
+          toPoint (Eigen::Vector3d (rng.uniform(), rng.uniform(), rng.uniform())));
+      tgt->push_back (
+          toPoint (Eigen::Vector3d (rng.uniform(), rng.uniform(), rng.uniform())));
     }
     pcl::Correspondences corr;
     for (int k = 0; k < n; ++k)
-      corr.emplace_back (k, static_cast<int> (rng.uniform () * n), static_cast<float> (rng.uniform ()));
-    RigidRANSACSettings settings = defaultSettings ();
+      corr.emplace_back (
+          k, static_cast<int> (rng.uniform() * n), static_cast<float> (rng.uniform()));
+    RigidRANSACSettings settings = defaultSettings();
     settings.inlier_threshold = tau;
     CorrespondenceRejectorRigidRANSAC rejector (settings);
     rejector.setInputSource (src);
     rejector.setInputTarget (tgt);
     pcl::Correspondences out;
     rejector.getRemainingCorrespondences (corr, out);
-    if (chance_support != nullptr && rejector.getResult ().best_inlier_count >= 4)
+    if (chance_support != nullptr && rejector.getResult().best_inlier_count >= 4)
       ++*chance_support;
-    if (!rejector.hasConverged ()) {
+    if (!rejector.hasConverged()) {
       ++failed;
-      EXPECT_TRUE (out.empty ());
-      EXPECT_TRUE (rejector.getBestTransformation ().isIdentity ());
+      EXPECT_TRUE (out.empty());
+      EXPECT_TRUE (rejector.getBestTransformation().isIdentity());
       pcl::Indices inliers;
       rejector.getInliersIndices (inliers);
-      EXPECT_TRUE (inliers.empty ());
-      EXPECT_FALSE (rejector.getResult ().message.empty ());
+      EXPECT_TRUE (inliers.empty());
+      EXPECT_FALSE (rejector.getResult().message.empty());
     }
   }
   return failed;
@@ -760,8 +796,9 @@ TEST (RigidRANSAC, RandomCorrespondencesFail)
 
 TEST (RigidRANSAC, RandomCorrespondencesFailOnTheChanceTestWithALooseThreshold)
 {
-  // tau = 10 % of the extent: random poses collect 4-8 chance inliers, so min_inliers alone would accept
-  // almost every run; the a-contrario test must still reject >= 99 %.
+  // tau = 10 % of the extent: random poses collect 4-8 chance inliers, so min_inliers
+  // alone would accept almost every run; the a-contrario test must still reject >= 99
+  // %.
   int chance_support = 0;
   EXPECT_GE (runRandomTrials (100, 75, 0.1, &chance_support), 99);
   EXPECT_GE (chance_support, 90);
@@ -769,10 +806,11 @@ TEST (RigidRANSAC, RandomCorrespondencesFailOnTheChanceTestWithALooseThreshold)
 
 TEST (RigidRANSAC, SmallCandidateSetSucceeds)
 {
-  // 13 candidates (the smallest Stuttgart view pairs), 7 correct, noise-free: registers exactly.
+  // 13 candidates (the smallest Stuttgart view pairs), 7 correct, noise-free: registers
+  // exactly.
   for (int trial = 0; trial < 10; ++trial) {
     const Scene s = makeScene (40, 13, 0.5, 0.0, 300 + trial);
-    CorrespondenceRejectorRigidRANSAC rejector (defaultSettings ());
+    CorrespondenceRejectorRigidRANSAC rejector (defaultSettings());
     rejector.setInputSource (s.source);
     rejector.setInputTarget (s.target);
     expectExactRegistration (rejector, s);
@@ -788,7 +826,7 @@ TEST (RigidRANSAC, DifferentShapesWithRandomCorrespondencesFail)
   for (int trial = 0; trial < trials; ++trial) {
     const std::vector<Eigen::Vector3d> a = bumpyKeypoints (75, 2000 + trial, 4);
     const std::vector<Eigen::Vector3d> b = bumpyKeypoints (75, 3000 + trial, 9);
-    auto src = pcl::make_shared<CloudXYZ> (), tgt = pcl::make_shared<CloudXYZ> ();
+    auto src = pcl::make_shared<CloudXYZ>(), tgt = pcl::make_shared<CloudXYZ>();
     for (int k = 0; k < 75; ++k) {
       src->push_back (toPoint (a[k]));
       tgt->push_back (toPoint (b[k]));
@@ -796,13 +834,14 @@ TEST (RigidRANSAC, DifferentShapesWithRandomCorrespondencesFail)
     mesh::SplitMix64 rng (4000 + trial);
     pcl::Correspondences corr;
     for (int k = 0; k < 75; ++k)
-      corr.emplace_back (k, static_cast<int> (rng.uniform () * 75), static_cast<float> (rng.uniform ()));
-    CorrespondenceRejectorRigidRANSAC rejector (defaultSettings ());
+      corr.emplace_back (
+          k, static_cast<int> (rng.uniform() * 75), static_cast<float> (rng.uniform()));
+    CorrespondenceRejectorRigidRANSAC rejector (defaultSettings());
     rejector.setInputSource (src);
     rejector.setInputTarget (tgt);
     pcl::Correspondences out;
     rejector.getRemainingCorrespondences (corr, out);
-    failed += !rejector.hasConverged () && out.empty ();
+    failed += !rejector.hasConverged() && out.empty();
   }
   EXPECT_GE (failed, 99);
 }
@@ -810,55 +849,57 @@ TEST (RigidRANSAC, DifferentShapesWithRandomCorrespondencesFail)
 TEST (RigidRANSAC, DegenerateInputFailsWithoutCrash)
 {
   const Scene s = makeScene (60, 60, 0.4, 0.0, 6);
-  CorrespondenceRejectorRigidRANSAC rejector (defaultSettings ());
+  CorrespondenceRejectorRigidRANSAC rejector (defaultSettings());
   pcl::Correspondences out;
 
   // No clouds.
   rejector.getRemainingCorrespondences (s.correspondences, out);
-  EXPECT_TRUE (out.empty ());
-  EXPECT_FALSE (rejector.hasConverged ());
+  EXPECT_TRUE (out.empty());
+  EXPECT_FALSE (rejector.hasConverged());
 
   rejector.setInputSource (s.source);
   rejector.setInputTarget (s.target);
   // Fewer than 3 correspondences (PCL's rejector would return them unchanged).
-  const pcl::Correspondences two (s.correspondences.begin (), s.correspondences.begin () + 2);
+  const pcl::Correspondences two (s.correspondences.begin(),
+                                  s.correspondences.begin() + 2);
   rejector.getRemainingCorrespondences (two, out);
-  EXPECT_TRUE (out.empty ());
-  EXPECT_FALSE (rejector.hasConverged ());
-  EXPECT_NE (rejector.getResult ().message.find ("at least 3"), std::string::npos);
-  rejector.getRemainingCorrespondences (pcl::Correspondences (), out);
-  EXPECT_TRUE (out.empty ());
+  EXPECT_TRUE (out.empty());
+  EXPECT_FALSE (rejector.hasConverged());
+  EXPECT_NE (rejector.getResult().message.find ("at least 3"), std::string::npos);
+  rejector.getRemainingCorrespondences (pcl::Correspondences(), out);
+  EXPECT_TRUE (out.empty());
 
   // Out-of-range index.
   pcl::Correspondences bad = s.correspondences;
   bad[5].index_match = 100000;
   rejector.getRemainingCorrespondences (bad, out);
-  EXPECT_TRUE (out.empty ());
-  EXPECT_FALSE (rejector.hasConverged ());
+  EXPECT_TRUE (out.empty());
+  EXPECT_FALSE (rejector.hasConverged());
 
   // Missing threshold.
   CorrespondenceRejectorRigidRANSAC unset;
   unset.setInputSource (s.source);
   unset.setInputTarget (s.target);
   unset.getRemainingCorrespondences (s.correspondences, out);
-  EXPECT_TRUE (out.empty ());
-  EXPECT_NE (unset.getResult ().message.find ("inlier_threshold"), std::string::npos);
+  EXPECT_TRUE (out.empty());
+  EXPECT_NE (unset.getResult().message.find ("inlier_threshold"), std::string::npos);
 
   // Collinear keypoints: every sample fails the area check; no pose, no reflection.
-  auto line_src = pcl::make_shared<CloudXYZ> (), line_tgt = pcl::make_shared<CloudXYZ> ();
+  auto line_src = pcl::make_shared<CloudXYZ>(), line_tgt = pcl::make_shared<CloudXYZ>();
   pcl::Correspondences line_corr;
   for (int k = 0; k < 12; ++k) {
     const Eigen::Vector3d p (0.1 * k, 0.05 * k, -0.02 * k);
     line_src->push_back (toPoint (p));
-    line_tgt->push_back (toPoint (s.motion.topLeftCorner<3, 3> () * p + s.motion.topRightCorner<3, 1> ()));
+    line_tgt->push_back (
+        toPoint (s.motion.topLeftCorner<3, 3>() * p + s.motion.topRightCorner<3, 1>()));
     line_corr.emplace_back (k, k, 0.0f);
   }
   rejector.setInputSource (line_src);
   rejector.setInputTarget (line_tgt);
   rejector.getRemainingCorrespondences (line_corr, out);
-  EXPECT_TRUE (out.empty ());
-  EXPECT_FALSE (rejector.hasConverged ());
-  EXPECT_TRUE (rejector.getBestTransformation ().isIdentity ());
+  EXPECT_TRUE (out.empty());
+  EXPECT_FALSE (rejector.hasConverged());
+  EXPECT_TRUE (rejector.getBestTransformation().isIdentity());
 
   // Exactly 3 correct correspondences: consistent, but not evidence (min_inliers = 4).
   rejector.setInputSource (s.source);
@@ -867,15 +908,38 @@ TEST (RigidRANSAC, DegenerateInputFailsWithoutCrash)
                                       s.correspondences[s.correct[1]],
                                       s.correspondences[s.correct[2]]};
   rejector.getRemainingCorrespondences (three, out);
-  EXPECT_TRUE (out.empty ());
-  EXPECT_EQ (rejector.getResult ().best_inlier_count, 3);
+  EXPECT_TRUE (out.empty());
+  EXPECT_EQ (rejector.getResult().best_inlier_count, 3);
+}
+
+TEST (RigidRANSAC, NanDistancesAndNonFinitePointsAreTolerated)
+{
+  Scene s = makeScene (60, 60, 0.4, 0.0, 8);
+  s.correspondences[s.correct[0]].distance = std::numeric_limits<float>::quiet_NaN();
+  s.correspondences[s.correct[1]].distance = std::numeric_limits<float>::quiet_NaN();
+  // A wrong correspondence whose source point is NaN: never an inlier, never sampled.
+  int wrong = 0;
+  while (std::binary_search (s.correct.begin(), s.correct.end(), wrong))
+    ++wrong;
+  s.source->points[s.correspondences[wrong].index_query].x =
+      std::numeric_limits<float>::quiet_NaN();
+  // Keep the correct pairs whose source is that same point out of the expectation.
+  std::vector<int> expected;
+  for (const int k : s.correct)
+    if (s.correspondences[k].index_query != s.correspondences[wrong].index_query)
+      expected.push_back (k);
+  s.correct = expected;
+  CorrespondenceRejectorRigidRANSAC rejector (defaultSettings());
+  rejector.setInputSource (s.source);
+  rejector.setInputTarget (s.target);
+  expectExactRegistration (rejector, s);
 }
 
 TEST (RigidRANSAC, PclInterfaces)
 {
   const Scene s = makeScene (60, 60, 0.4, 0.0, 7);
   // PointNormal overload.
-  auto src_n = pcl::make_shared<pcl::PointCloud<pcl::PointNormal>> ();
+  auto src_n = pcl::make_shared<pcl::PointCloud<pcl::PointNormal>>();
   for (const auto& p : s.source->points) {
     pcl::PointNormal q;
     q.x = p.x;
@@ -883,25 +947,26 @@ TEST (RigidRANSAC, PclInterfaces)
     q.z = p.z;
     src_n->push_back (q);
   }
-  CorrespondenceRejectorRigidRANSAC rejector (defaultSettings ());
+  CorrespondenceRejectorRigidRANSAC rejector (defaultSettings());
   rejector.setInputSource (pcl::PointCloud<pcl::PointNormal>::ConstPtr (src_n));
   rejector.setInputTarget (s.target);
   expectExactRegistration (rejector, s);
 
   // PCLPointCloud2 (the ICP path) + getCorrespondences (applyRejection).
-  auto blob_src = pcl::make_shared<pcl::PCLPointCloud2> ();
-  auto blob_tgt = pcl::make_shared<pcl::PCLPointCloud2> ();
+  auto blob_src = pcl::make_shared<pcl::PCLPointCloud2>();
+  auto blob_tgt = pcl::make_shared<pcl::PCLPointCloud2>();
   pcl::toPCLPointCloud2 (*s.source, *blob_src);
   pcl::toPCLPointCloud2 (*s.target, *blob_tgt);
-  CorrespondenceRejectorRigidRANSAC icp_style (defaultSettings ());
-  EXPECT_TRUE (icp_style.requiresSourcePoints ());
-  EXPECT_TRUE (icp_style.requiresTargetPoints ());
+  CorrespondenceRejectorRigidRANSAC icp_style (defaultSettings());
+  EXPECT_TRUE (icp_style.requiresSourcePoints());
+  EXPECT_TRUE (icp_style.requiresTargetPoints());
   icp_style.setSourcePoints (blob_src);
   icp_style.setTargetPoints (blob_tgt);
-  icp_style.setInputCorrespondences (pcl::make_shared<pcl::Correspondences> (s.correspondences));
+  icp_style.setInputCorrespondences (
+      pcl::make_shared<pcl::Correspondences> (s.correspondences));
   pcl::Correspondences out;
   icp_style.getCorrespondences (out);
-  ASSERT_TRUE (icp_style.hasConverged ());
-  EXPECT_EQ (out.size (), s.correct.size ());
-  EXPECT_EQ (icp_style.getClassName (), "CorrespondenceRejectorRigidRANSAC");
+  ASSERT_TRUE (icp_style.hasConverged());
+  EXPECT_EQ (out.size(), s.correct.size());
+  EXPECT_EQ (icp_style.getClassName(), "CorrespondenceRejectorRigidRANSAC");
 }

@@ -22,6 +22,14 @@ namespace features {
  * `support_ratio` x the mesh's bounding-box diagonal (the paper's 5%).
  */
 struct MCHMMSettings {
+  static hmm::HMMTrainingSettings
+  oneRestart ()
+  {
+    hmm::HMMTrainingSettings s;
+    s.restarts = 1;
+    return s;
+  }
+
   /// d_K in mesh units; <= 0 means support_ratio x bounding-box diagonal (default 0).
   double support_radius = 0.0;
   /// d_K as a fraction of the bounding-box diagonal when support_radius <= 0 (default 0.05, the paper's).
@@ -30,7 +38,9 @@ struct MCHMMSettings {
   keypoints::SaliencySettings saliency;
   geodesic::RingSettings rings;
   geodesic::ObservationSettings observations;
-  hmm::HMMTrainingSettings hmm;
+  /// The engine's defaults except one EM restart instead of three: on TOSCA cat + dog, 1 restart gave
+  /// mean P@1 0.474 / P@15 0.978 against 0.464 / 0.979 with 3, at a third of the training time.
+  hmm::HMMTrainingSettings hmm = oneRestart ();
   /// Seed of the per-keypoint HMM initialisation; keypoint v trains with hash(seed, v) (default 0).
   std::uint64_t seed = 0;
   /// OpenMP threads for curvature, saliency and the per-keypoint loop (default 1; results do not depend

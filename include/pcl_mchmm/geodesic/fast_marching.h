@@ -13,49 +13,58 @@ namespace geodesic {
 
 /** \brief Settings of the Kimmel-Sethian fast marching solver. */
 struct FastMarchingSettings {
-  /// Split obtuse angles by unfolding neighbouring faces (KS98 §"obtuse triangles", as ITK's
-  /// UnfoldTriangle) (default true). When false, an obtuse corner is updated along edges only.
+  /// Split obtuse angles by unfolding neighbouring faces (KS98 §"obtuse triangles", as
+  /// ITK's UnfoldTriangle) (default true). When false, an obtuse corner is updated
+  /// along edges only.
   bool unfold_obtuse = true;
-  /// Maximum number of faces unfolded per obtuse update (default 50, ITK's cap); beyond it, or at a
-  /// boundary / non-manifold edge, the update falls back to the edge (Dijkstra) update.
+  /// Maximum number of faces unfolded per obtuse update (default 50, ITK's cap); beyond
+  /// it, or at a boundary / non-manifold edge, the update falls back to the edge
+  /// (Dijkstra) update.
   int max_unfold_steps = 50;
 };
 
 /** \brief Counters of the last run (diagnostics and tests). */
 struct FastMarchingStats {
-  int accepted = 0;        ///< vertices made final
-  int face_updates = 0;    ///< two-point (through the face) update attempts
-  int obtuse_updates = 0;  ///< of which at an obtuse corner
-  int unfold_success = 0;  ///< obtuse updates for which an unfolding vertex was found
-  int unfold_fallback = 0; ///< obtuse updates that fell back (boundary, cap, or unknown virtual vertex)
+  int accepted = 0;       ///< vertices made final
+  int face_updates = 0;   ///< two-point (through the face) update attempts
+  int obtuse_updates = 0; ///< of which at an obtuse corner
+  int unfold_success = 0; ///< obtuse updates for which an unfolding vertex was found
+  int unfold_fallback =
+      0; ///< obtuse updates that fell back (boundary, cap, or unknown virtual vertex)
 };
 
-/** \brief Kimmel-Sethian (PNAS 1998) first-order fast marching on an indexed triangle set, unit speed.
+/** \brief Kimmel-Sethian (PNAS 1998) first-order fast marching on an indexed triangle
+ * set, unit speed.
  *
- * Update rule (method.md §4.1): for a triangle (A, B, C) with T(A) <= T(B) known, a = |BC|, b = |AC|,
- * u = T(B) - T(A), the larger root t of (a^2+b^2-2ab cos C) t^2 + 2bu(a cos C - b) t + b^2(u^2 - a^2 sin^2 C)
- * gives T(C) = T(A) + t when the upwind direction lies inside the face (u < t and a cos C < b(t-u)/t <
- * a / cos C); otherwise T(C) = min(T(A) + b, T(B) + a). At an obtuse corner C the faces across AB are
- * unfolded into the plane of ABC until a vertex D falls in the section between the perpendiculars to CA
- * and CB; C is then updated from the virtual triangles (A, D, C) and (D, B, C), both acute at C.
+ * Update rule (method.md §4.1): for a triangle (A, B, C) with T(A) <= T(B) known, a =
+ * |BC|, b = |AC|, u = T(B) - T(A), the larger root t of (a^2+b^2-2ab cos C) t^2 + 2bu(a
+ * cos C - b) t + b^2(u^2 - a^2 sin^2 C) gives T(C) = T(A) + t when the upwind direction
+ * lies inside the face (u < t and a cos C < b(t-u)/t < a / cos C); otherwise T(C) =
+ * min(T(A) + b, T(B) + a). At an obtuse corner C the faces across AB are unfolded into
+ * the plane of ABC until a vertex D falls in the section between the perpendiculars to
+ * CA and CB; C is then updated from the virtual triangles (A, D, C) and (D, B, C), both
+ * acute at C.
  *
- * Binary heap with lazy deletion (stale entries are skipped), as geometry-central's implementation. Only
- * existing faces carry the front, so it goes around holes and stops at borders. Stops when the smallest
- * tentative value exceeds `stop_distance`: every vertex with a value <= stop_distance is final and the
- * others get +inf, so values are either exact-for-the-scheme or +inf, never stale upper bounds.
+ * Binary heap with lazy deletion (stale entries are skipped), as geometry-central's
+ * implementation. Only existing faces carry the front, so it goes around holes and
+ * stops at borders. Stops when the smallest tentative value exceeds `stop_distance`:
+ * every vertex with a value <= stop_distance is final and the others get +inf, so
+ * values are either exact-for-the-scheme or +inf, never stale upper bounds.
  *
- * Works on a mesh::TriangleMesh (whole meshes, tests) and on a RefinedPatch (local patches; its
- * vertex->face adjacency must be built). One instance per thread: scratch buffers are reused.
+ * Works on a mesh::TriangleMesh (whole meshes, tests) and on a RefinedPatch (local
+ * patches; its vertex->face adjacency must be built). One instance per thread: scratch
+ * buffers are reused.
  */
 class FastMarching {
 public:
-  explicit FastMarching (const FastMarchingSettings& settings = FastMarchingSettings ())
+  explicit FastMarching (const FastMarchingSettings& settings = FastMarchingSettings())
   : settings_ (settings)
   {}
 
-  /** \brief Single source vertex: T(source) = 0 and its 1-ring neighbours get their exact Euclidean
-   * distance (a straight segment inside a face), as in KS98. \return false with `error` on bad input
-   * (source out of range, NaN stop distance); `distance` is then resized and filled with +inf. */
+  /** \brief Single source vertex: T(source) = 0 and its 1-ring neighbours get their
+   * exact Euclidean distance (a straight segment inside a face), as in KS98. \return
+   * false with `error` on bad input (source out of range, NaN stop distance);
+   * `distance` is then resized and filled with +inf. */
   bool
   compute (const mesh::TriangleMesh& mesh,
            int source,
@@ -69,9 +78,9 @@ public:
            std::vector<double>& distance,
            std::string* error = nullptr);
 
-  /** \brief Several sources with given exact initial values (e.g. the distances of every vertex inside the
-   * star of the keypoint). Sources are frozen: their values are never lowered. Duplicate sources keep the
-   * smallest value. */
+  /** \brief Several sources with given exact initial values (e.g. the distances of
+   * every vertex inside the star of the keypoint). Sources are frozen: their values are
+   * never lowered. Duplicate sources keep the smallest value. */
   bool
   compute (const mesh::TriangleMesh& mesh,
            const std::vector<int>& sources,
@@ -103,8 +112,9 @@ public:
     return stats_;
   }
 
-  /** \brief The KS98 two-point update of C from A and B (exposed for tests). `a` = |BC|, `b` = |AC|,
-   * `cos_c` = cosine of the angle at C. Order-free: swaps A and B when T(A) > T(B). */
+  /** \brief The KS98 two-point update of C from A and B (exposed for tests). `a` =
+   * |BC|, `b` = |AC|, `cos_c` = cosine of the angle at C. Order-free: swaps A and B
+   * when T(A) > T(B). */
   static double
   triangleUpdate (double t_a, double t_b, double a, double b, double cos_c);
 
@@ -119,7 +129,8 @@ private:
        std::vector<double>& distance,
        std::string* error);
 
-  /// Virtual edge of an obtuse corner: vertex D found by unfolding, |CD|, cos(ACD), cos(DCB).
+  /// Virtual edge of an obtuse corner: vertex D found by unfolding, |CD|, cos(ACD),
+  /// cos(DCB).
   struct VirtualEdge {
     int d = -1;
     double cd = 0.0, cos_ad = 0.0, cos_db = 0.0;
@@ -129,14 +140,21 @@ private:
   virtualEdge (const MeshAdapter& m, int face, int corner);
   template <typename MeshAdapter>
   double
-  obtuseUpdate (const MeshAdapter& m, int face, int corner, double t_a, double t_b, double a, double b);
+  obtuseUpdate (const MeshAdapter& m,
+                int face,
+                int corner,
+                double t_a,
+                double t_b,
+                double a,
+                double b);
 
   FastMarchingSettings settings_;
   FastMarchingStats stats_;
   std::vector<std::uint8_t> state_; ///< 0 far, 1 trial, 2 final; bit 4 = frozen source
   std::vector<std::pair<double, int>> heap_;
   const double* distance_ = nullptr; ///< the output of the current run
-  /// Per face corner (3 f + k): virtual edge, computed once per run (geometry only), valid when stamped.
+  /// Per face corner (3 f + k): virtual edge, computed once per run (geometry only),
+  /// valid when stamped.
   std::vector<VirtualEdge> cache_;
   std::vector<unsigned> cache_stamp_;
   unsigned epoch_ = 0;

@@ -10,18 +10,21 @@
 namespace pcl_mchmm {
 namespace geodesic {
 
-/** \brief A local piece of a TriangleMesh, optionally refined by 1->4 midpoint subdivision, with the
- * adjacency fast marching and contour chaining need and the provenance of every vertex and face.
+/** \brief A local piece of a TriangleMesh, optionally refined by 1->4 midpoint
+ * subdivision, with the adjacency fast marching and contour chaining need and the
+ * provenance of every vertex and face.
  *
- * Lighter than a TriangleMesh (no normals, areas, boundary loops, components): it is rebuilt for every
- * keypoint, so every buffer keeps its capacity between keypoints. Faces keep the winding of the original
- * mesh (counter-clockwise about its normal). Midpoint subdivision is planar, so the refined surface and its
- * exact polyhedral geodesics are those of the original patch.
+ * Lighter than a TriangleMesh (no normals, areas, boundary loops, components): it is
+ * rebuilt for every keypoint, so every buffer keeps its capacity between keypoints.
+ * Faces keep the winding of the original mesh (counter-clockwise about its normal).
+ * Midpoint subdivision is planar, so the refined surface and its exact polyhedral
+ * geodesics are those of the original patch.
  *
- * Conventions: `face_edges[f][k]` is the edge from corner k to corner (k+1)%3; `edge_faces[e]` holds the one
- * or two faces of edge e, -1 in the second slot on a boundary edge. An edge of the original mesh with more
- * than two faces (non-manifold) gets -1 in both slots: it is treated as a border by unfolding and chaining,
- * while fast marching still crosses it through the vertex->face adjacency.
+ * Conventions: `face_edges[f][k]` is the edge from corner k to corner (k+1)%3;
+ * `edge_faces[e]` holds the one or two faces of edge e, -1 in the second slot on a
+ * boundary edge. An edge of the original mesh with more than two faces (non-manifold)
+ * gets -1 in both slots: it is treated as a border by unfolding and chaining, while
+ * fast marching still crosses it through the vertex->face adjacency.
  */
 struct RefinedPatch {
   std::vector<Eigen::Vector3d> vertices;
@@ -29,42 +32,49 @@ struct RefinedPatch {
   std::vector<Eigen::Vector3i> face_edges;
   std::vector<Eigen::Vector2i> edges;      ///< vertex pairs, no particular order
   std::vector<Eigen::Vector2i> edge_faces; ///< see above
-  /// Vertex->face adjacency in CSR form: faces of v are vf_data[vf_offsets[v] .. vf_offsets[v+1]).
+  /// Vertex->face adjacency in CSR form: faces of v are vf_data[vf_offsets[v] ..
+  /// vf_offsets[v+1]).
   std::vector<int> vf_offsets;
   std::vector<int> vf_data;
 
-  /// Original-mesh face containing each patch face (every refined face lies inside one original face).
+  /// Original-mesh face containing each patch face (every refined face lies inside one
+  /// original face).
   std::vector<int> face_origin;
-  /// Original-mesh face containing each patch vertex, and the vertex's barycentric coordinates in it
-  /// (an original vertex gets one of its faces and a unit vector).
+  /// Original-mesh face containing each patch vertex, and the vertex's barycentric
+  /// coordinates in it (an original vertex gets one of its faces and a unit vector).
   std::vector<int> vertex_origin_face;
   std::vector<Eigen::Vector3d> vertex_barycentric;
   /// Original vertex id of each patch vertex, -1 for vertices created by refinement.
   std::vector<int> vertex_origin;
 
-  /// Geodesic distance from the keypoint (filled by GeodesicRingExtractor; +inf beyond the stop distance).
+  /// Geodesic distance from the keypoint (filled by GeodesicRingExtractor; +inf beyond
+  /// the stop distance).
   std::vector<double> distance;
 
-  int keypoint = -1;              ///< patch index of the keypoint (0 for extractor patches)
-  int refinement_levels = 0;      ///< number of 1->4 subdivisions applied
-  int original_faces = 0;         ///< faces before refinement
-  double max_edge_length = 0.0;   ///< longest edge after refinement (mesh units)
-  double patch_radius = 0.0;      ///< Euclidean radius of the gathered ball (mesh units)
+  int keypoint = -1;         ///< patch index of the keypoint (0 for extractor patches)
+  int refinement_levels = 0; ///< number of 1->4 subdivisions applied
+  int original_faces = 0;    ///< faces before refinement
+  double max_edge_length = 0.0; ///< longest edge after refinement (mesh units)
+  /// The `quantile` edge length of the gathered patch (see PatchBuilder::gather),
+  /// halved by each level: a robust size that a few long sliver edges do not dominate
+  /// (mesh units).
+  double reference_edge_length = 0.0;
+  double patch_radius = 0.0; ///< Euclidean radius of the gathered ball (mesh units)
 
   int
   numVertices () const
   {
-    return static_cast<int> (vertices.size ());
+    return static_cast<int> (vertices.size());
   }
   int
   numFaces () const
   {
-    return static_cast<int> (faces.size ());
+    return static_cast<int> (faces.size());
   }
   int
   numEdges () const
   {
-    return static_cast<int> (edges.size ());
+    return static_cast<int> (edges.size());
   }
   /** \brief The face across edge `e` from face `f`, or -1 (boundary / non-manifold). */
   int
@@ -74,8 +84,9 @@ struct RefinedPatch {
     return ef[0] == f ? ef[1] : (ef[1] == f ? ef[0] : -1);
   }
 
-  /** \brief Barycentric vertex areas (a third of each incident face's area), aligned with `vertices`. They
-   * sum to the patch area. Computed on demand (the ring extraction does not need them). */
+  /** \brief Barycentric vertex areas (a third of each incident face's area), aligned
+   * with `vertices`. They sum to the patch area. Computed on demand (the ring
+   * extraction does not need them). */
   void
   computeVertexAreas (std::vector<double>& areas) const;
 
@@ -84,26 +95,30 @@ struct RefinedPatch {
   buildVertexFaces ();
 };
 
-/** \brief Barycentric coordinates of p (assumed in the plane of a, b, c) in triangle (a, b, c); (1, 0, 0) for a
- * degenerate triangle. */
+/** \brief Barycentric coordinates of p (assumed in the plane of a, b, c) in triangle
+ * (a, b, c); (1, 0, 0) for a degenerate triangle. */
 Eigen::Vector3d
 barycentricCoordinates (const Eigen::Vector3d& p,
                         const Eigen::Vector3d& a,
                         const Eigen::Vector3d& b,
                         const Eigen::Vector3d& c);
 
-/** \brief Gathers and refines local patches of one mesh; reusable scratch buffers (one per thread). */
+/** \brief Gathers and refines local patches of one mesh; reusable scratch buffers (one
+ * per thread). */
 class PatchBuilder {
 public:
   explicit PatchBuilder (const mesh::TriangleMesh& mesh);
 
-  /** \brief Patch = the faces whose three vertices lie in the breadth-first-connected Euclidean ball of
-   * `radius` about `seed` (mesh::EuclideanBallCollector). The seed becomes patch vertex 0. Fills topology
-   * and provenance; no refinement, no vertex->face adjacency yet. \return the number of faces. */
+  /** \brief Patch = the faces whose three vertices lie in the breadth-first-connected
+   * Euclidean ball of `radius` about `seed` (mesh::EuclideanBallCollector). The seed
+   * becomes patch vertex 0. Fills topology and provenance; no refinement, no
+   * vertex->face adjacency yet. `quantile` (in [0, 1]) selects
+   * RefinedPatch::reference_edge_length. \return the number of faces. */
   int
-  gather (int seed, double radius, RefinedPatch& patch);
+  gather (int seed, double radius, RefinedPatch& patch, double quantile = 0.9);
 
-  /** \brief One 1->4 midpoint subdivision of every face (edges halve, faces x4), provenance kept. */
+  /** \brief One 1->4 midpoint subdivision of every face (edges halve, faces x4),
+   * provenance kept. */
   void
   subdivide (RefinedPatch& patch);
 
@@ -116,18 +131,23 @@ public:
 private:
   const mesh::TriangleMesh* mesh_;
   mesh::EuclideanBallCollector collector_;
-  std::vector<int> ball_;                 ///< collector output
-  std::vector<unsigned> vertex_stamp_;    ///< per original vertex: epoch when in the current ball
-  std::vector<int> vertex_map_;           ///< per original vertex: patch index (valid when stamped)
-  std::vector<unsigned> face_stamp_;      ///< per original face: epoch when already taken
-  std::vector<unsigned> edge_stamp_;      ///< per original edge: epoch when mapped
-  std::vector<int> edge_map_;             ///< per original edge: patch edge index
+  std::vector<int> ball_; ///< collector output
+  std::vector<unsigned>
+      vertex_stamp_; ///< per original vertex: epoch when in the current ball
+  std::vector<int>
+      vertex_map_; ///< per original vertex: patch index (valid when stamped)
+  std::vector<unsigned> face_stamp_; ///< per original face: epoch when already taken
+  std::vector<unsigned> edge_stamp_; ///< per original edge: epoch when mapped
+  std::vector<int> edge_map_;        ///< per original edge: patch edge index
   unsigned epoch_ = 0;
-  // Double buffers for subdivision (swapped with the patch's, so capacities survive across keypoints).
+  // Double buffers for subdivision (swapped with the patch's, so capacities survive
+  // across keypoints).
   std::vector<Eigen::Vector3i> faces_next_, face_edges_next_;
   std::vector<Eigen::Vector2i> edges_next_, edge_faces_next_;
   std::vector<int> face_origin_next_;
-  std::vector<unsigned char> edge_count_; ///< faces seen per edge while filling edge_faces
+  std::vector<unsigned char>
+      edge_count_;              ///< faces seen per edge while filling edge_faces
+  std::vector<double> lengths_; ///< edge lengths, for the quantile
 };
 
 } // namespace geodesic

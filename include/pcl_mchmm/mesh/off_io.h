@@ -18,8 +18,8 @@ struct PolygonSoup {
  *
  * Accepts the `OFF` keyword alone or with the counts on the same line, `#` comments anywhere, blank lines,
  * the `nv nf ne` header (ne is ignored), polygons of any size, and optional per-face colour values after the
- * indices (ignored). Variants with per-vertex extras (COFF, NOFF, STOFF, 4OFF) and binary OFF are rejected
- * with a clear message.
+ * indices (ignored). The COFF / NOFF / STOFF variants are read with their per-vertex extras ignored;
+ * 4OFF / nOFF (other dimensions) and binary OFF are rejected with a clear message.
  * \return false with `error` = "<file>:<line>: <what>" on a missing file, a bad header, a truncated file, a
  * non-numeric token or a polygon with fewer than 3 corners. Index range is checked by TriangleMesh::build.
  */

@@ -8,37 +8,42 @@
 namespace pcl_mchmm {
 namespace registration {
 
-/** \brief Rigid RANSAC on keypoint positions as a PCL correspondence rejector (method.md §7.3).
+/** \brief Rigid RANSAC on keypoint positions as a PCL correspondence rejector
+ * (method.md §7.3).
  *
- * Input: correspondences `index_query` -> source keypoint, `index_match` -> target keypoint, with
- * `distance` = descriptor cost (lower = better). They are visited in order of increasing distance (stable
- * sort), which is the PROSAC order. Up to `exhaustive_limit` pairs, every triplet is tried; above it,
- * seeded adaptive PROSAC. See RigidRANSACSettings for the pre-checks, the refinement and the failure tests.
+ * Input: correspondences `index_query` -> source keypoint, `index_match` -> target
+ * keypoint, with `distance` = descriptor cost (lower = better). They are visited in
+ * order of increasing distance (stable sort), which is the PROSAC order. Up to
+ * `exhaustive_limit` pairs, every triplet is tried; above it, seeded adaptive PROSAC.
+ * See RigidRANSACSettings for the pre-checks, the refinement and the failure tests.
  *
- * Unlike pcl::registration::CorrespondenceRejectorSampleConsensus, which returns its input and an identity
- * pose when it fails (pcl_notes.md §3.2 Gotcha 1), a failure here is visible: the remaining set is
- * EMPTY, hasConverged() is false, getBestTransformation() is the identity, and a PCL_WARN / PCL_ERROR
- * with the reason is printed (also available from getResult().message). "Failure" includes a consensus
- * that random correspondences would reach by chance (no-overlap pairs), so a confident wrong pose is not
- * returned.
+ * Unlike pcl::registration::CorrespondenceRejectorSampleConsensus, which returns its
+ * input and an identity pose when it fails (pcl_notes.md §3.2 Gotcha 1), a failure here
+ * is visible: the remaining set is EMPTY, hasConverged() is false,
+ * getBestTransformation() is the identity, and a PCL_WARN / PCL_ERROR with the reason
+ * is printed (also available from getResult().message). "Failure" includes a consensus
+ * that random correspondences would reach by chance (no-overlap pairs), so a confident
+ * wrong pose is not returned.
  *
- * Not a template: the algorithm only needs xyz, so positions are copied to double precision from a
- * PointXYZ or PointNormal cloud (overloads), or from a PCLPointCloud2 (ICP integration). That saves the
- * impl/instantiation split and its compile time.
+ * Not a template: the algorithm only needs xyz, so positions are copied to double
+ * precision from a PointXYZ or PointNormal cloud (overloads), or from a PCLPointCloud2
+ * (ICP integration). That saves the impl/instantiation split and its compile time.
  *
- * The remaining correspondences keep the input order; getInliersIndices() gives their positions in the
- * input vector (as PCL's rejector does). Correspondences whose points are non-finite are never inliers.
- * Several correspondences may share a keypoint (each is counted); feed one-to-one input
- * (CorrespondenceRejectorOneToOneAssignment) for inlier counts that mean "matched keypoints".
+ * The remaining correspondences keep the input order; getInliersIndices() gives their
+ * positions in the input vector (as PCL's rejector does). Correspondences whose points
+ * are non-finite are never inliers. Several correspondences may share a keypoint (each
+ * is counted); feed one-to-one input (CorrespondenceRejectorOneToOneAssignment) for
+ * inlier counts that mean "matched keypoints".
  */
-class CorrespondenceRejectorRigidRANSAC : public pcl::registration::CorrespondenceRejector {
+class CorrespondenceRejectorRigidRANSAC
+: public pcl::registration::CorrespondenceRejector {
 public:
   using Ptr = pcl::shared_ptr<CorrespondenceRejectorRigidRANSAC>;
   using ConstPtr = pcl::shared_ptr<const CorrespondenceRejectorRigidRANSAC>;
 
   // === Constructor
   explicit CorrespondenceRejectorRigidRANSAC (
-      const RigidRANSACSettings& settings = RigidRANSACSettings ());
+      const RigidRANSACSettings& settings = RigidRANSACSettings());
 
   // === Inputs
   /// Source keypoint positions (index_query refers to them).
@@ -102,18 +107,19 @@ public:
   }
 
   // === Methods
-  /** \brief Runs RANSAC on `original_correspondences`. On failure `remaining_correspondences` is empty
-   *  (never the input). */
+  /** \brief Runs RANSAC on `original_correspondences`. On failure
+   * `remaining_correspondences` is empty (never the input). */
   void
-  getRemainingCorrespondences (const pcl::Correspondences& original_correspondences,
-                               pcl::Correspondences& remaining_correspondences) override;
+  getRemainingCorrespondences (
+      const pcl::Correspondences& original_correspondences,
+      pcl::Correspondences& remaining_correspondences) override;
 
   // === Results of the last run
   /// Target <- source motion; the identity when the last run failed.
   Eigen::Matrix4f
   getBestTransformation () const
   {
-    return result_.transformation.cast<float> ();
+    return result_.transformation.cast<float>();
   }
   /// Same in double precision.
   const Eigen::Matrix4d&
@@ -129,8 +135,8 @@ public:
   {
     return result_.converged;
   }
-  /// Full diagnostics (counts, NFA, chance inlier probability, failure message). Its `inliers` are
-  /// positions in the input vector, like getInliersIndices().
+  /// Full diagnostics (counts, NFA, chance inlier probability, failure message). Its
+  /// `inliers` are positions in the input vector, like getInliersIndices().
   const RigidRANSACResult&
   getResult () const
   {

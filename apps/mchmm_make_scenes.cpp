@@ -1,0 +1,466 @@
+// mchmm_make_scenes: UWA-like cluttered scenes with exact ground truth (GitHub issue
+// #7).
+//
+// Places 4-5 library models on a support plane, renders them with a virtual range
+// scanner, triangulates the range image (skipping depth jumps) and writes, per scene,
+// the mesh (binary PLY) and its ground truth (JSON: poses, occlusion, clutter, camera),
+// plus an index with the occlusion histogram.
+#include <pcl_mchmm/common/data_directory.h>
+#include <pcl_mchmm/io/mesh_io.h>
+#include <pcl_mchmm/mesh/off_io.h>
+#include <pcl_mchmm/recognition/scene_generator.h>
+
+#include <pcl/console/print.h>
+#include <pcl/conversions.h>
+
+#include "app_common.h"
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+using namespace pcl_mchmm;
+using recognition::SceneSettings;
+
+namespace {
+
+void
+printHelp (const char* program)
+{
+  const SceneSettings d;
+  std::cout
+      << "Usage: " << program << " --models M1 M2 ... -o DIR [options]\n\n"
+      << "Generates UWA-like cluttered range scenes with exact ground truth. Each "
+         "scene places\n"
+      << "min..max distinct library models, scaled to a physical size, in random "
+         "non-intersecting poses on a\n"
+      << "support plane, packed in front of and against one another; a virtual range "
+         "scanner (z-buffer,\n"
+      << "pinhole) renders it with depth noise and the range image is triangulated "
+         "(depth jumps skipped).\n\n"
+      << "Writes DIR/scene_XXX.ply (binary PLY, scene frame = camera frame, mm), "
+         "DIR/scene_XXX.json (ground\n"
+      << "truth: per model name, file, scale, 4x4 row-major pose of the scaled model, "
+         "occlusion, areas; scene\n"
+      << "clutter; camera intrinsics) and DIR/scenes.json (index + occlusion "
+         "histogram). The same seed gives\n"
+      << "byte-identical files.\n\n"
+      << "Options:\n"
+      << "  --models M...         model files (.off, .ply, .obj) or bare names looked "
+         "up in\n"
+      << "                        $PCL_MCHMM_DATA_DIR/models and /uwa (required)\n"
+      << "  -o DIR                output folder (required; created)\n"
+      << "  --count N             number of scenes (default 50)\n"
+      << "  --seed S              master seed (default " << d.seed << ")\n"
+      << "  --size-range A,B      bounding-box diagonal range of placed models, mm "
+         "(default "
+      << d.min_diagonal << "," << d.max_diagonal << ")\n"
+      << "  --models-per-scene A,B  (default " << d.min_models << "," << d.max_models
+      << ")\n"
+      << "  --width W --height H  image size (default " << d.width << "x" << d.height
+      << ")\n"
+      << "  --focal F             focal length, pixels (default " << d.focal_length_px
+      << ")\n"
+      << "  --standoff D          camera distance to the scene centre, mm (default "
+      << d.standoff << ")\n"
+      << "  --elevation E         camera elevation above the table, degrees (default "
+      << d.elevation_deg << ")\n"
+      << "  --noise S             depth noise sigma along the rays, mm (default "
+      << d.noise_sigma << ")\n"
+      << "  --max-incidence A     no return beyond this incidence angle, degrees "
+         "(default "
+      << d.max_incidence_deg << ")\n"
+      << "  --front-probability P --lean-probability P  placement mix (defaults "
+      << d.front_probability << ", " << d.lean_probability << ")\n"
+      << "  --rotation uniform|upright  orientation sampling (default uniform; upright "
+         "uses +y as up)\n"
+      << "  -h, --help            this text\n";
+}
+
+bool
+parsePair (const std::string& text, double& a, double& b)
+{
+  const auto comma = text.find (',');
+  if (comma == std::string::npos)
+    return false;
+  char* end = nullptr;
+  a = std::strtod (text.c_str(), &end);
+  if (end != text.c_str() + comma)
+    return false;
+  const char* second = text.c_str() + comma + 1;
+  b = std::strtod (second, &end);
+  return end != second && *end == '\0';
+}
+
+bool
+parseNumber (const std::string& text, double& value)
+{
+  char* end = nullptr;
+  value = std::strtod (text.c_str(), &end);
+  return !text.empty() && *end == '\0' && std::isfinite (value);
+}
+
+/** A file path as given, or a bare name looked up in the data folder. Empty when
+ * nothing exists. */
+std::string
+resolveModel (const std::string& name)
+{
+  if (fileExists (name))
+    return name;
+  for (const std::string& candidate : {"models/" + name + ".off",
+                                       "models/" + name + ".ply",
+                                       "models/" + name + ".obj",
+                                       "uwa/" + name + ".ply",
+                                       "uwa/" + name + ".off"}) {
+    const std::string path = dataPath (candidate);
+    if (fileExists (path))
+      return path;
+  }
+  return "";
+}
+
+bool
+loadModel (const std::string& path, mesh::TriangleMesh& mesh, std::string& error)
+{
+  return io::loadTriangleMesh (path, mesh, &error);
+}
+
+nlohmann::json
+rowMajor (const Eigen::Matrix4d& m)
+{
+  nlohmann::json a = nlohmann::json::array();
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c)
+      a.push_back (m (r, c));
+  return a;
+}
+
+double
+polygonMeshArea (const pcl::PolygonMesh& mesh)
+{
+  pcl::PointCloud<pcl::PointXYZ> cloud;
+  pcl::fromPCLPointCloud2 (mesh.cloud, cloud);
+  double area = 0.0;
+  for (const auto& poly : mesh.polygons)
+    for (std::size_t k = 2; k < poly.vertices.size(); ++k) {
+      const Eigen::Vector3d a = cloud[poly.vertices[0]].getVector3fMap().cast<double>();
+      const Eigen::Vector3d b =
+          cloud[poly.vertices[k - 1]].getVector3fMap().cast<double>();
+      const Eigen::Vector3d c = cloud[poly.vertices[k]].getVector3fMap().cast<double>();
+      area += 0.5 * (b - a).cross (c - a).norm();
+    }
+  return area;
+}
+
+} // namespace
+
+int
+main (int argc, char** argv)
+{
+  if (apps::wantsHelp (argc, argv) || argc < 2) {
+    printHelp (argv[0]);
+    return argc < 2 ? 1 : 0;
+  }
+  SceneSettings settings;
+  std::vector<std::string> model_args;
+  std::string out_dir;
+  int count = 50;
+  auto bad = [&] (const std::string& message) {
+    pcl::console::print_error ("error: %s (see --help)\n", message.c_str());
+    return 1;
+  };
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    auto value = [&] (std::string& out) {
+      if (i + 1 >= argc)
+        return false;
+      out = argv[++i];
+      return true;
+    };
+    std::string v;
+    double x = 0.0, y = 0.0;
+    if (arg == "--models") {
+      while (i + 1 < argc && !(argv[i + 1][0] == '-' && argv[i + 1][1] != '\0'))
+        model_args.push_back (argv[++i]);
+    }
+    else if (arg == "-o") {
+      if (!value (out_dir))
+        return bad ("-o needs a folder");
+    }
+    else if (arg == "--count") {
+      if (!value (v) || !parseNumber (v, x) || x != std::floor (x))
+        return bad ("--count needs an integer");
+      if (x <= 0 || x > 100000)
+        return bad ("--count must be in 1..100000 (got " + v + ")");
+      count = static_cast<int> (x);
+    }
+    else if (arg == "--seed") {
+      if (!value (v) || !parseNumber (v, x) || x < 0 || x != std::floor (x) || x > 9e15)
+        return bad ("--seed needs a non-negative integer");
+      settings.seed = static_cast<std::uint64_t> (x);
+    }
+    else if (arg == "--size-range") {
+      if (!value (v) || !parsePair (v, x, y))
+        return bad ("--size-range needs MIN,MAX in mm");
+      settings.min_diagonal = x;
+      settings.max_diagonal = y;
+    }
+    else if (arg == "--models-per-scene") {
+      if (!value (v) || !parsePair (v, x, y) || x != std::floor (x) ||
+          y != std::floor (y))
+        return bad ("--models-per-scene needs MIN,MAX integers");
+      settings.min_models = static_cast<int> (x);
+      settings.max_models = static_cast<int> (y);
+    }
+    else if (arg == "--rotation") {
+      if (!value (v) || (v != "uniform" && v != "upright"))
+        return bad ("--rotation must be uniform or upright");
+      settings.rotation_mode = v == "uniform" ? recognition::RotationMode::Uniform
+                                              : recognition::RotationMode::UprightYaw;
+    }
+    else {
+      double* target = nullptr;
+      int* int_target = nullptr;
+      if (arg == "--width")
+        int_target = &settings.width;
+      else if (arg == "--height")
+        int_target = &settings.height;
+      else if (arg == "--focal")
+        target = &settings.focal_length_px;
+      else if (arg == "--standoff")
+        target = &settings.standoff;
+      else if (arg == "--elevation")
+        target = &settings.elevation_deg;
+      else if (arg == "--noise")
+        target = &settings.noise_sigma;
+      else if (arg == "--max-incidence")
+        target = &settings.max_incidence_deg;
+      else if (arg == "--front-probability")
+        target = &settings.front_probability;
+      else if (arg == "--lean-probability")
+        target = &settings.lean_probability;
+      else
+        return bad ("unknown argument '" + arg + "'");
+      if (!value (v) || !parseNumber (v, x))
+        return bad (arg + " needs a number");
+      if (int_target != nullptr) {
+        if (x != std::floor (x) || x < 2 || x > 16384)
+          return bad (arg + " needs an integer in 2..16384");
+        *int_target = static_cast<int> (x);
+      }
+      else
+        *target = x;
+    }
+  }
+  if (model_args.empty())
+    return bad ("--models needs at least one model");
+  if (out_dir.empty())
+    return bad ("-o DIR is required");
+  std::string error;
+  if (!settings.validate (&error))
+    return bad (error);
+
+  // Library.
+  recognition::SceneGenerator generator (settings);
+  nlohmann::json library = nlohmann::json::array();
+  std::vector<std::string> files;
+  for (const auto& name : model_args) {
+    const std::string path = resolveModel (name);
+    if (path.empty()) {
+      pcl::console::print_error ("error: model '%s' not found (neither a file nor a "
+                                 "name in %s/models or /uwa)\n",
+                                 name.c_str(),
+                                 dataDirectory().c_str());
+      return 1;
+    }
+    mesh::TriangleMesh model;
+    if (!loadModel (path, model, error)) {
+      pcl::console::print_error ("error: %s\n", error.c_str());
+      return 1;
+    }
+    const std::string stem = std::filesystem::path (path).stem().string();
+    if (!generator.addModel (stem, model, &error)) {
+      pcl::console::print_error ("error: %s\n", error.c_str());
+      return 1;
+    }
+    files.push_back (path);
+    library.push_back ({{"name", stem},
+                        {"file", path},
+                        {"vertices", model.numVertices()},
+                        {"faces", model.numFaces()},
+                        {"bbox_diagonal", model.boundingBoxDiagonal()},
+                        {"area", model.totalArea()}});
+    std::cerr << "model " << stem << ": " << model.numVertices() << " vertices, "
+              << model.numFaces() << " faces (" << path << ")\n";
+  }
+  std::error_code ec;
+  std::filesystem::create_directories (out_dir, ec);
+  if (ec || !std::filesystem::is_directory (out_dir)) {
+    pcl::console::print_error ("error: cannot create the output folder '%s'\n",
+                               out_dir.c_str());
+    return 1;
+  }
+
+  const recognition::CameraIntrinsics camera = settings.camera();
+  const nlohmann::json camera_json = {
+      {"width", camera.width},
+      {"height", camera.height},
+      {"fx", camera.fx},
+      {"fy", camera.fy},
+      {"cx", camera.cx},
+      {"cy", camera.cy},
+      {"horizontal_fov_deg", camera.horizontalFovDegrees()},
+      {"standoff", settings.standoff},
+      {"elevation_deg", settings.elevation_deg},
+      {"noise_sigma", settings.noise_sigma},
+      {"max_incidence_deg", settings.max_incidence_deg},
+      {"frame",
+       "scene frame = camera frame: camera at the origin, x right, y down, "
+       "z forward; pixel (u, v) centre at image point (u, v)"}};
+  const int digits = std::max (3, static_cast<int> (std::to_string (count - 1).size()));
+  auto sceneName = [&] (int i) {
+    std::string n = std::to_string (i);
+    return "scene_" + std::string (digits - n.size(), '0') + n;
+  };
+
+  constexpr int kBins = 20;
+  std::vector<int> histogram (kBins, 0);
+  int instances = 0, at_most_84 = 0;
+  nlohmann::json scenes = nlohmann::json::array();
+  apps::Stopwatch total;
+  long long total_vertices = 0;
+  for (int i = 0; i < count; ++i) {
+    apps::Stopwatch clock;
+    recognition::GeneratedScene scene;
+    if (!generator.generate (i, scene, &error)) {
+      pcl::console::print_error ("error: %s\n", error.c_str());
+      return 1;
+    }
+    pcl::PointCloud<pcl::PointXYZ> cloud (camera.width, camera.height);
+    cloud.is_dense = false;
+    for (std::size_t p = 0; p < cloud.size(); ++p)
+      cloud[p].getVector3fMap() = scene.points[p].cast<float>();
+    io::RangeScanSettings range;
+    range.viewpoint = Eigen::Vector3d::Zero(); // the scanner sits at the scene origin
+    pcl::PolygonMesh range_mesh;
+    if (!io::triangulateOrganizedCloud (cloud, range_mesh, range, &error)) {
+      pcl::console::print_error ("error: scene %d: %s\n", i, error.c_str());
+      return 1;
+    }
+    const std::string name = sceneName (i);
+    if (!io::savePolygonMesh (out_dir + "/" + name + ".ply", range_mesh, &error)) {
+      pcl::console::print_error ("error: %s\n", error.c_str());
+      return 1;
+    }
+    const long long vertices =
+        static_cast<long long> (range_mesh.cloud.width) * range_mesh.cloud.height;
+    total_vertices += vertices;
+    const double mesh_area = polygonMeshArea (range_mesh);
+    double visible_sum = 0.0;
+    nlohmann::json models = nlohmann::json::array(), summary = nlohmann::json::array();
+    for (const auto& m : scene.models) {
+      visible_sum += m.visible_area;
+      models.push_back (
+          {{"name", m.name},
+           {"file", files[m.library_index]},
+           {"scale", m.scale},
+           {"bbox_diagonal",
+            m.scale * library[m.library_index]["bbox_diagonal"].get<double>()},
+           {"model_to_scene", rowMajor (m.model_to_scene)},
+           {"model_to_scene_similarity", rowMajor (m.similarity())},
+           {"occlusion", m.occlusion},
+           {"visible_area", m.visible_area},
+           {"total_area", m.total_area},
+           {"clutter", m.clutter},
+           {"visible_points", m.visible_points},
+           {"placement", m.placement}});
+      summary.push_back ({{"name", m.name}, {"occlusion", m.occlusion}});
+      ++instances;
+      histogram[std::min (kBins - 1, static_cast<int> (m.occlusion * kBins))]++;
+      if (m.occlusion <= 0.84)
+        ++at_most_84;
+    }
+    const nlohmann::json truth = {
+        {"scene", name},
+        {"mesh", name + ".ply"},
+        {"units", "mm"},
+        {"seed", settings.seed},
+        {"index", i},
+        {"pose_convention",
+         "model_to_scene is rigid (row-major 4x4) and maps the SCALED model: p_scene = "
+         "R (scale * "
+         "p_file) + t; model_to_scene_similarity maps the file's vertices directly"},
+        {"occlusion_definition",
+         "1 - visible model area / total model area, visible area from the z-buffer "
+         "(pixels with a return won by the model, each weighted by its footprint)"},
+        {"camera", camera_json},
+        {"support_plane",
+         {{"plane_to_scene", rowMajor (scene.plane_to_scene)},
+          {"size", settings.plane_size}}},
+        {"clutter", scene.clutter},
+        {"scene_visible_area", scene.scene_area},
+        {"range_mesh",
+         {{"vertices", vertices},
+          {"faces", range_mesh.polygons.size()},
+          {"area", mesh_area}}},
+        {"clutter_range_mesh",
+         mesh_area > 0.0 ? std::max (0.0, 1.0 - visible_sum / mesh_area) : 0.0},
+        {"valid_points", scene.valid_points},
+        {"models", models}};
+    if (!apps::writeJson (out_dir + "/" + name + ".json", truth))
+      return 1;
+    scenes.push_back ({{"scene", name},
+                       {"models", summary},
+                       {"clutter", scene.clutter},
+                       {"vertices", vertices},
+                       {"faces", range_mesh.polygons.size()}});
+    std::ostringstream occ;
+    for (const auto& m : scene.models)
+      occ << ' ' << m.name << '=' << std::lround (100.0 * m.occlusion) << '%';
+    std::cerr << "[" << (i + 1) << "/" << count << "] " << name << ": "
+              << scene.models.size() << " models," << occ.str() << ", clutter "
+              << std::lround (100.0 * scene.clutter) << "%, " << vertices
+              << " vertices, " << range_mesh.polygons.size() << " faces, "
+              << clock.seconds() << " s\n";
+  }
+
+  nlohmann::json bins = nlohmann::json::array();
+  for (int b = 0; b < kBins; ++b)
+    bins.push_back ({{"from", b * (1.0 / kBins)},
+                     {"to", (b + 1) * (1.0 / kBins)},
+                     {"count", histogram[b]}});
+  const nlohmann::json index = {
+      {"count", count},
+      {"seed", settings.seed},
+      {"library", library},
+      {"camera", camera_json},
+      {"settings",
+       {{"models_per_scene", {settings.min_models, settings.max_models}},
+        {"size_range", {settings.min_diagonal, settings.max_diagonal}},
+        {"front_probability", settings.front_probability},
+        {"lean_probability", settings.lean_probability},
+        {"rotation",
+         settings.rotation_mode == recognition::RotationMode::Uniform ? "uniform"
+                                                                      : "upright"},
+        {"plane_size", settings.plane_size},
+        {"collision_voxel", settings.collision_voxel},
+        {"max_occlusion", settings.max_occlusion}}},
+      {"instances", instances},
+      {"instances_occlusion_le_84", at_most_84},
+      {"occlusion_histogram", bins},
+      {"scenes", scenes}};
+  if (!apps::writeJson (out_dir + "/scenes.json", index))
+    return 1;
+  std::cerr << "\nocclusion histogram (" << instances << " instances):\n";
+  for (int b = 0; b < kBins; ++b)
+    if (histogram[b] > 0)
+      std::cerr << "  " << 5 * b << "-" << 5 * (b + 1) << "%: " << histogram[b] << "\n";
+  std::cerr << "  <= 84%: " << at_most_84 << "\n"
+            << count << " scenes in " << total.seconds() << " s ("
+            << total.seconds() / count << " s/scene), mean " << total_vertices / count
+            << " vertices\n";
+  return 0;
+}

@@ -1,0 +1,202 @@
+// Benchmarks of the registration area: optimal assignment (75 x 75, 300 x 300) and
+// rigid RANSAC on 75 candidates, against PCL's CorrespondenceRejectorSampleConsensus on
+// the same input (baseline). Counters: `correct` = the pose is within 0.01 rad / 0.01
+// of the truth, `reported_success` = the method claims a registration (ours:
+// hasConverged(); PCL: it changed its input, since it has no failure flag).
+
+#include <pcl_mchmm/mesh/primitives.h>
+#include <pcl_mchmm/registration/assignment.h>
+#include <pcl_mchmm/registration/correspondence_rejection_rigid_ransac.h>
+
+#include <pcl/registration/correspondence_rejection_sample_consensus.h>
+
+#include <benchmark/benchmark.h>
+
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <cmath>
+
+using namespace pcl_mchmm;
+using namespace pcl_mchmm::registration;
+
+namespace {
+
+using CloudXYZ = pcl::PointCloud<pcl::PointXYZ>;
+
+struct Scene {
+  CloudXYZ::Ptr source = pcl::make_shared<CloudXYZ>();
+  CloudXYZ::Ptr target = pcl::make_shared<CloudXYZ>();
+  pcl::Correspondences
+      correspondences; // one per source keypoint (PCL's rejector needs that)
+  Eigen::Matrix4d motion = Eigen::Matrix4d::Identity();
+};
+
+/// `n` keypoints of a bumpy unit sphere, moved (+ noise); a fraction `inliers` of the
+/// correspondences are correct, the others point at a random target keypoint >= 0.1
+/// away from the right one. With `overlap == false` the target is the keypoint set of a
+/// *different* shape (no correct pair at all).
+Scene
+makeScene (int n, double inliers, double noise, std::uint64_t seed, bool overlap = true)
+{
+  static const mesh::TriangleMesh shape = mesh::makeBumpySphere (1.0, 3, 8, 0.25, 4);
+  static const mesh::TriangleMesh other = mesh::makeBumpySphere (1.0, 3, 8, 0.25, 9);
+  Scene s;
+  s.motion.topLeftCorner<3, 3>() =
+      Eigen::AngleAxisd (0.7, Eigen::Vector3d (1.0, 2.0, 3.0).normalized())
+          .toRotationMatrix();
+  s.motion.topRightCorner<3, 1>() = Eigen::Vector3d (0.3, -0.2, 0.5);
+  mesh::SplitMix64 rng (seed);
+  auto pick = [&rng] (const mesh::TriangleMesh& m, int count) {
+    std::vector<int> idx (m.numVertices());
+    for (std::size_t k = 0; k < idx.size(); ++k)
+      idx[k] = static_cast<int> (k);
+    for (int k = static_cast<int> (idx.size()) - 1; k > 0; --k)
+      std::swap (idx[k], idx[std::min (k, static_cast<int> (rng.uniform() * (k + 1)))]);
+    std::vector<Eigen::Vector3d> out;
+    for (int k = 0; k < count; ++k)
+      out.push_back (m.vertices()[idx[k]]);
+    return out;
+  };
+  const std::vector<Eigen::Vector3d> p = pick (shape, n);
+  const std::vector<Eigen::Vector3d> o = overlap ? p : pick (other, n);
+  std::vector<Eigen::Vector3d> q (n);
+  for (int k = 0; k < n; ++k) {
+    q[k] = s.motion.topLeftCorner<3, 3>() * o[k] + s.motion.topRightCorner<3, 1>();
+    for (int d = 0; d < 3; ++d)
+      q[k][d] += noise * rng.normal();
+    s.source->push_back (pcl::PointXYZ (p[k].x(), p[k].y(), p[k].z()));
+    s.target->push_back (pcl::PointXYZ (q[k].x(), q[k].y(), q[k].z()));
+  }
+  const int n_in = overlap ? static_cast<int> (std::lround (inliers * n)) : 0;
+  for (int k = 0; k < n; ++k) {
+    int j = k;
+    if (k >= n_in)
+      do
+        j = static_cast<int> (rng.uniform() * n);
+      while (overlap && (q[j] - q[k]).norm() < 0.1);
+    s.correspondences.emplace_back (k, j, static_cast<float> (rng.uniform()));
+  }
+  return s;
+}
+
+bool
+poseCorrect (const Eigen::Matrix4d& T, const Eigen::Matrix4d& truth)
+{
+  const Eigen::Matrix3d dR =
+      T.topLeftCorner<3, 3>().transpose() * truth.topLeftCorner<3, 3>();
+  const double angle = std::acos (std::clamp ((dR.trace() - 1.0) / 2.0, -1.0, 1.0));
+  return angle < 0.01 &&
+         (T.topRightCorner<3, 1>() - truth.topRightCorner<3, 1>()).norm() < 0.01;
+}
+
+constexpr double kTau = 0.02;
+constexpr int kTrials = 20; // scenes per benchmark; the counters are averages over them
+
+void
+BM_RigidRANSAC (benchmark::State& state, bool overlap)
+{
+  const int n = static_cast<int> (state.range (0));
+  std::vector<Scene> scenes;
+  for (int t = 0; t < kTrials; ++t)
+    scenes.push_back (makeScene (n, 0.3, 0.004, 100 + t, overlap));
+  RigidRANSACSettings settings;
+  settings.inlier_threshold = kTau;
+  CorrespondenceRejectorRigidRANSAC rejector (settings);
+  pcl::console::setVerbosityLevel (pcl::console::L_ALWAYS);
+  double correct = 0.0, success = 0.0;
+  std::size_t t = 0;
+  for (auto _ : state) {
+    const Scene& s = scenes[t++ % scenes.size()];
+    rejector.setInputSource (s.source);
+    rejector.setInputTarget (s.target);
+    pcl::Correspondences out;
+    rejector.getRemainingCorrespondences (s.correspondences, out);
+    benchmark::DoNotOptimize (out.data());
+    if (t <= scenes.size()) {
+      success += rejector.hasConverged();
+      correct += rejector.hasConverged() &&
+                 poseCorrect (rejector.getBestTransformationDouble(), s.motion);
+    }
+  }
+  const double runs = static_cast<double> (std::min (t, scenes.size()));
+  state.counters["reported_success"] = success / runs;
+  state.counters["correct"] = overlap ? correct / runs : 0.0;
+}
+
+void
+BM_PclSampleConsensus (benchmark::State& state, bool overlap)
+{
+  const int n = static_cast<int> (state.range (0));
+  const int iterations = static_cast<int> (state.range (1));
+  std::vector<Scene> scenes;
+  for (int t = 0; t < kTrials; ++t)
+    scenes.push_back (makeScene (n, 0.3, 0.004, 100 + t, overlap));
+  pcl::registration::CorrespondenceRejectorSampleConsensus<pcl::PointXYZ> rejector;
+  rejector.setInlierThreshold (kTau);
+  rejector.setMaximumIterations (iterations);
+  rejector.setRefineModel (true);
+  pcl::console::setVerbosityLevel (pcl::console::L_ALWAYS);
+  double correct = 0.0, success = 0.0;
+  std::size_t t = 0;
+  for (auto _ : state) {
+    const Scene& s = scenes[t++ % scenes.size()];
+    rejector.setInputSource (s.source);
+    rejector.setInputTarget (s.target);
+    pcl::Correspondences out;
+    rejector.getRemainingCorrespondences (s.correspondences, out);
+    benchmark::DoNotOptimize (out.data());
+    if (t <= scenes.size()) {
+      const bool claimed =
+          out.size() < s.correspondences.size(); // its only failure signal
+      success += claimed;
+      correct +=
+          claimed &&
+          poseCorrect (rejector.getBestTransformation().cast<double>(), s.motion);
+    }
+  }
+  const double runs = static_cast<double> (std::min (t, scenes.size()));
+  state.counters["reported_success"] = success / runs;
+  state.counters["correct"] = overlap ? correct / runs : 0.0;
+}
+
+void
+BM_Assignment (benchmark::State& state)
+{
+  const int n = static_cast<int> (state.range (0));
+  mesh::SplitMix64 rng (1);
+  Eigen::MatrixXd C (n, n);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+      C (i, j) = rng.uniform();
+  std::vector<int> r2c;
+  for (auto _ : state) {
+    solveAssignment (C, r2c);
+    benchmark::DoNotOptimize (r2c.data());
+  }
+  int matched = 0;
+  for (const int j : r2c)
+    matched += j >= 0;
+  state.counters["matched"] = matched;
+}
+
+} // namespace
+
+BENCHMARK_CAPTURE (BM_RigidRANSAC, overlap, true)
+    ->Arg (75)
+    ->Arg (250)
+    ->Unit (benchmark::kMillisecond);
+BENCHMARK_CAPTURE (BM_PclSampleConsensus, overlap, true)
+    ->Args ({75, 1000})
+    ->Args ({75, 10000})
+    ->Args ({250, 10000})
+    ->Unit (benchmark::kMillisecond);
+BENCHMARK_CAPTURE (BM_RigidRANSAC, no_overlap, false)
+    ->Arg (75)
+    ->Unit (benchmark::kMillisecond);
+BENCHMARK_CAPTURE (BM_PclSampleConsensus, no_overlap, false)
+    ->Args ({75, 10000})
+    ->Unit (benchmark::kMillisecond);
+BENCHMARK (BM_Assignment)->Arg (75)->Arg (300)->Unit (benchmark::kMillisecond);
+
+BENCHMARK_MAIN();

@@ -1,6 +1,6 @@
-// End-to-end description of TOSCA david0 (52,565 vertices, all detected keypoints), MC-HMM against PCL's
-// SHOT and FPFH at the same keypoints and support radius, in the same process (the machine is noisy, so
-// only the ratios mean much).
+// End-to-end description of TOSCA david0 (52,565 vertices, all detected keypoints),
+// MC-HMM against PCL's SHOT and FPFH at the same keypoints and support radius, in the
+// same process (the machine is noisy, so only the ratios mean much).
 #include <pcl_mchmm/common/data_directory.h>
 #include <pcl_mchmm/features/mchmm_describer.h>
 #include <pcl_mchmm/io/mesh_io.h>
@@ -23,22 +23,23 @@ struct Fixture {
   pcl::PointCloud<pcl::Normal>::Ptr normals{new pcl::PointCloud<pcl::Normal>};
   bool ok = false;
 
-  Fixture ()
+  Fixture()
   {
-    mesh = std::make_shared<mesh::TriangleMesh> ();
+    mesh = std::make_shared<mesh::TriangleMesh>();
     if (!io::loadTriangleMesh (dataPath ("tosca/david0.off"), *mesh))
       return;
     features::MCHMMDescriber describer;
     if (!describer.setMesh (mesh))
       return;
-    keypoints = describer.saliency ().keypoints;
-    support_radius = describer.supportRadius ();
-    for (int v = 0; v < mesh->numVertices (); ++v) {
-      cloud->push_back (pcl::PointXYZ (mesh->vertex (v).x (), mesh->vertex (v).y (), mesh->vertex (v).z ()));
-      const Eigen::Vector3d& n = mesh->vertexNormals ()[v];
-      normals->push_back (pcl::Normal (n.x (), n.y (), n.z ()));
+    keypoints = describer.saliency().keypoints;
+    support_radius = describer.supportRadius();
+    for (int v = 0; v < mesh->numVertices(); ++v) {
+      cloud->push_back (pcl::PointXYZ (
+          mesh->vertex (v).x(), mesh->vertex (v).y(), mesh->vertex (v).z()));
+      const Eigen::Vector3d& n = mesh->vertexNormals()[v];
+      normals->push_back (pcl::Normal (n.x(), n.y(), n.z()));
     }
-    ok = !keypoints.empty ();
+    ok = !keypoints.empty();
   }
 };
 
@@ -52,7 +53,7 @@ fixture ()
 void
 BM_MCHMM_Describe (benchmark::State& state)
 {
-  Fixture& f = fixture ();
+  Fixture& f = fixture();
   if (!f.ok) {
     state.SkipWithError ("tosca/david0.off not found (set PCL_MCHMM_DATA_DIR)");
     return;
@@ -65,48 +66,58 @@ BM_MCHMM_Describe (benchmark::State& state)
     describer.setMesh (f.mesh);
     std::vector<features::KeypointDescription> out;
     describer.describe (f.keypoints, out);
-    benchmark::DoNotOptimize (out.data ());
-    t = describer.timings ();
+    benchmark::DoNotOptimize (out.data());
+    t = describer.timings();
   }
-  state.counters["keypoints"] = f.keypoints.size ();
+  state.counters["keypoints"] = f.keypoints.size();
   state.counters["curvature_s"] = t.curvature;
   state.counters["saliency_s"] = t.saliency;
   state.counters["rings_cpu_s"] = t.rings;
   state.counters["hmm_cpu_s"] = t.hmm;
 }
-BENCHMARK (BM_MCHMM_Describe)->Arg (1)->Arg (2)->Unit (benchmark::kMillisecond)->UseRealTime ()->Iterations (2);
+BENCHMARK (BM_MCHMM_Describe)
+    ->Arg (1)
+    ->Arg (2)
+    ->Unit (benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations (2);
 
 template <typename EstimatorT, typename OutT>
 void
 runPCL (benchmark::State& state)
 {
-  Fixture& f = fixture ();
+  Fixture& f = fixture();
   if (!f.ok) {
     state.SkipWithError ("tosca/david0.off not found (set PCL_MCHMM_DATA_DIR)");
     return;
   }
-  pcl::IndicesPtr indices (new pcl::Indices (f.keypoints.begin (), f.keypoints.end ()));
+  pcl::IndicesPtr indices (new pcl::Indices (f.keypoints.begin(), f.keypoints.end()));
   for (auto _ : state) {
     EstimatorT estimator;
     estimator.setNumberOfThreads (static_cast<unsigned> (state.range (0)));
     estimator.setInputCloud (f.cloud);
     estimator.setInputNormals (f.normals);
     estimator.setIndices (indices);
-    estimator.setSearchMethod (pcl::make_shared<pcl::search::KdTree<pcl::PointXYZ>> ());
+    estimator.setSearchMethod (pcl::make_shared<pcl::search::KdTree<pcl::PointXYZ>>());
     estimator.setRadiusSearch (f.support_radius);
     pcl::PointCloud<OutT> out;
     estimator.compute (out);
-    benchmark::DoNotOptimize (out.data ());
+    benchmark::DoNotOptimize (out.data());
   }
-  state.counters["keypoints"] = f.keypoints.size ();
+  state.counters["keypoints"] = f.keypoints.size();
 }
 
 void
 BM_PCL_SHOT (benchmark::State& state)
 {
-  runPCL<pcl::SHOTEstimationOMP<pcl::PointXYZ, pcl::Normal, pcl::SHOT352>, pcl::SHOT352> (state);
+  runPCL<pcl::SHOTEstimationOMP<pcl::PointXYZ, pcl::Normal, pcl::SHOT352>,
+         pcl::SHOT352> (state);
 }
-BENCHMARK (BM_PCL_SHOT)->Arg (1)->Arg (2)->Unit (benchmark::kMillisecond)->UseRealTime ();
+BENCHMARK (BM_PCL_SHOT)
+    ->Arg (1)
+    ->Arg (2)
+    ->Unit (benchmark::kMillisecond)
+    ->UseRealTime();
 
 void
 BM_PCL_FPFH (benchmark::State& state)
@@ -114,8 +125,12 @@ BM_PCL_FPFH (benchmark::State& state)
   runPCL<pcl::FPFHEstimationOMP<pcl::PointXYZ, pcl::Normal, pcl::FPFHSignature33>,
          pcl::FPFHSignature33> (state);
 }
-BENCHMARK (BM_PCL_FPFH)->Arg (1)->Arg (2)->Unit (benchmark::kMillisecond)->UseRealTime ();
+BENCHMARK (BM_PCL_FPFH)
+    ->Arg (1)
+    ->Arg (2)
+    ->Unit (benchmark::kMillisecond)
+    ->UseRealTime();
 
 } // namespace
 
-BENCHMARK_MAIN ();
+BENCHMARK_MAIN();

@@ -19,14 +19,18 @@ loadMesh (const std::string& path, mesh::TriangleMesh& mesh, bool verbose)
 {
   std::string error;
   if (!io::loadTriangleMesh (path, mesh, &error)) {
-    pcl::console::print_error ("error: %s\n", error.c_str ());
+    pcl::console::print_error ("error: %s\n", error.c_str());
     return false;
   }
   if (verbose)
-    pcl::console::print_info ("%s: %d vertices, %d faces, diagonal %.4g, mean edge %.4g; %s\n",
-                              path.c_str (), mesh.numVertices (), mesh.numFaces (),
-                              mesh.boundingBoxDiagonal (), mesh.meanEdgeLength (),
-                              mesh.diagnostics ().summary ().c_str ());
+    pcl::console::print_info (
+        "%s: %d vertices, %d faces, diagonal %.4g, mean edge %.4g; %s\n",
+        path.c_str(),
+        mesh.numVertices(),
+        mesh.numFaces(),
+        mesh.boundingBoxDiagonal(),
+        mesh.meanEdgeLength(),
+        mesh.diagnostics().summary().c_str());
   return true;
 }
 
@@ -35,18 +39,26 @@ parseDescriptorSettings (int argc, char** argv)
 {
   features::MCHMMSettings settings;
   pcl::console::parse_argument (argc, argv, "--support-ratio", settings.support_ratio);
-  pcl::console::parse_argument (argc, argv, "--support-radius", settings.support_radius);
+  pcl::console::parse_argument (
+      argc, argv, "--support-radius", settings.support_radius);
   int threads = settings.num_threads;
   pcl::console::parse_argument (argc, argv, "--threads", threads);
   settings.num_threads = std::max (1, threads);
   long seed = static_cast<long> (settings.seed);
   pcl::console::parse_argument (argc, argv, "--seed", seed);
   settings.seed = static_cast<std::uint64_t> (seed);
-  pcl::console::parse_argument (argc, argv, "--max-keypoints", settings.saliency.max_keypoints);
+  pcl::console::parse_argument (
+      argc, argv, "--max-keypoints", settings.saliency.max_keypoints);
+  pcl::console::parse_argument (
+      argc, argv, "--curvature-radius-factor", settings.curvature.radius_factor);
   pcl::console::parse_argument (argc, argv, "--hmm-restarts", settings.hmm.restarts);
-  pcl::console::parse_argument (argc, argv, "--hmm-iterations", settings.hmm.max_iterations);
-  pcl::console::parse_argument (argc, argv, "--kmeans-restarts", settings.hmm.kmeans_restarts);
+  pcl::console::parse_argument (
+      argc, argv, "--hmm-iterations", settings.hmm.max_iterations);
+  pcl::console::parse_argument (
+      argc, argv, "--kmeans-restarts", settings.hmm.kmeans_restarts);
   pcl::console::parse_argument (argc, argv, "--hmm-tolerance", settings.hmm.tolerance);
+  if (pcl::console::find_switch (argc, argv, "--saliency"))
+    settings.observations.use_saliency = true;
   if (pcl::console::find_switch (argc, argv, "--no-saliency"))
     settings.observations.use_saliency = false;
   return settings;
@@ -55,15 +67,26 @@ parseDescriptorSettings (int argc, char** argv)
 std::string
 descriptorSettingsHelp ()
 {
-  return "  --support-ratio F    support radius d_K as a fraction of the bounding-box diagonal (default 0.05)\n"
-         "  --support-radius R   absolute support radius d_K in mesh units (overrides --support-ratio)\n"
+  return "  --support-ratio F    support radius d_K as a fraction of the bounding-box "
+         "diagonal (default 0.05)\n"
+         "  --support-radius R   absolute support radius d_K in mesh units (overrides "
+         "--support-ratio)\n"
          "  --max-keypoints M    cap on detected keypoints (default 75)\n"
-         "  --no-saliency        drop the saliency feature sv from the observations (ablation)\n"
+         "  --saliency           add the saliency feature sv to the observations (the "
+         "paper's set;\n"
+         "                       off by default: it lowered TOSCA P@1 from 0.518 to "
+         "0.443)\n"
+         "  --no-saliency        the default: observations [si, bv, 0, nd]\n"
+         "  --curvature-radius-factor C  quadric-fit radius in mean edge lengths "
+         "(default 4)\n"
          "  --hmm-restarts R     EM restarts per keypoint (default 1)\n"
          "  --hmm-iterations I   EM iterations cap (default 100)\n"
-         "  --kmeans-restarts K  k-means runs per EM restart for the initialisation (default 10)\n"
-         "  --hmm-tolerance E    EM stops when the gain per observation is below E nats (default 1e-6)\n"
-         "  --threads N          OpenMP threads (default 1; results do not depend on it)\n"
+         "  --kmeans-restarts K  k-means runs per EM restart for the initialisation "
+         "(default 10)\n"
+         "  --hmm-tolerance E    EM stops when the gain per observation is below E "
+         "nats (default 1e-6)\n"
+         "  --threads N          OpenMP threads (default 1; results do not depend on "
+         "it)\n"
          "  --seed S             seed of the HMM initialisation (default 0)\n";
 }
 
@@ -73,7 +96,8 @@ parseScoreSettings (int argc, char** argv, hmm::ScoreMatrixSettings& settings)
   std::string name = hmm::toString (settings.type);
   pcl::console::parse_argument (argc, argv, "--score", name);
   if (!hmm::parseScoreType (name, settings.type)) {
-    pcl::console::print_error ("error: unknown --score '%s' (one-sided, smyth, jr)\n", name.c_str ());
+    pcl::console::print_error ("error: unknown --score '%s' (one-sided, smyth, jr)\n",
+                               name.c_str());
     return false;
   }
   if (pcl::console::find_switch (argc, argv, "--unnormalized"))
@@ -90,10 +114,61 @@ writeJson (const std::string& path, const nlohmann::json& json)
 {
   std::string error;
   if (!writeTextAtomically (path, json.dump (2) + "\n", &error)) {
-    pcl::console::print_error ("error: %s\n", error.c_str ());
+    pcl::console::print_error ("error: %s\n", error.c_str());
     return false;
   }
   return true;
+}
+
+namespace {
+
+/// Runs a gnuplot script whose output is `png_path`.tmp.png, then moves it into place.
+bool
+runGnuplot (const std::string& png_path, const std::string& script)
+{
+  FILE* pipe = popen ("gnuplot 2>&1", "w");
+  if (pipe == nullptr) {
+    pcl::console::print_error ("error: cannot start gnuplot (install gnuplot-nox)\n");
+    return false;
+  }
+  std::fwrite (script.data(), 1, script.size(), pipe);
+  if (pclose (pipe) != 0) {
+    std::remove ((png_path + ".tmp.png").c_str());
+    pcl::console::print_error ("error: gnuplot failed to write %s\n", png_path.c_str());
+    return false;
+  }
+  if (std::rename ((png_path + ".tmp.png").c_str(), png_path.c_str()) != 0) {
+    pcl::console::print_error ("error: cannot write %s\n", png_path.c_str());
+    return false;
+  }
+  return true;
+}
+
+std::string
+plotHeader (const std::string& png_path,
+            const std::string& title,
+            const std::string& xlabel,
+            const std::string& ylabel)
+{
+  return "set terminal pngcairo size 900,600 noenhanced\nset output '" + png_path +
+         ".tmp.png'\nset title '" + title + "'\nset xlabel '" + xlabel +
+         "'\nset ylabel '" + ylabel + "'\n";
+}
+
+} // namespace
+
+bool
+plotMatrix (const std::string& png_path,
+            const std::string& title,
+            const std::string& xlabel,
+            const std::string& ylabel,
+            const std::string& matrix_rows,
+            const std::string& extra_commands)
+{
+  return runGnuplot (png_path,
+                     plotHeader (png_path, title, xlabel, ylabel) + extra_commands +
+                         "\nplot '-' matrix with image notitle\n" + matrix_rows +
+                         "e\n");
 }
 
 bool
@@ -105,42 +180,26 @@ plotCurves (const std::string& png_path,
             const std::string& extra_commands)
 {
   std::ostringstream script;
-  script << "set terminal pngcairo size 900,600 noenhanced\n"
-         << "set output '" << png_path << ".tmp.png'\n"
-         << "set title '" << title << "'\nset xlabel '" << xlabel << "'\nset ylabel '" << ylabel
-         << "'\nset grid\nset key bottom right\n"
+  script << plotHeader (png_path, title, xlabel, ylabel)
+         << "set grid\nset key bottom right\n"
          << extra_commands << "\nplot ";
-  for (std::size_t c = 0; c < curves.size (); ++c)
-    script << (c ? ", " : "") << "'-' with linespoints title '" << curves[c].name << "'";
+  for (std::size_t c = 0; c < curves.size(); ++c)
+    script << (c ? ", " : "") << "'-' with linespoints title '" << curves[c].name
+           << "'";
   script << "\n";
   for (const auto& curve : curves) {
-    for (std::size_t i = 0; i < curve.x.size (); ++i)
+    for (std::size_t i = 0; i < curve.x.size(); ++i)
       script << std::setprecision (10) << curve.x[i] << ' ' << curve.y[i] << '\n';
     script << "e\n";
   }
-  FILE* pipe = popen ("gnuplot 2>&1", "w");
-  if (pipe == nullptr) {
-    pcl::console::print_error ("error: cannot start gnuplot (install gnuplot-nox)\n");
-    return false;
-  }
-  const std::string text = script.str ();
-  std::fwrite (text.data (), 1, text.size (), pipe);
-  if (pclose (pipe) != 0) {
-    std::remove ((png_path + ".tmp.png").c_str ());
-    pcl::console::print_error ("error: gnuplot failed to write %s\n", png_path.c_str ());
-    return false;
-  }
-  if (std::rename ((png_path + ".tmp.png").c_str (), png_path.c_str ()) != 0) {
-    pcl::console::print_error ("error: cannot write %s\n", png_path.c_str ());
-    return false;
-  }
-  return true;
+  return runGnuplot (png_path, script.str());
 }
 
 bool
 wantsHelp (int argc, char** argv)
 {
-  return pcl::console::find_switch (argc, argv, "-h") || pcl::console::find_switch (argc, argv, "--help");
+  return pcl::console::find_switch (argc, argv, "-h") ||
+         pcl::console::find_switch (argc, argv, "--help");
 }
 
 } // namespace apps

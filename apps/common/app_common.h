@@ -1,8 +1,8 @@
 #pragma once
 
 /** \file app_common.h
- * \brief What every pcl_mchmm app shares: mesh loading with clear messages, descriptor settings from the
- * command line, atomic JSON output, gnuplot plots and a stopwatch.
+ * \brief What every pcl_mchmm app shares: mesh loading with clear messages, descriptor
+ * settings from the command line, atomic JSON output, gnuplot plots and a stopwatch.
  */
 
 #include <pcl_mchmm/features/mchmm_describer.h>
@@ -17,12 +17,13 @@
 namespace pcl_mchmm {
 namespace apps {
 
-/** \brief Loads any mesh the library reads (OFF, PLY, OBJ, PCD, organized range scans) into a TriangleMesh;
- * prints the error and returns false on failure. */
+/** \brief Loads any mesh the library reads (OFF, PLY, OBJ, PCD, organized range scans)
+ * into a TriangleMesh; prints the error and returns false on failure. */
 bool
 loadMesh (const std::string& path, mesh::TriangleMesh& mesh, bool verbose = true);
 
-/** \brief Descriptor settings from the command line: --support-ratio, --support-radius, --threads, --seed,
+/** \brief Descriptor settings from the command line: --support-ratio, --support-radius,
+ * --threads, --seed,
  * --max-keypoints, --no-saliency. Unknown values keep the library defaults. */
 features::MCHMMSettings
 parseDescriptorSettings (int argc, char** argv);
@@ -31,12 +32,13 @@ parseDescriptorSettings (int argc, char** argv);
 std::string
 descriptorSettingsHelp ();
 
-/** \brief Matching settings: --score one-sided|smyth|jr, --unnormalized, --prefilter K, --threads.
- * \return false (message printed) on an unknown score name. */
+/** \brief Matching settings: --score one-sided|smyth|jr, --unnormalized, --prefilter K,
+ * --threads. \return false (message printed) on an unknown score name. */
 bool
 parseScoreSettings (int argc, char** argv, hmm::ScoreMatrixSettings& settings);
 
-/** \brief Writes JSON (indented) atomically; prints an error and returns false on failure. */
+/** \brief Writes JSON (indented) atomically; prints an error and returns false on
+ * failure. */
 bool
 writeJson (const std::string& path, const nlohmann::json& json);
 
@@ -46,14 +48,24 @@ struct Curve {
   std::vector<double> x, y;
 };
 
-/** \brief Line plot to PNG with gnuplot (gnuplot-nox): one call per figure, written atomically.
- * \return false (message printed) when gnuplot is missing or fails. */
+/** \brief Line plot to PNG with gnuplot (gnuplot-nox): one call per figure, written
+ * atomically. \return false (message printed) when gnuplot is missing or fails. */
 bool
 plotCurves (const std::string& png_path,
             const std::string& title,
             const std::string& xlabel,
             const std::string& ylabel,
             const std::vector<Curve>& curves,
+            const std::string& extra_commands = "");
+
+/** \brief Heat map of a whitespace-separated matrix (rows = y) to PNG with gnuplot,
+ * written atomically. */
+bool
+plotMatrix (const std::string& png_path,
+            const std::string& title,
+            const std::string& xlabel,
+            const std::string& ylabel,
+            const std::string& matrix_rows,
             const std::string& extra_commands = "");
 
 /** \brief True when argv holds -h or --help. */
@@ -63,11 +75,12 @@ wantsHelp (int argc, char** argv);
 /** \brief Seconds since construction. */
 class Stopwatch {
 public:
-  Stopwatch () : start_ (std::chrono::steady_clock::now ()) {}
+  Stopwatch() : start_ (std::chrono::steady_clock::now()) {}
   double
   seconds () const
   {
-    return std::chrono::duration<double> (std::chrono::steady_clock::now () - start_).count ();
+    return std::chrono::duration<double> (std::chrono::steady_clock::now() - start_)
+        .count();
   }
 
 private:

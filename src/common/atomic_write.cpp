@@ -1,8 +1,9 @@
 #include <pcl_mchmm/common/atomic_write.h>
 
+#include <unistd.h>
+
 #include <cstdio>
 #include <fstream>
-#include <unistd.h>
 
 namespace pcl_mchmm {
 
@@ -12,15 +13,15 @@ writeFileAtomically (const std::string& path,
                      std::string* error)
 {
   // The pid keeps two processes writing the same target from sharing a temporary file.
-  const std::string tmp = path + ".tmp." + std::to_string (::getpid ());
+  const std::string tmp = path + ".tmp." + std::to_string (::getpid());
   if (!writer (tmp)) {
-    std::remove (tmp.c_str ());
-    if (error != nullptr && error->empty ())
+    std::remove (tmp.c_str());
+    if (error != nullptr && error->empty())
       *error = path + ": write failed";
     return false;
   }
-  if (std::rename (tmp.c_str (), path.c_str ()) != 0) {
-    std::remove (tmp.c_str ());
+  if (std::rename (tmp.c_str(), path.c_str()) != 0) {
+    std::remove (tmp.c_str());
     if (error != nullptr)
       *error = path + ": cannot move the temporary file into place";
     return false;
@@ -29,14 +30,16 @@ writeFileAtomically (const std::string& path,
 }
 
 bool
-writeTextAtomically (const std::string& path, const std::string& contents, std::string* error)
+writeTextAtomically (const std::string& path,
+                     const std::string& contents,
+                     std::string* error)
 {
   return writeFileAtomically (
       path,
       [&] (const std::string& tmp) {
         std::ofstream out (tmp, std::ios::binary | std::ios::trunc);
         out << contents;
-        out.flush ();
+        out.flush();
         return static_cast<bool> (out);
       },
       error);

@@ -1,7 +1,8 @@
 #include <pcl_mchmm/common/data_directory.h>
 
-#include <cstdlib>
 #include <sys/stat.h>
+
+#include <cstdlib>
 
 #ifndef PCL_MCHMM_DEFAULT_DATA_DIR
 #define PCL_MCHMM_DEFAULT_DATA_DIR "../shared/data"
@@ -21,14 +22,14 @@ dataDirectory ()
 std::string
 dataPath (const std::string& relative)
 {
-  return dataDirectory () + "/" + relative;
+  return dataDirectory() + "/" + relative;
 }
 
 bool
 fileExists (const std::string& path)
 {
   struct stat info;
-  return ::stat (path.c_str (), &info) == 0 && S_ISREG (info.st_mode);
+  return ::stat (path.c_str(), &info) == 0 && S_ISREG (info.st_mode);
 }
 
 } // namespace pcl_mchmm

@@ -4,4 +4,5 @@
 #include <pcl/impl/instantiate.hpp>
 
 PCL_INSTANTIATE_PRODUCT (MCHMMEstimation,
-                         ((pcl::PointXYZ)(pcl::PointNormal)(pcl::PointXYZRGB))((pcl_mchmm::MCHMMSignature)))
+                         ((pcl::PointXYZ) (pcl::PointNormal) (pcl::PointXYZRGB)) (
+                             (pcl_mchmm::MCHMMSignature)))

@@ -18,7 +18,9 @@ void
 setInvalid (MCHMMSignature& signature)
 {
   float* data = reinterpret_cast<float*> (&signature);
-  std::fill (data, data + MCHMMSignature::descriptorSize (), std::numeric_limits<float>::quiet_NaN ());
+  std::fill (data,
+             data + MCHMMSignature::descriptorSize(),
+             std::numeric_limits<float>::quiet_NaN());
   signature.num_rings = 0.f;
 }
 
@@ -33,7 +35,7 @@ fromSignature (const MCHMMSignature& signature,
                hmm::CircularGaussianHMM& model,
                hmm::MultiSequence& observations)
 {
-  observations.clear ();
+  observations.clear();
   if (!isValid (signature))
     return false;
   Eigen::MatrixXd A (N, N), mu (N, D), var (N, D);
@@ -45,10 +47,10 @@ fromSignature (const MCHMMSignature& signature,
       var (i, d) = signature.variance[i * D + d];
     }
   }
-  // Rows were normalised in double before rounding; renormalise so the float rounding does not leave a
-  // row sum of 1 +- 1e-7 that a strict validator would reject.
+  // Rows were normalised in double before rounding; renormalise so the float rounding
+  // does not leave a row sum of 1 +- 1e-7 that a strict validator would reject.
   for (int i = 0; i < N; ++i)
-    A.row (i) /= A.row (i).sum ();
+    A.row (i) /= A.row (i).sum();
   if (!model.setParameters (A, mu, var))
     return false;
   const int rings = std::min (static_cast<int> (signature.num_rings), MCHMM_MAX_RINGS);
@@ -56,7 +58,7 @@ fromSignature (const MCHMMSignature& signature,
   for (int r = 0; r < rings; ++r)
     for (int t = 0; t < T; ++t)
       for (int d = 0; d < D; ++d)
-        observations[r] (d, t) = signature.observations[(r * T + t) * D + d];
+        observations[r](d, t) = signature.observations[(r * T + t) * D + d];
   return true;
 }
 
@@ -66,35 +68,39 @@ toSignature (const hmm::CircularGaussianHMM& model,
              MCHMMSignature& signature)
 {
   setInvalid (signature);
-  if (!model.isValid () || model.numStates () != N || model.dimension () != D || observations.empty () ||
-      static_cast<int> (observations.size ()) > MCHMM_MAX_RINGS)
+  if (!model.isValid() || model.numStates() != N || model.dimension() != D ||
+      observations.empty() || static_cast<int> (observations.size()) > MCHMM_MAX_RINGS)
     return false;
   for (const auto& ring : observations)
-    if (ring.rows () != D || ring.cols () != T)
+    if (ring.rows() != D || ring.cols() != T)
       return false;
   for (int i = 0; i < N; ++i) {
     for (int j = 0; j < N; ++j)
-      signature.transition[i * N + j] = static_cast<float> (model.transition () (i, j));
+      signature.transition[i * N + j] = static_cast<float> (model.transition() (i, j));
     for (int d = 0; d < D; ++d) {
-      signature.mean[i * D + d] = static_cast<float> (model.means () (i, d));
-      signature.variance[i * D + d] = static_cast<float> (model.variances () (i, d));
+      signature.mean[i * D + d] = static_cast<float> (model.means() (i, d));
+      signature.variance[i * D + d] = static_cast<float> (model.variances() (i, d));
     }
   }
-  for (std::size_t r = 0; r < observations.size (); ++r)
+  for (std::size_t r = 0; r < observations.size(); ++r)
     for (int t = 0; t < T; ++t)
       for (int d = 0; d < D; ++d)
-        signature.observations[(r * T + t) * D + d] = static_cast<float> (observations[r] (d, t));
-  signature.num_rings = static_cast<float> (observations.size ());
-  // Self scores from the rounded copy: identical whether the signature comes from memory or from disk.
+        signature.observations[(r * T + t) * D + d] =
+            static_cast<float> (observations[r](d, t));
+  signature.num_rings = static_cast<float> (observations.size());
+  // Self scores from the rounded copy: identical whether the signature comes from
+  // memory or from disk.
   hmm::CircularGaussianHMM rounded;
   hmm::MultiSequence rounded_obs;
   if (!fromSignature (signature, rounded, rounded_obs)) {
     setInvalid (signature);
     return false;
   }
-  const double count = static_cast<double> (observations.size ()) * T;
-  signature.self_score[0] = static_cast<float> (rounded.logLikelihood (rounded_obs, false) / count);
-  signature.self_score[1] = static_cast<float> (rounded.logLikelihood (rounded_obs, true) / count);
+  const double count = static_cast<double> (observations.size()) * T;
+  signature.self_score[0] =
+      static_cast<float> (rounded.logLikelihood (rounded_obs, false) / count);
+  signature.self_score[1] =
+      static_cast<float> (rounded.logLikelihood (rounded_obs, true) / count);
   return true;
 }
 

@@ -2,11 +2,11 @@
 #include <pcl_mchmm/io/mesh_io.h>
 #include <pcl_mchmm/mesh/off_io.h>
 
-#include <pcl/conversions.h>
 #include <pcl/io/obj_io.h>
 #include <pcl/io/pcd_io.h>
 #include <pcl/io/ply_io.h>
 #include <pcl/surface/organized_fast_mesh.h>
+#include <pcl/conversions.h>
 
 #include <algorithm>
 #include <cmath>
@@ -23,7 +23,7 @@ lowerExtension (const std::string& path)
   if (dot == std::string::npos)
     return "";
   std::string ext = path.substr (dot);
-  std::transform (ext.begin (), ext.end (), ext.begin (), [] (unsigned char c) {
+  std::transform (ext.begin(), ext.end(), ext.begin(), [] (unsigned char c) {
     return static_cast<char> (std::tolower (c));
   });
   return ext;
@@ -58,14 +58,16 @@ medianGridSpacing (const pcl::PointCloud<pcl::PointXYZ>& cloud)
       if (!pcl::isFinite (p))
         continue;
       if (c + 1 < w && pcl::isFinite (cloud.at (c + 1, r)))
-        d.push_back ((cloud.at (c + 1, r).getVector3fMap () - p.getVector3fMap ()).norm ());
+        d.push_back (
+            (cloud.at (c + 1, r).getVector3fMap() - p.getVector3fMap()).norm());
       if (r + 1 < h && pcl::isFinite (cloud.at (c, r + 1)))
-        d.push_back ((cloud.at (c, r + 1).getVector3fMap () - p.getVector3fMap ()).norm ());
+        d.push_back (
+            (cloud.at (c, r + 1).getVector3fMap() - p.getVector3fMap()).norm());
     }
-  if (d.empty ())
+  if (d.empty())
     return 0.0;
-  std::nth_element (d.begin (), d.begin () + d.size () / 2, d.end ());
-  return d[d.size () / 2];
+  std::nth_element (d.begin(), d.begin() + d.size() / 2, d.end());
+  return d[d.size() / 2];
 }
 
 } // namespace
@@ -77,33 +79,38 @@ triangulateOrganizedCloud (const pcl::PointCloud<pcl::PointXYZ>& organized,
                            std::string* error,
                            std::vector<int>* grid_index)
 {
-  mesh = pcl::PolygonMesh ();
-  if (!organized.isOrganized () || organized.width < 2 || organized.height < 2)
-    return fail (error, "triangulateOrganizedCloud: the cloud is not organized (height must be > 1)");
+  mesh = pcl::PolygonMesh();
+  if (!organized.isOrganized() || organized.width < 2 || organized.height < 2)
+    return fail (
+        error,
+        "triangulateOrganizedCloud: the cloud is not organized (height must be > 1)");
   const double spacing = medianGridSpacing (organized);
   if (!(spacing > 0.0))
-    return fail (error, "triangulateOrganizedCloud: no two neighbouring grid cells are valid");
+    return fail (error,
+                 "triangulateOrganizedCloud: no two neighbouring grid cells are valid");
 
   auto input = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>> (organized);
   pcl::OrganizedFastMesh<pcl::PointXYZ> fast_mesh;
   fast_mesh.setInputCloud (input);
-  fast_mesh.setTriangulationType (pcl::OrganizedFastMesh<pcl::PointXYZ>::TRIANGLE_ADAPTIVE_CUT);
+  fast_mesh.setTriangulationType (
+      pcl::OrganizedFastMesh<pcl::PointXYZ>::TRIANGLE_ADAPTIVE_CUT);
   fast_mesh.setTrianglePixelSize (1);
-  fast_mesh.setViewpoint (settings.viewpoint.cast<float> ());
+  fast_mesh.setViewpoint (settings.viewpoint.cast<float>());
   fast_mesh.setMaxEdgeLength (static_cast<float> (settings.max_edge_factor * spacing));
   std::vector<pcl::Vertices> polygons;
   fast_mesh.reconstruct (polygons);
-  if (polygons.empty ())
-    return fail (error, "triangulateOrganizedCloud: no triangle passed the depth-jump test");
+  if (polygons.empty())
+    return fail (error,
+                 "triangulateOrganizedCloud: no triangle passed the depth-jump test");
 
   // Compact: keep the finite points that some triangle uses.
-  std::vector<int> remap (organized.size (), -1);
+  std::vector<int> remap (organized.size(), -1);
   pcl::PointCloud<pcl::PointXYZ> compact;
   std::vector<int> kept_cells;
   for (auto& poly : polygons)
     for (auto& idx : poly.vertices) {
       if (remap[idx] < 0) {
-        remap[idx] = static_cast<int> (compact.size ());
+        remap[idx] = static_cast<int> (compact.size());
         kept_cells.push_back (idx);
         compact.push_back (organized[idx]);
       }
@@ -124,7 +131,7 @@ loadPolygonMesh (const std::string& path,
                  MeshSource* source,
                  const RangeScanSettings& settings)
 {
-  mesh = pcl::PolygonMesh ();
+  mesh = pcl::PolygonMesh();
   if (source != nullptr)
     *source = MeshSource::Surface;
   const std::string ext = lowerExtension (path);
@@ -133,13 +140,14 @@ loadPolygonMesh (const std::string& path,
     if (!mesh::readOFF (path, soup, error))
       return false;
     pcl::PointCloud<pcl::PointXYZ> cloud;
-    cloud.resize (soup.vertices.size ());
-    for (std::size_t i = 0; i < soup.vertices.size (); ++i)
-      cloud[i].getVector3fMap () = soup.vertices[i].cast<float> ();
+    cloud.resize (soup.vertices.size());
+    for (std::size_t i = 0; i < soup.vertices.size(); ++i)
+      cloud[i].getVector3fMap() = soup.vertices[i].cast<float>();
     pcl::toPCLPointCloud2 (cloud, mesh.cloud);
-    mesh.polygons.resize (soup.polygons.size ());
-    for (std::size_t i = 0; i < soup.polygons.size (); ++i)
-      mesh.polygons[i].vertices.assign (soup.polygons[i].begin (), soup.polygons[i].end ());
+    mesh.polygons.resize (soup.polygons.size());
+    for (std::size_t i = 0; i < soup.polygons.size(); ++i)
+      mesh.polygons[i].vertices.assign (soup.polygons[i].begin(),
+                                        soup.polygons[i].end());
     return true;
   }
 
@@ -153,33 +161,37 @@ loadPolygonMesh (const std::string& path,
     status = pcl::io::loadPCDFile (path, mesh.cloud);
   }
   else
-    return fail (error, path + ": unknown mesh format '" + ext + "' (expected .off, .ply, .obj or .pcd)");
+    return fail (error,
+                 path + ": unknown mesh format '" + ext +
+                     "' (expected .off, .ply, .obj or .pcd)");
   if (status < 0) {
-    mesh = pcl::PolygonMesh ();
-    return fail (error, path + ": the file could not be read (missing, truncated or malformed)");
+    mesh = pcl::PolygonMesh();
+    return fail (
+        error, path + ": the file could not be read (missing, truncated or malformed)");
   }
   if (!hasXYZ (mesh.cloud)) {
-    mesh = pcl::PolygonMesh ();
+    mesh = pcl::PolygonMesh();
     return fail (error, path + ": the file has no x, y, z vertex fields");
   }
-  if (!mesh.polygons.empty ())
+  if (!mesh.polygons.empty())
     return true;
   if (mesh.cloud.height > 1) {
     pcl::PointCloud<pcl::PointXYZ> organized;
     pcl::fromPCLPointCloud2 (mesh.cloud, organized);
     std::string why;
     if (!triangulateOrganizedCloud (organized, mesh, settings, &why)) {
-      mesh = pcl::PolygonMesh ();
+      mesh = pcl::PolygonMesh();
       return fail (error, path + ": range scan: " + why);
     }
     if (source != nullptr)
       *source = MeshSource::RangeScan;
     return true;
   }
-  mesh = pcl::PolygonMesh ();
-  return fail (error,
-               path + ": an unorganized point cloud without faces; reconstruct a surface first "
-                      "(e.g. pcl::GreedyProjectionTriangulation)");
+  mesh = pcl::PolygonMesh();
+  return fail (
+      error,
+      path + ": an unorganized point cloud without faces; reconstruct a surface first "
+             "(e.g. pcl::GreedyProjectionTriangulation)");
 }
 
 bool
@@ -192,13 +204,13 @@ toTriangleMesh (const pcl::PolygonMesh& polygon_mesh,
     return fail (error, "toTriangleMesh: the mesh cloud has no x, y, z fields");
   pcl::PointCloud<pcl::PointXYZ> cloud;
   pcl::fromPCLPointCloud2 (polygon_mesh.cloud, cloud);
-  std::vector<Eigen::Vector3d> vertices (cloud.size ());
-  for (std::size_t i = 0; i < cloud.size (); ++i)
-    vertices[i] = cloud[i].getVector3fMap ().cast<double> ();
-  std::vector<std::vector<int>> polygons (polygon_mesh.polygons.size ());
-  for (std::size_t i = 0; i < polygons.size (); ++i)
-    polygons[i].assign (polygon_mesh.polygons[i].vertices.begin (),
-                        polygon_mesh.polygons[i].vertices.end ());
+  std::vector<Eigen::Vector3d> vertices (cloud.size());
+  for (std::size_t i = 0; i < cloud.size(); ++i)
+    vertices[i] = cloud[i].getVector3fMap().cast<double>();
+  std::vector<std::vector<int>> polygons (polygon_mesh.polygons.size());
+  for (std::size_t i = 0; i < polygons.size(); ++i)
+    polygons[i].assign (polygon_mesh.polygons[i].vertices.begin(),
+                        polygon_mesh.polygons[i].vertices.end());
   return mesh.build (std::move (vertices), polygons, settings, error);
 }
 
@@ -206,14 +218,15 @@ void
 fromTriangleMesh (const mesh::TriangleMesh& mesh, pcl::PolygonMesh& polygon_mesh)
 {
   pcl::PointCloud<pcl::PointXYZ> cloud;
-  cloud.resize (mesh.numVertices ());
-  for (int v = 0; v < mesh.numVertices (); ++v)
-    cloud[v].getVector3fMap () = mesh.vertex (v).cast<float> ();
-  polygon_mesh = pcl::PolygonMesh ();
+  cloud.resize (mesh.numVertices());
+  for (int v = 0; v < mesh.numVertices(); ++v)
+    cloud[v].getVector3fMap() = mesh.vertex (v).cast<float>();
+  polygon_mesh = pcl::PolygonMesh();
   pcl::toPCLPointCloud2 (cloud, polygon_mesh.cloud);
-  polygon_mesh.polygons.resize (mesh.numFaces ());
-  for (int f = 0; f < mesh.numFaces (); ++f)
-    polygon_mesh.polygons[f].vertices = {mesh.face (f)[0], mesh.face (f)[1], mesh.face (f)[2]};
+  polygon_mesh.polygons.resize (mesh.numFaces());
+  for (int f = 0; f < mesh.numFaces(); ++f)
+    polygon_mesh.polygons[f].vertices = {
+        mesh.face (f)[0], mesh.face (f)[1], mesh.face (f)[2]};
 }
 
 bool
@@ -238,30 +251,35 @@ loadTriangleMesh (const std::string& path,
 }
 
 bool
-savePolygonMesh (const std::string& path, const pcl::PolygonMesh& mesh, std::string* error)
+savePolygonMesh (const std::string& path,
+                 const pcl::PolygonMesh& mesh,
+                 std::string* error)
 {
   const std::string ext = lowerExtension (path);
   if (ext == ".off") {
     mesh::PolygonSoup soup;
     pcl::PointCloud<pcl::PointXYZ> cloud;
     pcl::fromPCLPointCloud2 (mesh.cloud, cloud);
-    soup.vertices.resize (cloud.size ());
-    for (std::size_t i = 0; i < cloud.size (); ++i)
-      soup.vertices[i] = cloud[i].getVector3fMap ().cast<double> ();
-    soup.polygons.resize (mesh.polygons.size ());
-    for (std::size_t i = 0; i < mesh.polygons.size (); ++i)
-      soup.polygons[i].assign (mesh.polygons[i].vertices.begin (), mesh.polygons[i].vertices.end ());
+    soup.vertices.resize (cloud.size());
+    for (std::size_t i = 0; i < cloud.size(); ++i)
+      soup.vertices[i] = cloud[i].getVector3fMap().cast<double>();
+    soup.polygons.resize (mesh.polygons.size());
+    for (std::size_t i = 0; i < mesh.polygons.size(); ++i)
+      soup.polygons[i].assign (mesh.polygons[i].vertices.begin(),
+                               mesh.polygons[i].vertices.end());
     return mesh::writeOFF (path, soup, error);
   }
   if (ext != ".ply" && ext != ".obj")
-    return fail (error, path + ": unknown mesh format '" + ext + "' (expected .off, .ply or .obj)");
+    return fail (error,
+                 path + ": unknown mesh format '" + ext +
+                     "' (expected .off, .ply or .obj)");
   // PCL's writers need the real extension, so the temporary file keeps it.
-  const std::string base = path.substr (0, path.size () - ext.size ());
+  const std::string base = path.substr (0, path.size() - ext.size());
   const std::string tmp = base + ".tmp" + ext;
-  const int status =
-      ext == ".ply" ? pcl::io::savePLYFileBinary (tmp, mesh) : pcl::io::saveOBJFile (tmp, mesh);
-  if (status < 0 || std::rename (tmp.c_str (), path.c_str ()) != 0) {
-    std::remove (tmp.c_str ());
+  const int status = ext == ".ply" ? pcl::io::savePLYFileBinary (tmp, mesh)
+                                   : pcl::io::saveOBJFile (tmp, mesh);
+  if (status < 0 || std::rename (tmp.c_str(), path.c_str()) != 0) {
+    std::remove (tmp.c_str());
     return fail (error, path + ": write failed");
   }
   return true;

@@ -6,7 +6,7 @@ namespace pcl_mchmm {
 namespace mesh {
 
 EuclideanBallCollector::EuclideanBallCollector (const TriangleMesh& mesh)
-: mesh_ (&mesh), stamp_ (mesh.numVertices (), 0u)
+: mesh_ (&mesh), stamp_ (mesh.numVertices(), 0u)
 {}
 
 int
@@ -15,29 +15,29 @@ EuclideanBallCollector::collect (int seed,
                                  std::vector<int>& out,
                                  std::vector<double>* squared_distances)
 {
-  out.clear ();
+  out.clear();
   if (squared_distances != nullptr)
-    squared_distances->clear ();
-  if (seed < 0 || seed >= mesh_->numVertices ())
+    squared_distances->clear();
+  if (seed < 0 || seed >= mesh_->numVertices())
     return 0;
   if (++epoch_ == 0) { // wrapped: reset the marks once every 2^32 queries
-    std::fill (stamp_.begin (), stamp_.end (), 0u);
+    std::fill (stamp_.begin(), stamp_.end(), 0u);
     epoch_ = 1;
   }
   const double r2 = radius * radius;
   const Eigen::Vector3d& c = mesh_->vertex (seed);
-  const CSRAdjacency& adj = mesh_->vertexNeighbors ();
+  const CSRAdjacency& adj = mesh_->vertexNeighbors();
   stamp_[seed] = epoch_;
   out.push_back (seed);
   if (squared_distances != nullptr)
     squared_distances->push_back (0.0);
-  for (std::size_t q = 0; q < out.size (); ++q) {
+  for (std::size_t q = 0; q < out.size(); ++q) {
     const int v = out[q];
     for (const int* w = adj.begin (v); w != adj.end (v); ++w) {
       if (stamp_[*w] == epoch_)
         continue;
       stamp_[*w] = epoch_;
-      const double d2 = (mesh_->vertex (*w) - c).squaredNorm ();
+      const double d2 = (mesh_->vertex (*w) - c).squaredNorm();
       if (d2 > r2)
         continue;
       out.push_back (*w);
@@ -45,7 +45,7 @@ EuclideanBallCollector::collect (int seed,
         squared_distances->push_back (d2);
     }
   }
-  return static_cast<int> (out.size ());
+  return static_cast<int> (out.size());
 }
 
 } // namespace mesh

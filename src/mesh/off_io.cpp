@@ -3,12 +3,12 @@
 
 #include <algorithm>
 #include <cctype>
-#include <iterator>
 #include <cerrno>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <iomanip>
+#include <iterator>
 #include <sstream>
 
 namespace pcl_mchmm {
@@ -16,20 +16,24 @@ namespace mesh {
 
 namespace {
 
-/// Splits the text into whitespace tokens, remembering each token's line; `#` starts a comment.
+/// Splits the text into whitespace tokens, remembering each token's line; `#` starts a
+/// comment.
 class Tokenizer {
 public:
-  Tokenizer (const std::string& text, const std::string& name) : text_ (text), name_ (name) {}
+  Tokenizer (const std::string& text, const std::string& name)
+  : text_ (text), name_ (name)
+  {}
 
   /// Next token on the current logical position; false at end of input.
   bool
   next (std::string& token)
   {
-    skipSpaceAndComments ();
-    if (pos_ >= text_.size ())
+    skipSpaceAndComments();
+    if (pos_ >= text_.size())
       return false;
     const std::size_t start = pos_;
-    while (pos_ < text_.size () && !std::isspace (static_cast<unsigned char> (text_[pos_])) &&
+    while (pos_ < text_.size() &&
+           !std::isspace (static_cast<unsigned char> (text_[pos_])) &&
            text_[pos_] != '#')
       ++pos_;
     token = text_.substr (start, pos_ - start);
@@ -43,13 +47,14 @@ public:
   {
     std::vector<std::string> out;
     while (true) {
-      while (pos_ < text_.size () && text_[pos_] != '\n' &&
+      while (pos_ < text_.size() && text_[pos_] != '\n' &&
              std::isspace (static_cast<unsigned char> (text_[pos_])))
         ++pos_;
-      if (pos_ >= text_.size () || text_[pos_] == '\n' || text_[pos_] == '#')
+      if (pos_ >= text_.size() || text_[pos_] == '\n' || text_[pos_] == '#')
         break;
       const std::size_t start = pos_;
-      while (pos_ < text_.size () && !std::isspace (static_cast<unsigned char> (text_[pos_])) &&
+      while (pos_ < text_.size() &&
+             !std::isspace (static_cast<unsigned char> (text_[pos_])) &&
              text_[pos_] != '#')
         ++pos_;
       out.push_back (text_.substr (start, pos_ - start));
@@ -72,7 +77,7 @@ private:
   void
   skipSpaceAndComments ()
   {
-    while (pos_ < text_.size ()) {
+    while (pos_ < text_.size()) {
       const char c = text_[pos_];
       if (c == '\n') {
         ++line_;
@@ -81,7 +86,7 @@ private:
       else if (std::isspace (static_cast<unsigned char> (c)))
         ++pos_;
       else if (c == '#') {
-        while (pos_ < text_.size () && text_[pos_] != '\n')
+        while (pos_ < text_.size() && text_[pos_] != '\n')
           ++pos_;
       }
       else
@@ -101,8 +106,8 @@ toDouble (const std::string& s, double& value)
 {
   errno = 0;
   char* end = nullptr;
-  value = std::strtod (s.c_str (), &end);
-  return end != s.c_str () && *end == '\0' && errno != ERANGE;
+  value = std::strtod (s.c_str(), &end);
+  return end != s.c_str() && *end == '\0' && errno != ERANGE;
 }
 
 bool
@@ -110,8 +115,8 @@ toLong (const std::string& s, long& value)
 {
   errno = 0;
   char* end = nullptr;
-  value = std::strtol (s.c_str (), &end, 10);
-  return end != s.c_str () && *end == '\0' && errno != ERANGE;
+  value = std::strtol (s.c_str(), &end, 10);
+  return end != s.c_str() && *end == '\0' && errno != ERANGE;
 }
 
 bool
@@ -130,79 +135,85 @@ parseOFF (const std::string& text,
           std::string* error,
           const std::string& source_name)
 {
-  soup = PolygonSoup ();
+  soup = PolygonSoup();
   Tokenizer tok (text, source_name);
   std::string token;
   if (!tok.next (token))
     return fail (error, source_name + ": empty file (expected the OFF keyword)");
-  // Variants whose per-vertex extras (colours, normals, texture coordinates) follow x y z on the vertex
-  // line are read by ignoring the extras (CGAL's dino.off is COFF); 4OFF / nOFF change the dimension.
-  static const char* const kAccepted[] = {"OFF", "COFF", "NOFF", "CNOFF", "STOFF", "STCOFF", "STNOFF",
-                                          "STCNOFF"};
-  if (std::find (std::begin (kAccepted), std::end (kAccepted), token) == std::end (kAccepted)) {
-    if (token.size () > 3 && token.compare (token.size () - 3, 3, "OFF") == 0)
-      return fail (error,
-                   tok.where () + "the " + token +
-                       " variant (not 3-D vertices) is not supported; convert to plain OFF");
-    return fail (error, tok.where () + "expected the OFF keyword, found '" + token + "'");
+  // Variants whose per-vertex extras (colours, normals, texture coordinates) follow x y
+  // z on the vertex line are read by ignoring the extras (CGAL's dino.off is COFF);
+  // 4OFF / nOFF change the dimension.
+  static const char* const kAccepted[] = {
+      "OFF", "COFF", "NOFF", "CNOFF", "STOFF", "STCOFF", "STNOFF", "STCNOFF"};
+  if (std::find (std::begin (kAccepted), std::end (kAccepted), token) ==
+      std::end (kAccepted)) {
+    if (token.size() > 3 && token.compare (token.size() - 3, 3, "OFF") == 0)
+      return fail (
+          error,
+          tok.where() + "the " + token +
+              " variant (not 3-D vertices) is not supported; convert to plain OFF");
+    return fail (error,
+                 tok.where() + "expected the OFF keyword, found '" + token + "'");
   }
   long counts[3];
   for (int i = 0; i < 3; ++i) {
     if (!tok.next (token))
-      return fail (error, tok.whereEnd () + "truncated header (expected 'nv nf ne')");
+      return fail (error, tok.whereEnd() + "truncated header (expected 'nv nf ne')");
     if (i == 0 && token == "BINARY")
-      return fail (error, tok.where () + "binary OFF is not supported");
+      return fail (error, tok.where() + "binary OFF is not supported");
     if (!toLong (token, counts[i]) || counts[i] < 0)
-      return fail (error, tok.where () + "bad count '" + token + "' in the 'nv nf ne' header");
+      return fail (error,
+                   tok.where() + "bad count '" + token + "' in the 'nv nf ne' header");
   }
   const long nv = counts[0], nf = counts[1];
   if (nv == 0)
-    return fail (error, tok.where () + "the header declares no vertices");
+    return fail (error, tok.where() + "the header declares no vertices");
   soup.vertices.resize (nv);
   for (long v = 0; v < nv; ++v) {
     for (int k = 0; k < 3; ++k) {
       if (!tok.next (token))
         return fail (error,
-                     tok.whereEnd () + "truncated file: vertex " + std::to_string (v) + " of " +
-                         std::to_string (nv) + " is missing");
+                     tok.whereEnd() + "truncated file: vertex " + std::to_string (v) +
+                         " of " + std::to_string (nv) + " is missing");
       double value;
       if (!toDouble (token, value))
-        return fail (error, tok.where () + "bad coordinate '" + token + "'");
+        return fail (error, tok.where() + "bad coordinate '" + token + "'");
       soup.vertices[v][k] = value;
     }
     // Extra per-vertex values (e.g. colours) on the same line are ignored.
-    tok.restOfLine ();
+    tok.restOfLine();
   }
   soup.polygons.resize (nf);
   for (long f = 0; f < nf; ++f) {
     if (!tok.next (token))
       return fail (error,
-                   tok.whereEnd () + "truncated file: face " + std::to_string (f) + " of " +
-                       std::to_string (nf) + " is missing");
+                   tok.whereEnd() + "truncated file: face " + std::to_string (f) +
+                       " of " + std::to_string (nf) + " is missing");
     long n;
     if (!toLong (token, n) || n < 0)
-      return fail (error, tok.where () + "bad polygon size '" + token + "'");
+      return fail (error, tok.where() + "bad polygon size '" + token + "'");
     if (n < 3)
       return fail (error,
-                   tok.where () + "face " + std::to_string (f) + " has " + std::to_string (n) +
-                       " corners (at least 3 are needed)");
+                   tok.where() + "face " + std::to_string (f) + " has " +
+                       std::to_string (n) + " corners (at least 3 are needed)");
     auto& poly = soup.polygons[f];
     poly.resize (n);
     for (long k = 0; k < n; ++k) {
       if (!tok.next (token))
-        return fail (error, tok.whereEnd () + "truncated file: face " + std::to_string (f) +
-                                " ends early");
+        return fail (error,
+                     tok.whereEnd() + "truncated file: face " + std::to_string (f) +
+                         " ends early");
       long idx;
       if (!toLong (token, idx))
-        return fail (error, tok.where () + "bad vertex index '" + token + "'");
+        return fail (error, tok.where() + "bad vertex index '" + token + "'");
       if (idx < 0 || idx >= nv)
         return fail (error,
-                     tok.where () + "face " + std::to_string (f) + " references vertex " +
-                         std::to_string (idx) + " (the file has " + std::to_string (nv) +
-                         " vertices)");
+                     tok.where() + "face " + std::to_string (f) +
+                         " references vertex " + std::to_string (idx) +
+                         " (the file has " + std::to_string (nv) + " vertices)");
       poly[k] = static_cast<int> (idx);
     }
-    tok.restOfLine (); // optional face colour
+    tok.restOfLine(); // optional face colour
   }
   return true;
 }
@@ -214,25 +225,25 @@ readOFF (const std::string& path, PolygonSoup& soup, std::string* error)
   if (!in)
     return fail (error, path + ": cannot open the file");
   std::ostringstream buffer;
-  buffer << in.rdbuf ();
-  return parseOFF (buffer.str (), soup, error, path);
+  buffer << in.rdbuf();
+  return parseOFF (buffer.str(), soup, error, path);
 }
 
 bool
 writeOFF (const std::string& path, const PolygonSoup& soup, std::string* error)
 {
   std::ostringstream out;
-  out << "OFF\n" << soup.vertices.size () << ' ' << soup.polygons.size () << " 0\n";
+  out << "OFF\n" << soup.vertices.size() << ' ' << soup.polygons.size() << " 0\n";
   out << std::setprecision (17);
   for (const auto& v : soup.vertices)
     out << v[0] << ' ' << v[1] << ' ' << v[2] << '\n';
   for (const auto& p : soup.polygons) {
-    out << p.size ();
+    out << p.size();
     for (int idx : p)
       out << ' ' << idx;
     out << '\n';
   }
-  return writeTextAtomically (path, out.str (), error);
+  return writeTextAtomically (path, out.str(), error);
 }
 
 } // namespace mesh

@@ -11,9 +11,11 @@ namespace pcl_mchmm {
 namespace mesh {
 
 bool
-readStanfordConf (const std::string& path, std::vector<ScanPose>& poses, std::string* error)
+readStanfordConf (const std::string& path,
+                  std::vector<ScanPose>& poses,
+                  std::string* error)
 {
-  poses.clear ();
+  poses.clear();
   std::ifstream in (path);
   if (!in) {
     if (error != nullptr)
@@ -30,46 +32,51 @@ readStanfordConf (const std::string& path, std::vector<ScanPose>& poses, std::st
       continue; // blank lines, "camera" and other keywords do not place a scan
     ScanPose pose;
     double t[3], q[4];
-    if (!(tokens >> pose.file >> t[0] >> t[1] >> t[2] >> q[0] >> q[1] >> q[2] >> q[3])) {
+    if (!(tokens >> pose.file >> t[0] >> t[1] >> t[2] >> q[0] >> q[1] >> q[2] >>
+          q[3])) {
       if (error != nullptr)
         *error = path + ":" + std::to_string (line_number) +
                  ": expected 'bmesh FILE tx ty tz qx qy qz qw'";
       return false;
     }
     Eigen::Quaterniond quat (q[3], q[0], q[1], q[2]);
-    if (!(quat.norm () > 1e-12) || !std::isfinite (quat.norm ())) {
+    if (!(quat.norm() > 1e-12) || !std::isfinite (quat.norm())) {
       if (error != nullptr)
-        *error = path + ":" + std::to_string (line_number) + ": the quaternion is zero or not finite";
+        *error = path + ":" + std::to_string (line_number) +
+                 ": the quaternion is zero or not finite";
       return false;
     }
-    quat.normalize ();
-    pose.scan_to_world.setIdentity ();
-    pose.scan_to_world.linear () = quat.toRotationMatrix ().transpose ();
-    pose.scan_to_world.translation () = Eigen::Vector3d (t[0], t[1], t[2]);
+    quat.normalize();
+    pose.scan_to_world.setIdentity();
+    pose.scan_to_world.linear() = quat.toRotationMatrix().transpose();
+    pose.scan_to_world.translation() = Eigen::Vector3d (t[0], t[1], t[2]);
     poses.push_back (pose);
   }
   return true;
 }
 
 bool
-writeStanfordConf (const std::string& path, const std::vector<ScanPose>& poses, std::string* error)
+writeStanfordConf (const std::string& path,
+                   const std::vector<ScanPose>& poses,
+                   std::string* error)
 {
   std::ostringstream out;
   out << std::setprecision (10);
   for (const auto& pose : poses) {
     // Inverse of the reading rule: R(q) = linear^T.
-    const Eigen::Quaterniond q (Eigen::Matrix3d (pose.scan_to_world.linear ().transpose ()));
-    const Eigen::Vector3d t = pose.scan_to_world.translation ();
-    out << "bmesh " << pose.file << ' ' << t[0] << ' ' << t[1] << ' ' << t[2] << ' ' << q.x () << ' '
-        << q.y () << ' ' << q.z () << ' ' << q.w () << '\n';
+    const Eigen::Quaterniond q (
+        Eigen::Matrix3d (pose.scan_to_world.linear().transpose()));
+    const Eigen::Vector3d t = pose.scan_to_world.translation();
+    out << "bmesh " << pose.file << ' ' << t[0] << ' ' << t[1] << ' ' << t[2] << ' '
+        << q.x() << ' ' << q.y() << ' ' << q.z() << ' ' << q.w() << '\n';
   }
-  return writeTextAtomically (path, out.str (), error);
+  return writeTextAtomically (path, out.str(), error);
 }
 
 double
 rotationErrorDegrees (const Eigen::Matrix3d& a, const Eigen::Matrix3d& b)
 {
-  const double c = std::clamp (((a.transpose () * b).trace () - 1.0) / 2.0, -1.0, 1.0);
+  const double c = std::clamp (((a.transpose() * b).trace() - 1.0) / 2.0, -1.0, 1.0);
   return std::acos (c) * 180.0 / M_PI;
 }
 

@@ -11,10 +11,11 @@ main ()
   pcl::PolygonMesh polygon_mesh;
   pcl_mchmm::io::fromTriangleMesh (sphere, polygon_mesh);
   pcl_mchmm::mesh::TriangleMesh back;
-  if (!pcl_mchmm::io::toTriangleMesh (polygon_mesh, back) || back.numFaces () != 320) {
+  if (!pcl_mchmm::io::toTriangleMesh (polygon_mesh, back) || back.numFaces() != 320) {
     std::cerr << "consumer: round trip failed\n";
     return 1;
   }
-  std::cout << "consumer: " << back.numVertices () << " vertices, " << back.numFaces () << " faces\n";
+  std::cout << "consumer: " << back.numVertices() << " vertices, " << back.numFaces()
+            << " faces\n";
   return 0;
 }

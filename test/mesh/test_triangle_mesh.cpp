@@ -23,151 +23,174 @@ TEST (TriangleMesh, QuadIsTriangulatedWithBoundaryLoop)
 {
   TriangleMesh mesh;
   std::string error;
-  ASSERT_TRUE (mesh.build (unitSquare (), std::vector<std::vector<int>>{{0, 1, 2, 3}},
-                           MeshBuildSettings (), &error))
+  ASSERT_TRUE (mesh.build (unitSquare(),
+                           std::vector<std::vector<int>>{{0, 1, 2, 3}},
+                           MeshBuildSettings(),
+                           &error))
       << error;
-  EXPECT_EQ (mesh.numFaces (), 2);
-  EXPECT_EQ (mesh.numEdges (), 5);
-  EXPECT_EQ (mesh.diagnostics ().triangulated_polygons, 1u);
-  EXPECT_EQ (mesh.diagnostics ().boundary_edges, 4u);
-  ASSERT_EQ (mesh.boundaryLoops ().size (), 1u);
-  EXPECT_EQ (mesh.boundaryLoops ()[0].size (), 4u);
-  EXPECT_NEAR (mesh.totalArea (), 1.0, 1e-15);
-  EXPECT_NEAR (mesh.boundingBoxDiagonal (), std::sqrt (2.0), 1e-15);
-  // Counter-clockwise in the xy plane: +z normals (an open flat patch has no volume to flip it).
-  for (const auto& n : mesh.vertexNormals ())
-    EXPECT_NEAR (n.z (), 1.0, 1e-12);
-  EXPECT_NEAR (std::accumulate (mesh.vertexAreas ().begin (), mesh.vertexAreas ().end (), 0.0), 1.0,
-               1e-12);
+  EXPECT_EQ (mesh.numFaces(), 2);
+  EXPECT_EQ (mesh.numEdges(), 5);
+  EXPECT_EQ (mesh.diagnostics().triangulated_polygons, 1u);
+  EXPECT_EQ (mesh.diagnostics().boundary_edges, 4u);
+  ASSERT_EQ (mesh.boundaryLoops().size(), 1u);
+  EXPECT_EQ (mesh.boundaryLoops()[0].size(), 4u);
+  EXPECT_NEAR (mesh.totalArea(), 1.0, 1e-15);
+  EXPECT_NEAR (mesh.boundingBoxDiagonal(), std::sqrt (2.0), 1e-15);
+  // Counter-clockwise in the xy plane: +z normals (an open flat patch has no volume to
+  // flip it).
+  for (const auto& n : mesh.vertexNormals())
+    EXPECT_NEAR (n.z(), 1.0, 1e-12);
+  EXPECT_NEAR (
+      std::accumulate (mesh.vertexAreas().begin(), mesh.vertexAreas().end(), 0.0),
+      1.0,
+      1e-12);
 }
 
 TEST (TriangleMesh, RejectsBadInputWithMessages)
 {
   TriangleMesh mesh;
   std::string error;
-  EXPECT_FALSE (mesh.build ({}, std::vector<std::vector<int>>{{0, 1, 2}}, MeshBuildSettings (), &error));
+  EXPECT_FALSE (mesh.build (
+      {}, std::vector<std::vector<int>>{{0, 1, 2}}, MeshBuildSettings(), &error));
   EXPECT_NE (error.find ("no vertices"), std::string::npos);
-  EXPECT_FALSE (mesh.build (unitSquare (), std::vector<std::vector<int>>{}, MeshBuildSettings (), &error));
+  EXPECT_FALSE (mesh.build (
+      unitSquare(), std::vector<std::vector<int>>{}, MeshBuildSettings(), &error));
   EXPECT_NE (error.find ("no faces"), std::string::npos);
-  EXPECT_FALSE (mesh.build (unitSquare (), std::vector<std::vector<int>>{{0, 1, 7}}, MeshBuildSettings (),
+  EXPECT_FALSE (mesh.build (unitSquare(),
+                            std::vector<std::vector<int>>{{0, 1, 7}},
+                            MeshBuildSettings(),
                             &error));
   EXPECT_NE (error.find ("references vertex 7"), std::string::npos);
-  EXPECT_FALSE (mesh.build (unitSquare (), std::vector<std::vector<int>>{{0, -1, 2}}, MeshBuildSettings (),
+  EXPECT_FALSE (mesh.build (unitSquare(),
+                            std::vector<std::vector<int>>{{0, -1, 2}},
+                            MeshBuildSettings(),
                             &error));
-  EXPECT_FALSE (mesh.build (unitSquare (), std::vector<std::vector<int>>{{0, 1}}, MeshBuildSettings (),
+  EXPECT_FALSE (mesh.build (unitSquare(),
+                            std::vector<std::vector<int>>{{0, 1}},
+                            MeshBuildSettings(),
                             &error));
   EXPECT_NE (error.find ("at least 3"), std::string::npos);
-  auto nan_vertices = unitSquare ();
-  nan_vertices[2].x () = std::nan ("");
-  EXPECT_FALSE (mesh.build (nan_vertices, std::vector<std::vector<int>>{{0, 1, 2}}, MeshBuildSettings (),
+  auto nan_vertices = unitSquare();
+  nan_vertices[2].x() = std::nan ("");
+  EXPECT_FALSE (mesh.build (nan_vertices,
+                            std::vector<std::vector<int>>{{0, 1, 2}},
+                            MeshBuildSettings(),
                             &error));
   EXPECT_NE (error.find ("NaN"), std::string::npos);
-  auto inf_vertices = unitSquare ();
-  inf_vertices[1].y () = INFINITY;
-  EXPECT_FALSE (mesh.build (inf_vertices, std::vector<std::vector<int>>{{0, 1, 2}}, MeshBuildSettings (),
+  auto inf_vertices = unitSquare();
+  inf_vertices[1].y() = INFINITY;
+  EXPECT_FALSE (mesh.build (inf_vertices,
+                            std::vector<std::vector<int>>{{0, 1, 2}},
+                            MeshBuildSettings(),
                             &error));
   // Only repeated-index and zero-area faces: nothing is left.
   std::vector<Eigen::Vector3d> collinear = {{0, 0, 0}, {1, 0, 0}, {2, 0, 0}};
-  EXPECT_FALSE (mesh.build (collinear, std::vector<std::vector<int>>{{0, 1, 2}, {0, 0, 1}},
-                            MeshBuildSettings (), &error));
+  EXPECT_FALSE (mesh.build (collinear,
+                            std::vector<std::vector<int>>{{0, 1, 2}, {0, 0, 1}},
+                            MeshBuildSettings(),
+                            &error));
   EXPECT_NE (error.find ("no valid face"), std::string::npos);
-  EXPECT_TRUE (mesh.empty ());
+  EXPECT_TRUE (mesh.empty());
 }
 
 TEST (TriangleMesh, DropsDegenerateRepeatedAndDuplicateFacesAndCountsIsolatedVertices)
 {
-  auto v = unitSquare ();
+  auto v = unitSquare();
   v.emplace_back (5, 5, 5);   // isolated
   v.emplace_back (0.5, 0, 0); // makes a zero-area face with 0 and 1
   TriangleMesh mesh;
-  ASSERT_TRUE (mesh.build (v, std::vector<std::vector<int>>{{0, 1, 2}, {0, 2, 3}, {0, 5, 1}, {1, 1, 2},
-                                                            {2, 1, 0}}));
-  EXPECT_EQ (mesh.numFaces (), 2);
-  EXPECT_EQ (mesh.diagnostics ().degenerate_faces, 1u);
-  EXPECT_EQ (mesh.diagnostics ().repeated_index_faces, 1u);
-  EXPECT_EQ (mesh.diagnostics ().duplicate_faces, 1u);
-  EXPECT_EQ (mesh.diagnostics ().isolated_vertices, 2u);
-  EXPECT_EQ (mesh.vertexComponents ()[4], -1);
+  ASSERT_TRUE (mesh.build (v,
+                           std::vector<std::vector<int>>{
+                               {0, 1, 2}, {0, 2, 3}, {0, 5, 1}, {1, 1, 2}, {2, 1, 0}}));
+  EXPECT_EQ (mesh.numFaces(), 2);
+  EXPECT_EQ (mesh.diagnostics().degenerate_faces, 1u);
+  EXPECT_EQ (mesh.diagnostics().repeated_index_faces, 1u);
+  EXPECT_EQ (mesh.diagnostics().duplicate_faces, 1u);
+  EXPECT_EQ (mesh.diagnostics().isolated_vertices, 2u);
+  EXPECT_EQ (mesh.vertexComponents()[4], -1);
   // The isolated vertex does not enlarge the bounding box.
-  EXPECT_NEAR (mesh.boundingBoxDiagonal (), std::sqrt (2.0), 1e-15);
+  EXPECT_NEAR (mesh.boundingBoxDiagonal(), std::sqrt (2.0), 1e-15);
 }
 
 TEST (TriangleMesh, IcosphereIsClosedOutwardAndHasExactAreas)
 {
   const double radius = 2.0;
   const TriangleMesh sphere = makeIcosphere (radius, 3);
-  EXPECT_EQ (sphere.numVertices (), 642);
-  EXPECT_EQ (sphere.numFaces (), 1280);
-  EXPECT_EQ (sphere.numEdges (), 1920); // Euler: V - E + F = 2
-  EXPECT_EQ (sphere.diagnostics ().boundary_edges, 0u);
-  EXPECT_EQ (sphere.diagnostics ().non_manifold_edges, 0u);
-  EXPECT_EQ (sphere.diagnostics ().inconsistent_edges, 0u);
-  EXPECT_TRUE (sphere.boundaryLoops ().empty ());
-  EXPECT_EQ (sphere.numComponents (), 1);
+  EXPECT_EQ (sphere.numVertices(), 642);
+  EXPECT_EQ (sphere.numFaces(), 1280);
+  EXPECT_EQ (sphere.numEdges(), 1920); // Euler: V - E + F = 2
+  EXPECT_EQ (sphere.diagnostics().boundary_edges, 0u);
+  EXPECT_EQ (sphere.diagnostics().non_manifold_edges, 0u);
+  EXPECT_EQ (sphere.diagnostics().inconsistent_edges, 0u);
+  EXPECT_TRUE (sphere.boundaryLoops().empty());
+  EXPECT_EQ (sphere.numComponents(), 1);
   double area_sum = 0.0;
-  for (int v = 0; v < sphere.numVertices (); ++v) {
-    EXPECT_GT (sphere.vertexNormals ()[v].dot (sphere.vertex (v).normalized ()), 0.999);
-    area_sum += sphere.vertexAreas ()[v];
+  for (int v = 0; v < sphere.numVertices(); ++v) {
+    EXPECT_GT (sphere.vertexNormals()[v].dot (sphere.vertex (v).normalized()), 0.999);
+    area_sum += sphere.vertexAreas()[v];
   }
-  EXPECT_NEAR (area_sum, sphere.totalArea (), 1e-9 * sphere.totalArea ());
+  EXPECT_NEAR (area_sum, sphere.totalArea(), 1e-9 * sphere.totalArea());
   // An inscribed polyhedron: area slightly below 4 pi R^2.
-  EXPECT_LT (sphere.totalArea (), 4.0 * M_PI * radius * radius);
-  EXPECT_GT (sphere.totalArea (), 0.98 * 4.0 * M_PI * radius * radius);
-  EXPECT_NEAR (sphere.boundingBoxDiagonal (), 2.0 * radius * std::sqrt (3.0), 0.05);
+  EXPECT_LT (sphere.totalArea(), 4.0 * M_PI * radius * radius);
+  EXPECT_GT (sphere.totalArea(), 0.98 * 4.0 * M_PI * radius * radius);
+  EXPECT_NEAR (sphere.boundingBoxDiagonal(), 2.0 * radius * std::sqrt (3.0), 0.05);
 }
 
 TEST (TriangleMesh, RepairsInconsistentWindingAndInsideOutComponents)
 {
   const TriangleMesh sphere = makeIcosphere (1.0, 2);
-  std::vector<Eigen::Vector3i> faces = sphere.faces ();
-  // Flip every third face: many inconsistent edges, but the repair must restore outward normals.
-  for (std::size_t f = 0; f < faces.size (); f += 3)
+  std::vector<Eigen::Vector3i> faces = sphere.faces();
+  // Flip every third face: many inconsistent edges, but the repair must restore outward
+  // normals.
+  for (std::size_t f = 0; f < faces.size(); f += 3)
     std::swap (faces[f][1], faces[f][2]);
   TriangleMesh repaired;
-  ASSERT_TRUE (repaired.build (sphere.vertices (), faces));
-  EXPECT_GT (repaired.diagnostics ().inconsistent_edges, 0u);
-  EXPECT_GT (repaired.diagnostics ().flipped_faces, 0u);
-  for (int f = 0; f < repaired.numFaces (); ++f) {
+  ASSERT_TRUE (repaired.build (sphere.vertices(), faces));
+  EXPECT_GT (repaired.diagnostics().inconsistent_edges, 0u);
+  EXPECT_GT (repaired.diagnostics().flipped_faces, 0u);
+  for (int f = 0; f < repaired.numFaces(); ++f) {
     const Eigen::Vector3d c = (repaired.vertex (repaired.face (f)[0]) +
                                repaired.vertex (repaired.face (f)[1]) +
                                repaired.vertex (repaired.face (f)[2])) /
                               3.0;
-    EXPECT_GT (repaired.faceNormals ()[f].dot (c), 0.0) << "face " << f;
+    EXPECT_GT (repaired.faceNormals()[f].dot (c), 0.0) << "face " << f;
   }
   // All faces inside out: flipped back.
-  faces = sphere.faces ();
+  faces = sphere.faces();
   for (auto& f : faces)
     std::swap (f[1], f[2]);
   TriangleMesh outward;
-  ASSERT_TRUE (outward.build (sphere.vertices (), faces));
-  EXPECT_EQ (outward.diagnostics ().flipped_faces, faces.size ());
+  ASSERT_TRUE (outward.build (sphere.vertices(), faces));
+  EXPECT_EQ (outward.diagnostics().flipped_faces, faces.size());
   // Keeping the input orientation is possible.
   MeshBuildSettings keep;
   keep.orient_consistently = keep.orient_outward = false;
   TriangleMesh inward;
-  ASSERT_TRUE (inward.build (sphere.vertices (), faces, keep));
-  EXPECT_LT (inward.vertexNormals ()[0].dot (inward.vertex (0)), 0.0);
+  ASSERT_TRUE (inward.build (sphere.vertices(), faces, keep));
+  EXPECT_LT (inward.vertexNormals()[0].dot (inward.vertex (0)), 0.0);
 }
 
 TEST (TriangleMesh, NonManifoldEdgeIsReportedNotFatal)
 {
   // Three triangles sharing the edge (0, 1): a "book" with three pages.
-  std::vector<Eigen::Vector3d> v = {{0, 0, 0}, {1, 0, 0}, {0.5, 1, 0}, {0.5, -1, 0}, {0.5, 0, 1}};
+  std::vector<Eigen::Vector3d> v = {
+      {0, 0, 0}, {1, 0, 0}, {0.5, 1, 0}, {0.5, -1, 0}, {0.5, 0, 1}};
   TriangleMesh mesh;
-  ASSERT_TRUE (mesh.build (v, std::vector<std::vector<int>>{{0, 1, 2}, {1, 0, 3}, {0, 1, 4}}));
-  EXPECT_EQ (mesh.diagnostics ().non_manifold_edges, 1u);
-  ASSERT_EQ (mesh.nonManifoldEdges ().size (), 1u);
-  const Eigen::Vector2i e = mesh.edges ()[mesh.nonManifoldEdges ()[0]];
+  ASSERT_TRUE (
+      mesh.build (v, std::vector<std::vector<int>>{{0, 1, 2}, {1, 0, 3}, {0, 1, 4}}));
+  EXPECT_EQ (mesh.diagnostics().non_manifold_edges, 1u);
+  ASSERT_EQ (mesh.nonManifoldEdges().size(), 1u);
+  const Eigen::Vector2i e = mesh.edges()[mesh.nonManifoldEdges()[0]];
   EXPECT_EQ (e, Eigen::Vector2i (0, 1));
-  EXPECT_EQ (mesh.edgeFaces ().degree (mesh.nonManifoldEdges ()[0]), 3);
-  EXPECT_EQ (mesh.oppositeFace (mesh.nonManifoldEdges ()[0], 0), -1);
+  EXPECT_EQ (mesh.edgeFaces().degree (mesh.nonManifoldEdges()[0]), 3);
+  EXPECT_EQ (mesh.oppositeFace (mesh.nonManifoldEdges()[0], 0), -1);
 }
 
 TEST (TriangleMesh, AdjacencyIsConsistent)
 {
   const TriangleMesh torus = makeTorus (3.0, 1.0, 24, 12);
-  EXPECT_EQ (torus.numVertices () - torus.numEdges () + torus.numFaces (), 0); // genus 1
-  for (int f = 0; f < torus.numFaces (); ++f)
+  EXPECT_EQ (torus.numVertices() - torus.numEdges() + torus.numFaces(), 0); // genus 1
+  for (int f = 0; f < torus.numFaces(); ++f)
     for (int k = 0; k < 3; ++k) {
       const int e = torus.faceEdges (f)[k];
       const int a = torus.face (f)[k], b = torus.face (f)[(k + 1) % 3];
@@ -177,55 +200,57 @@ TEST (TriangleMesh, AdjacencyIsConsistent)
       ASSERT_GE (g, 0);
       EXPECT_EQ (torus.oppositeFace (e, g), f);
     }
-  EXPECT_EQ (torus.findEdge (0, torus.numVertices () - 1 - 5 * 24), -1);
-  for (int v = 0; v < torus.numVertices (); ++v) {
-    EXPECT_EQ (torus.vertexFaces ().degree (v), 6);
-    EXPECT_TRUE (std::is_sorted (torus.vertexNeighbors ().begin (v), torus.vertexNeighbors ().end (v)));
+  EXPECT_EQ (torus.findEdge (0, torus.numVertices() - 1 - 5 * 24), -1);
+  for (int v = 0; v < torus.numVertices(); ++v) {
+    EXPECT_EQ (torus.vertexFaces().degree (v), 6);
+    EXPECT_TRUE (std::is_sorted (torus.vertexNeighbors().begin (v),
+                                 torus.vertexNeighbors().end (v)));
   }
 }
 
 TEST (TriangleMesh, ComponentsAndHoleLoops)
 {
   const TriangleMesh a = makeIcosphere (1.0, 1);
-  std::vector<Eigen::Vector3d> v = a.vertices ();
+  std::vector<Eigen::Vector3d> v = a.vertices();
   std::vector<Eigen::Vector3i> f;
-  // First copy with two faces removed (two holes unless adjacent), second copy shifted and complete.
-  for (int i = 2; i < a.numFaces (); ++i)
+  // First copy with two faces removed (two holes unless adjacent), second copy shifted
+  // and complete.
+  for (int i = 2; i < a.numFaces(); ++i)
     if (i != 30)
       f.push_back (a.face (i));
-  const int offset = static_cast<int> (v.size ());
-  for (const auto& p : a.vertices ())
+  const int offset = static_cast<int> (v.size());
+  for (const auto& p : a.vertices())
     v.push_back (p + Eigen::Vector3d (5, 0, 0));
-  for (const auto& tri : a.faces ())
+  for (const auto& tri : a.faces())
     f.push_back (tri + Eigen::Vector3i::Constant (offset));
   TriangleMesh mesh;
   ASSERT_TRUE (mesh.build (v, f));
-  EXPECT_EQ (mesh.numComponents (), 2);
+  EXPECT_EQ (mesh.numComponents(), 2);
   std::size_t boundary_vertices = 0;
-  for (const auto& loop : mesh.boundaryLoops ())
-    boundary_vertices += loop.size ();
-  EXPECT_EQ (boundary_vertices, mesh.diagnostics ().boundary_edges);
-  for (const auto& loop : mesh.boundaryLoops ())
-    for (std::size_t i = 0; i < loop.size (); ++i) {
+  for (const auto& loop : mesh.boundaryLoops())
+    boundary_vertices += loop.size();
+  EXPECT_EQ (boundary_vertices, mesh.diagnostics().boundary_edges);
+  for (const auto& loop : mesh.boundaryLoops())
+    for (std::size_t i = 0; i < loop.size(); ++i) {
       EXPECT_TRUE (mesh.isBoundaryVertex (loop[i]));
-      EXPECT_GE (mesh.findEdge (loop[i], loop[(i + 1) % loop.size ()]), 0);
+      EXPECT_GE (mesh.findEdge (loop[i], loop[(i + 1) % loop.size()]), 0);
     }
 }
 
 TEST (TriangleMesh, RigidMotionPreservesIntrinsicQuantities)
 {
   TriangleMesh mesh = makeBumpySphere (1.0, 3, 6, 0.2, 7);
-  const std::vector<double> areas = mesh.vertexAreas ();
-  const double mr = mesh.meanEdgeLength ();
-  const Eigen::Vector3d n0 = mesh.vertexNormals ()[10];
-  Eigen::Isometry3d motion = Eigen::Isometry3d::Identity ();
-  motion.rotate (Eigen::AngleAxisd (0.7, Eigen::Vector3d (1, 2, 3).normalized ()));
-  motion.translation () << 1.0, -2.0, 3.0;
+  const std::vector<double> areas = mesh.vertexAreas();
+  const double mr = mesh.meanEdgeLength();
+  const Eigen::Vector3d n0 = mesh.vertexNormals()[10];
+  Eigen::Isometry3d motion = Eigen::Isometry3d::Identity();
+  motion.rotate (Eigen::AngleAxisd (0.7, Eigen::Vector3d (1, 2, 3).normalized()));
+  motion.translation() << 1.0, -2.0, 3.0;
   mesh.transform (motion);
-  EXPECT_NEAR (mesh.meanEdgeLength (), mr, 1e-12);
-  for (int v = 0; v < mesh.numVertices (); ++v)
-    EXPECT_NEAR (mesh.vertexAreas ()[v], areas[v], 1e-12);
-  EXPECT_NEAR ((mesh.vertexNormals ()[10] - motion.linear () * n0).norm (), 0.0, 1e-12);
+  EXPECT_NEAR (mesh.meanEdgeLength(), mr, 1e-12);
+  for (int v = 0; v < mesh.numVertices(); ++v)
+    EXPECT_NEAR (mesh.vertexAreas()[v], areas[v], 1e-12);
+  EXPECT_NEAR ((mesh.vertexNormals()[10] - motion.linear() * n0).norm(), 0.0, 1e-12);
 }
 
 TEST (EuclideanBall, MatchesBruteForceOnAPlaneAndDoesNotBleedAcrossGaps)
@@ -237,20 +262,21 @@ TEST (EuclideanBall, MatchesBruteForceOnAPlaneAndDoesNotBleedAcrossGaps)
   const int seed = 220; // the centre of the 21 x 21 grid
   collector.collect (seed, 0.35, ball, &d2);
   int brute = 0;
-  for (int v = 0; v < plane.numVertices (); ++v)
-    brute += (plane.vertex (v) - plane.vertex (seed)).norm () <= 0.35;
-  EXPECT_EQ (static_cast<int> (ball.size ()), brute);
+  for (int v = 0; v < plane.numVertices(); ++v)
+    brute += (plane.vertex (v) - plane.vertex (seed)).norm() <= 0.35;
+  EXPECT_EQ (static_cast<int> (ball.size()), brute);
   EXPECT_EQ (ball[0], seed);
-  for (std::size_t i = 0; i < ball.size (); ++i)
-    EXPECT_NEAR (d2[i], (plane.vertex (ball[i]) - plane.vertex (seed)).squaredNorm (), 1e-15);
+  for (std::size_t i = 0; i < ball.size(); ++i)
+    EXPECT_NEAR (
+        d2[i], (plane.vertex (ball[i]) - plane.vertex (seed)).squaredNorm(), 1e-15);
 
   // Two parallel sheets 0.1 apart: a 0.5 ball from one never reaches the other.
-  std::vector<Eigen::Vector3d> v = plane.vertices ();
-  std::vector<Eigen::Vector3i> f = plane.faces ();
-  const int offset = static_cast<int> (v.size ());
-  for (const auto& p : plane.vertices ())
+  std::vector<Eigen::Vector3d> v = plane.vertices();
+  std::vector<Eigen::Vector3i> f = plane.faces();
+  const int offset = static_cast<int> (v.size());
+  for (const auto& p : plane.vertices())
     v.push_back (p + Eigen::Vector3d (0, 0, 0.1));
-  for (const auto& tri : plane.faces ())
+  for (const auto& tri : plane.faces())
     f.push_back (tri + Eigen::Vector3i::Constant (offset));
   MeshBuildSettings keep;
   keep.orient_outward = false;

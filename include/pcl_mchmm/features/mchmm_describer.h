@@ -15,49 +15,67 @@
 namespace pcl_mchmm {
 namespace features {
 
-/** \brief Every setting of the MC-HMM descriptor, one struct per stage (each documents its defaults).
+/** \brief Every setting of the MC-HMM descriptor, one struct per stage (each documents
+ * its defaults).
  *
- * The support radius d_K is shared: when `support_radius` > 0 it overrides the rings' and the detector's
- * own values (a metric length common to models and scenes, method.md §0); otherwise each stage uses
- * `support_ratio` x the mesh's bounding-box diagonal (the paper's 5%).
+ * The support radius d_K is shared: when `support_radius` > 0 it overrides the rings'
+ * and the detector's own values (a metric length common to models and scenes, method.md
+ * §0); otherwise each stage uses `support_ratio` x the mesh's bounding-box diagonal
+ * (the paper's 5%).
  */
 struct MCHMMSettings {
-  static hmm::HMMTrainingSettings
-  oneRestart ()
+  /// Three defaults differ from the stage structs', chosen on TOSCA (4 classes, JR
+  /// score, full resolution; mchmm_eval_tosca):
+  ///  - quadric-fit radius 4 mean edge lengths instead of 2: the same on clean poses
+  ///  (mean P@1 / P@15
+  ///    0.512 / 0.960 against 0.518 / 0.971), much better under noise (david0, sigma
+  ///    0.25: P@1 0.36 against 0.20; sigma 0.5: 0.23 against 0.14), as the curvature
+  ///    noise table predicts;
+  ///  - one EM restart instead of three: cat + dog gave mean P@1 0.474 / P@15 0.978
+  ///  with 1 restart
+  ///    against 0.464 / 0.979 with 3, at a third of the training time;
+  ///  - no saliency feature: with sv the mean P@1 / P@15 is 0.443 / 0.932, without it
+  ///  0.518 / 0.971.
+  ///    sv is max- and Itti-weight-normalised per mesh, so it shifts between poses of
+  ///    one shape. The paper's full [si, bv, sv, nd] set is `observations.use_saliency
+  ///    = true`; the sv row is then 0.
+  MCHMMSettings()
   {
-    hmm::HMMTrainingSettings s;
-    s.restarts = 1;
-    return s;
+    curvature.radius_factor = 4.0;
+    hmm.restarts = 1;
+    observations.use_saliency = false;
   }
 
   /// d_K in mesh units; <= 0 means support_ratio x bounding-box diagonal (default 0).
   double support_radius = 0.0;
-  /// d_K as a fraction of the bounding-box diagonal when support_radius <= 0 (default 0.05, the paper's).
+  /// d_K as a fraction of the bounding-box diagonal when support_radius <= 0 (default
+  /// 0.05, the paper's).
   double support_ratio = 0.05;
   geometry::CurvatureSettings curvature;
   keypoints::SaliencySettings saliency;
   geodesic::RingSettings rings;
   geodesic::ObservationSettings observations;
-  /// The engine's defaults except one EM restart instead of three: on TOSCA cat + dog, 1 restart gave
-  /// mean P@1 0.474 / P@15 0.978 against 0.464 / 0.979 with 3, at a third of the training time.
-  hmm::HMMTrainingSettings hmm = oneRestart ();
-  /// Seed of the per-keypoint HMM initialisation; keypoint v trains with hash(seed, v) (default 0).
+  hmm::HMMTrainingSettings hmm;
+  /// Seed of the per-keypoint HMM initialisation; keypoint v trains with hash(seed, v)
+  /// (default 0).
   std::uint64_t seed = 0;
-  /// OpenMP threads for curvature, saliency and the per-keypoint loop (default 1; results do not depend
-  /// on it).
+  /// OpenMP threads for curvature, saliency and the per-keypoint loop (default 1;
+  /// results do not depend on it).
   int num_threads = 1;
 };
 
-/** \brief One keypoint's MC-HMM: the trained circular HMM and the observation multisequence it was trained
- * on (the probabilistic scores evaluate one keypoint's observations under another keypoint's model). */
+/** \brief One keypoint's MC-HMM: the trained circular HMM and the observation
+ * multisequence it was trained on (the probabilistic scores evaluate one keypoint's
+ * observations under another keypoint's model). */
 struct KeypointDescription {
   int vertex = -1;
   bool valid = false;
-  std::string reason;                ///< why the keypoint is invalid
+  std::string reason; ///< why the keypoint is invalid
   hmm::CircularGaussianHMM model;
-  hmm::MultiSequence observations;   ///< one 4 x T matrix per valid ring, rows [si, bv, sv, nd]
-  double log_likelihood = 0.0;       ///< training log-likelihood (unnormalised, Eq. 3)
-  int iterations = 0;                ///< EM iterations of the kept restart
+  hmm::MultiSequence
+      observations; ///< one 4 x T matrix per valid ring, rows [si, bv, sv, nd]
+  double log_likelihood = 0.0; ///< training log-likelihood (unnormalised, Eq. 3)
+  int iterations = 0;          ///< EM iterations of the kept restart
 };
 
 /** \brief Wall-clock seconds per stage, summed over calls. */
@@ -70,8 +88,9 @@ struct DescriberTimings {
   }
 };
 
-/** \brief The MC-HMM pipeline on a triangle mesh, free of PCL types: curvature and saliency once per mesh,
- * then per keypoint geodesic rings -> observations -> a circular HMM trained by the modified Baum-Welch.
+/** \brief The MC-HMM pipeline on a triangle mesh, free of PCL types: curvature and
+ * saliency once per mesh, then per keypoint geodesic rings -> observations -> a
+ * circular HMM trained by the modified Baum-Welch.
  *
  * `MCHMMEstimation` (the pcl::Feature) is a thin layer over this class.
  */
@@ -80,13 +99,15 @@ public:
   using Ptr = std::shared_ptr<MCHMMDescriber>;
   using ConstPtr = std::shared_ptr<const MCHMMDescriber>;
 
-  explicit MCHMMDescriber (const MCHMMSettings& settings = MCHMMSettings ()) : settings_ (settings) {}
+  explicit MCHMMDescriber (const MCHMMSettings& settings = MCHMMSettings())
+  : settings_ (settings)
+  {}
 
   void
   setSettings (const MCHMMSettings& settings)
   {
     settings_ = settings;
-    mesh_.reset ();
+    mesh_.reset();
   }
   const MCHMMSettings&
   getSettings () const
@@ -94,10 +115,12 @@ public:
     return settings_;
   }
 
-  /** \brief Prepares a mesh: curvature (shape index, refined normals) and the saliency map and keypoints.
-   * \return false with a message on an empty mesh or a failing stage. */
+  /** \brief Prepares a mesh: curvature (shape index, refined normals) and the saliency
+   * map and keypoints. \return false with a message on an empty mesh or a failing
+   * stage. */
   bool
-  setMesh (std::shared_ptr<const mesh::TriangleMesh> mesh, std::string* error = nullptr);
+  setMesh (std::shared_ptr<const mesh::TriangleMesh> mesh,
+           std::string* error = nullptr);
 
   /** \brief d_K actually used for the current mesh (mesh units). */
   double
@@ -122,8 +145,9 @@ public:
     return saliency_;
   }
 
-  /** \brief Describes the given vertices (OpenMP over keypoints; deterministic). Invalid neighbourhoods
-   * give `valid = false` with a reason. \return false only when no mesh is set. */
+  /** \brief Describes the given vertices (OpenMP over keypoints; deterministic).
+   * Invalid neighbourhoods give `valid = false` with a reason. \return false only when
+   * no mesh is set. */
   bool
   describe (const std::vector<int>& vertices, std::vector<KeypointDescription>& out);
 
@@ -147,7 +171,8 @@ private:
   DescriberTimings timings_;
 };
 
-/** \brief The per-keypoint seed used by MCHMMDescriber (splitmix64 of seed and vertex). */
+/** \brief The per-keypoint seed used by MCHMMDescriber (splitmix64 of seed and vertex).
+ */
 std::uint64_t
 keypointSeed (std::uint64_t seed, int vertex);
 

@@ -9,21 +9,26 @@
 
 namespace pcl_mchmm {
 
-/** \brief MC-HMM descriptors (Castellani, Cristani, Murino, TPAMI 2011) as a pcl::Feature.
+/** \brief MC-HMM descriptors (Castellani, Cristani, Murino, TPAMI 2011) as a
+ * pcl::Feature.
  *
- * Keypoints come from `setInputCloud` / `setIndices` (as for every PCL feature); the mesh is the search
- * surface plus its polygons (`setInputMesh`, or `setSearchSurface` + `setPolygons`, like ROPSEstimation).
- * Each keypoint is mapped to its nearest mesh vertex; from there geodesic rings -> observations
- * [si, bv, sv, nd] -> a circular Gaussian HMM trained per keypoint. Output i belongs to keypoint
+ * Keypoints come from `setInputCloud` / `setIndices` (as for every PCL feature); the
+ * mesh is the search surface plus its polygons (`setInputMesh`, or `setSearchSurface` +
+ * `setPolygons`, like ROPSEstimation). Each keypoint is mapped to its nearest mesh
+ * vertex; from there geodesic rings -> observations [si, bv, sv, nd] -> a circular
+ * Gaussian HMM trained per keypoint. Output i belongs to keypoint
  * `(*indices_)[i]`.
  *
- * `setRadiusSearch (r)` sets the support radius d_K (mesh units). When it is not called, d_K is
- * `settings.support_ratio` (5%) of the mesh's bounding-box diagonal. `setKSearch` is not used.
+ * `setRadiusSearch (r)` sets the support radius d_K (mesh units). When it is not
+ * called, d_K is `settings.support_ratio` (5%) of the mesh's bounding-box diagonal.
+ * `setKSearch` is not used.
  *
- * Keypoints whose neighbourhood is invalid (too few valid rings, e.g. at a scan border) get a NaN
- * signature, `output.is_dense = false`, and are counted in the log (PCL convention).
+ * Keypoints whose neighbourhood is invalid (too few valid rings, e.g. at a scan border)
+ * get a NaN signature, `output.is_dense = false`, and are counted in the log (PCL
+ * convention).
  *
- * The surface must hold finite points only (`pcl_mchmm::io::loadPolygonMesh` compacts range scans).
+ * The surface must hold finite points only (`pcl_mchmm::io::loadPolygonMesh` compacts
+ * range scans).
  */
 template <typename PointInT, typename PointOutT = MCHMMSignature>
 class MCHMMEstimation : public pcl::Feature<PointInT, PointOutT> {
@@ -43,9 +48,10 @@ public:
   using Base::surface_;
   using Base::tree_;
 
-  MCHMMEstimation () { feature_name_ = "MCHMMEstimation"; }
+  MCHMMEstimation() { feature_name_ = "MCHMMEstimation"; }
 
-  /** \brief The mesh: its vertices become the search surface, its polygons the connectivity. */
+  /** \brief The mesh: its vertices become the search surface, its polygons the
+   * connectivity. */
   void
   setInputMesh (const pcl::PolygonMesh::ConstPtr& mesh);
 
@@ -54,7 +60,7 @@ public:
   setPolygons (const std::vector<pcl::Vertices>& polygons)
   {
     polygons_ = polygons;
-    describer_.reset ();
+    describer_.reset();
   }
   const std::vector<pcl::Vertices>&
   getPolygons () const
@@ -67,7 +73,7 @@ public:
   setSettings (const features::MCHMMSettings& settings)
   {
     settings_ = settings;
-    describer_.reset ();
+    describer_.reset();
   }
   const features::MCHMMSettings&
   getSettings () const
@@ -75,13 +81,13 @@ public:
     return settings_;
   }
 
-  /** \brief How faces are repaired and oriented when the mesh is built (default: outward normals; set a
-   * viewpoint for range scans). */
+  /** \brief How faces are repaired and oriented when the mesh is built (default:
+   * outward normals; set a viewpoint for range scans). */
   void
   setMeshBuildSettings (const mesh::MeshBuildSettings& settings)
   {
     mesh_settings_ = settings;
-    describer_.reset ();
+    describer_.reset();
   }
 
   /** \brief OpenMP threads (default 1); the output does not depend on it. */
@@ -97,14 +103,16 @@ public:
     settings_.seed = seed;
   }
 
-  /** \brief Reuses a describer already prepared on this very mesh (same vertices, in order), e.g. one
-   * that detected the keypoints, so curvature and saliency are not computed twice. */
+  /** \brief Reuses a describer already prepared on this very mesh (same vertices, in
+   * order), e.g. one that detected the keypoints, so curvature and saliency are not
+   * computed twice. */
   void
   setDescriber (const features::MCHMMDescriber::Ptr& describer)
   {
     describer_ = describer;
   }
-  /** \brief The describer of the last compute (curvature, saliency map, keypoints, timings). */
+  /** \brief The describer of the last compute (curvature, saliency map, keypoints,
+   * timings). */
   features::MCHMMDescriber::Ptr
   getDescriber () const
   {
@@ -135,7 +143,8 @@ private:
 
 } // namespace pcl_mchmm
 
-#define PCL_INSTANTIATE_MCHMMEstimation(T, OutT) template class pcl_mchmm::MCHMMEstimation<T, OutT>;
+#define PCL_INSTANTIATE_MCHMMEstimation(T, OutT)                                       \
+  template class pcl_mchmm::MCHMMEstimation<T, OutT>;
 
 #ifdef PCL_NO_PRECOMPILE
 #include <pcl_mchmm/features/impl/mchmm_estimation.hpp>

@@ -4,49 +4,59 @@
 
 namespace pcl_mchmm {
 
-/// Sizes the registered signature type holds: the paper's N = 6 states, D = 4 features, up to K = 15 rings
-/// of T = 150 samples.
+/// Sizes the registered signature type holds: the paper's N = 6 states, D = 4 features,
+/// up to K = 15 rings of T = 150 samples.
 constexpr int MCHMM_NUM_STATES = 6;
 constexpr int MCHMM_FEATURE_DIM = 4;
 constexpr int MCHMM_MAX_RINGS = 15;
 constexpr int MCHMM_RING_SAMPLES = 150;
-constexpr int MCHMM_OBSERVATION_FLOATS = MCHMM_MAX_RINGS * MCHMM_RING_SAMPLES * MCHMM_FEATURE_DIM;
+constexpr int MCHMM_OBSERVATION_FLOATS =
+    MCHMM_MAX_RINGS * MCHMM_RING_SAMPLES * MCHMM_FEATURE_DIM;
 
-/** \brief A self-contained MC-HMM signature: the keypoint's circular HMM *and* its observations.
+/** \brief A self-contained MC-HMM signature: the keypoint's circular HMM *and* its
+ * observations.
  *
- * Probabilistic matching evaluates keypoint j's observations under keypoint i's model (method.md §7), so a
- * signature that holds only the model (84 floats) could not be matched without a companion file. This one
- * holds both: 36 KB per keypoint (75 keypoints: 2.7 MB), saved to and loaded from PCD without loss.
- * A circular HMM has no initial-state distribution, so there is none here.
+ * Probabilistic matching evaluates keypoint j's observations under keypoint i's model
+ * (method.md §7), so a signature that holds only the model (84 floats) could not be
+ * matched without a companion file. This one holds both: 36 KB per keypoint (75
+ * keypoints: 2.7 MB), saved to and loaded from PCD without loss. A circular HMM has no
+ * initial-state distribution, so there is none here.
  *
- * Plain floats, like pcl::SHOT352 (trivially copyable, no alignment padding). Registered with PCL in
- * `pcl_mchmm/point_types.h`. An invalid keypoint has every field NaN and `num_rings` = 0.
+ * Plain floats, like pcl::SHOT352 (trivially copyable, no alignment padding).
+ * Registered with PCL in `pcl_mchmm/point_types.h`. An invalid keypoint has every field
+ * NaN and `num_rings` = 0.
  */
 struct MCHMMSignature {
-  float transition[MCHMM_NUM_STATES * MCHMM_NUM_STATES];  ///< row-major A(i, j), rows sum to 1
-  float mean[MCHMM_NUM_STATES * MCHMM_FEATURE_DIM];       ///< state-major mu(j, d)
-  float variance[MCHMM_NUM_STATES * MCHMM_FEATURE_DIM];   ///< state-major diagonal sigma^2(j, d)
-  /// Mean log-likelihood per observation of the keypoint's own rings under its own model, unnormalised and
-  /// tr(A^T)-normalised (the self terms of the Juang-Rabiner distance, cached).
+  float transition[MCHMM_NUM_STATES *
+                   MCHMM_NUM_STATES]; ///< row-major A(i, j), rows sum to 1
+  float mean[MCHMM_NUM_STATES * MCHMM_FEATURE_DIM]; ///< state-major mu(j, d)
+  float variance[MCHMM_NUM_STATES *
+                 MCHMM_FEATURE_DIM]; ///< state-major diagonal sigma^2(j, d)
+  /// Mean log-likelihood per observation of the keypoint's own rings under its own
+  /// model, unnormalised and tr(A^T)-normalised (the self terms of the Juang-Rabiner
+  /// distance, cached).
   float self_score[2];
-  float num_rings;                                       ///< valid rings stored (0 = invalid keypoint)
-  /// Ring-major, then sample, then feature [si, bv, sv, nd]; rings past num_rings are NaN.
+  float num_rings; ///< valid rings stored (0 = invalid keypoint)
+  /// Ring-major, then sample, then feature [si, bv, sv, nd]; rings past num_rings are
+  /// NaN.
   float observations[MCHMM_OBSERVATION_FLOATS];
 
   static constexpr int
   descriptorSize ()
   {
-    return MCHMM_NUM_STATES * MCHMM_NUM_STATES + 2 * MCHMM_NUM_STATES * MCHMM_FEATURE_DIM + 3 +
-           MCHMM_OBSERVATION_FLOATS;
+    return MCHMM_NUM_STATES * MCHMM_NUM_STATES +
+           2 * MCHMM_NUM_STATES * MCHMM_FEATURE_DIM + 3 + MCHMM_OBSERVATION_FLOATS;
   }
 };
-static_assert (sizeof (MCHMMSignature) == sizeof (float) * MCHMMSignature::descriptorSize (),
+static_assert (sizeof (MCHMMSignature) ==
+                   sizeof (float) * MCHMMSignature::descriptorSize(),
                "MCHMMSignature must be packed floats");
 
-/** \brief Fills a signature from a model and its observations (rings of T = MCHMM_RING_SAMPLES samples,
- * at most MCHMM_MAX_RINGS, N = 6, D = 4). The self scores are computed from the float-rounded copy, so a
- * signature scores the same whether it was just computed or loaded from disk.
- * \return false (signature set invalid) when the sizes do not fit. */
+/** \brief Fills a signature from a model and its observations (rings of T =
+ * MCHMM_RING_SAMPLES samples, at most MCHMM_MAX_RINGS, N = 6, D = 4). The self scores
+ * are computed from the float-rounded copy, so a signature scores the same whether it
+ * was just computed or loaded from disk. \return false (signature set invalid) when the
+ * sizes do not fit. */
 bool
 toSignature (const hmm::CircularGaussianHMM& model,
              const hmm::MultiSequence& observations,
@@ -60,7 +70,8 @@ setInvalid (MCHMMSignature& signature);
 bool
 isValid (const MCHMMSignature& signature);
 
-/** \brief Rebuilds the model and observations (in double precision) from a signature. */
+/** \brief Rebuilds the model and observations (in double precision) from a signature.
+ */
 bool
 fromSignature (const MCHMMSignature& signature,
                hmm::CircularGaussianHMM& model,

@@ -7,19 +7,20 @@
 namespace pcl_mchmm {
 namespace mesh {
 
-/** \brief Connected Euclidean balls on a mesh: the vertices reached from a seed by a breadth-first walk over
- * edges that never leaves the ball ||x - seed|| <= radius.
+/** \brief Connected Euclidean balls on a mesh: the vertices reached from a seed by a
+ * breadth-first walk over edges that never leaves the ball ||x - seed|| <= radius.
  *
- * Unlike a k-d tree ball it does not bleed across nearby but separate surface parts (fingers, clutter,
- * the two sides of a thin shell). Reusable scratch buffers make repeated queries allocation-free; one
- * instance per thread.
+ * Unlike a k-d tree ball it does not bleed across nearby but separate surface parts
+ * (fingers, clutter, the two sides of a thin shell). Reusable scratch buffers make
+ * repeated queries allocation-free; one instance per thread.
  */
 class EuclideanBallCollector {
 public:
   explicit EuclideanBallCollector (const TriangleMesh& mesh);
 
-  /** \brief Fills `out` with the ball's vertices (the seed first, then in breadth-first order) and returns
-   * its size. `squared_distances` (optional) receives ||x - seed||^2 aligned with `out`. */
+  /** \brief Fills `out` with the ball's vertices (the seed first, then in breadth-first
+   * order) and returns its size. `squared_distances` (optional) receives ||x - seed||^2
+   * aligned with `out`. */
   int
   collect (int seed,
            double radius,
@@ -28,7 +29,8 @@ public:
 
 private:
   const TriangleMesh* mesh_;
-  std::vector<unsigned> stamp_; ///< visit marks; a query increments the epoch instead of clearing
+  std::vector<unsigned>
+      stamp_; ///< visit marks; a query increments the epoch instead of clearing
   unsigned epoch_ = 0;
 };
 

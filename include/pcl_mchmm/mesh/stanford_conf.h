@@ -8,22 +8,29 @@
 namespace pcl_mchmm {
 namespace mesh {
 
-/** \brief One scan of a Stanford `.conf` file and its pose in the common (world) frame. */
+/** \brief One scan of a Stanford `.conf` file and its pose in the common (world) frame.
+ */
 struct ScanPose {
-  std::string file;               ///< file name as written in the .conf (relative to the .conf's folder)
+  std::string
+      file; ///< file name as written in the .conf (relative to the .conf's folder)
   Eigen::Isometry3d scan_to_world; ///< p_world = scan_to_world * p_scan
 };
 
-/** \brief Reads a Stanford Scanning Repository `.conf` file (lines `bmesh FILE tx ty tz qx qy qz qw`).
+/** \brief Reads a Stanford Scanning Repository `.conf` file (lines `bmesh FILE tx ty tz
+ * qx qy qz qw`).
  *
- * The verified convention is `p_world = R(q)^T * p + t` (R(q) the usual rotation of the unit quaternion
- * (x, y, z, w)); the naive `R(q) * p + t` puts the bunny scans about 1% into overlap instead of 99%.
- * `camera` lines are skipped. \return false with `error` = "<file>:<line>: ..." on a malformed line.
+ * The verified convention is `p_world = R(q)^T * p + t` (R(q) the usual rotation of the
+ * unit quaternion (x, y, z, w)); the naive `R(q) * p + t` puts the bunny scans about 1%
+ * into overlap instead of 99%. `camera` lines are skipped. \return false with `error` =
+ * "<file>:<line>: ..." on a malformed line.
  */
 bool
-readStanfordConf (const std::string& path, std::vector<ScanPose>& poses, std::string* error = nullptr);
+readStanfordConf (const std::string& path,
+                  std::vector<ScanPose>& poses,
+                  std::string* error = nullptr);
 
-/** \brief Writes poses in the same format and convention (atomically: temporary file + rename). */
+/** \brief Writes poses in the same format and convention (atomically: temporary file +
+ * rename). */
 bool
 writeStanfordConf (const std::string& path,
                    const std::vector<ScanPose>& poses,

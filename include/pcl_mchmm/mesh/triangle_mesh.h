@@ -11,7 +11,8 @@
 namespace pcl_mchmm {
 namespace mesh {
 
-/** \brief Compressed sparse row adjacency: row i holds `data[offsets[i] .. offsets[i+1])`. */
+/** \brief Compressed sparse row adjacency: row i holds `data[offsets[i] ..
+ * offsets[i+1])`. */
 struct CSRAdjacency {
   std::vector<int> offsets{0};
   std::vector<int> data;
@@ -19,7 +20,7 @@ struct CSRAdjacency {
   int
   rows () const
   {
-    return static_cast<int> (offsets.size ()) - 1;
+    return static_cast<int> (offsets.size()) - 1;
   }
   int
   degree (int i) const
@@ -29,108 +30,120 @@ struct CSRAdjacency {
   const int*
   begin (int i) const
   {
-    return data.data () + offsets[i];
+    return data.data() + offsets[i];
   }
   const int*
   end (int i) const
   {
-    return data.data () + offsets[i + 1];
+    return data.data() + offsets[i + 1];
   }
 };
 
 /** \brief How `TriangleMesh::build` treats imperfect input. */
 struct MeshBuildSettings {
-  /// Drop faces whose area is below `degenerate_area_ratio * mean_edge_length^2` (default true).
+  /// Drop faces whose area is below `degenerate_area_ratio * mean_edge_length^2`
+  /// (default true).
   bool drop_degenerate_faces = true;
   /// Relative area under which a face counts as degenerate (default 1e-12, unitless).
   double degenerate_area_ratio = 1e-12;
-  /// Flip faces so that neighbours across manifold edges have consistent winding (default true). TOSCA
-  /// david0 has 170 inconsistently wound edges, so normals are only meaningful after this.
+  /// Flip faces so that neighbours across manifold edges have consistent winding
+  /// (default true). TOSCA david0 has 170 inconsistently wound edges, so normals are
+  /// only meaningful after this.
   bool orient_consistently = true;
-  /// After consistent orientation, flip each component whose signed volume is negative, so closed models
-  /// get outward normals (default true). Leave it off for range scans, whose faces already face the sensor.
+  /// After consistent orientation, flip each component whose signed volume is negative,
+  /// so closed models get outward normals (default true). Leave it off for range scans,
+  /// whose faces already face the sensor.
   bool orient_outward = true;
-  /// When set (range scans), each component is flipped so that its area-weighted normals face this
-  /// sensor position instead of pointing outward (default unset).
+  /// When set (range scans), each component is flipped so that its area-weighted
+  /// normals face this sensor position instead of pointing outward (default unset).
   std::optional<Eigen::Vector3d> viewpoint;
-  /// Vertex normals from angle-weighted (Thuermer-Wuethrich) face normals when true, area-weighted when
-  /// false (default true: less sensitive to irregular triangulations).
+  /// Vertex normals from angle-weighted (Thuermer-Wuethrich) face normals when true,
+  /// area-weighted when false (default true: less sensitive to irregular
+  /// triangulations).
   bool angle_weighted_normals = true;
 };
 
 /** \brief What `TriangleMesh::build` found and repaired. Nothing here is fatal. */
 struct MeshDiagnostics {
   std::size_t input_polygons = 0;
-  std::size_t triangulated_polygons = 0; ///< polygons with more than 3 corners, fan-triangulated
-  std::size_t repeated_index_faces = 0;  ///< faces naming one vertex twice, dropped
-  std::size_t degenerate_faces = 0;      ///< zero-area faces, dropped
-  std::size_t duplicate_faces = 0;       ///< faces repeating another face's vertex set, dropped
-  std::size_t isolated_vertices = 0;     ///< vertices used by no face (kept, but have no neighbours)
-  std::size_t boundary_edges = 0;        ///< edges with exactly one face
-  std::size_t non_manifold_edges = 0;    ///< edges with more than two faces
-  std::size_t inconsistent_edges = 0;    ///< manifold edges whose two faces disagree in winding (input)
-  std::size_t flipped_faces = 0;         ///< faces flipped by the orientation repair
-  std::size_t components = 0;            ///< face-connected components (through manifold edges)
+  std::size_t triangulated_polygons =
+      0; ///< polygons with more than 3 corners, fan-triangulated
+  std::size_t repeated_index_faces = 0; ///< faces naming one vertex twice, dropped
+  std::size_t degenerate_faces = 0;     ///< zero-area faces, dropped
+  std::size_t duplicate_faces =
+      0; ///< faces repeating another face's vertex set, dropped
+  std::size_t isolated_vertices =
+      0; ///< vertices used by no face (kept, but have no neighbours)
+  std::size_t boundary_edges = 0;     ///< edges with exactly one face
+  std::size_t non_manifold_edges = 0; ///< edges with more than two faces
+  std::size_t inconsistent_edges =
+      0; ///< manifold edges whose two faces disagree in winding (input)
+  std::size_t flipped_faces = 0; ///< faces flipped by the orientation repair
+  std::size_t components = 0;    ///< face-connected components (through manifold edges)
 
   /** \brief One line for logs, e.g. "52565 v, 105122 f, 270 boundary edges, ...". */
   std::string
   summary () const;
 };
 
-/** \brief A compact indexed triangle mesh with the adjacency the descriptor pipeline needs.
+/** \brief A compact indexed triangle mesh with the adjacency the descriptor pipeline
+ * needs.
  *
- * Built once, queried many times (as geometry-central's solvers are): vertex->face, vertex->vertex,
- * edge->face adjacency in CSR form, unique undirected edges, boundary loops, face and vertex normals, mixed
- * Voronoi areas, bounding-box diagonal and mean edge length. Pure Eigen: `pcl_mchmm/io/mesh_io.h` converts
- * from and to `pcl::PolygonMesh`.
+ * Built once, queried many times (as geometry-central's solvers are): vertex->face,
+ * vertex->vertex, edge->face adjacency in CSR form, unique undirected edges, boundary
+ * loops, face and vertex normals, mixed Voronoi areas, bounding-box diagonal and mean
+ * edge length. Pure Eigen: `pcl_mchmm/io/mesh_io.h` converts from and to
+ * `pcl::PolygonMesh`.
  *
- * Conventions: faces are counter-clockwise about their normal; `faceEdges(f)[k]` is the edge from corner k to
- * corner (k+1)%3; `edges()[e]` stores its two vertices with the smaller index first.
+ * Conventions: faces are counter-clockwise about their normal; `faceEdges(f)[k]` is the
+ * edge from corner k to corner (k+1)%3; `edges()[e]` stores its two vertices with the
+ * smaller index first.
  */
 class TriangleMesh {
 public:
   using Ptr = std::shared_ptr<TriangleMesh>;
   using ConstPtr = std::shared_ptr<const TriangleMesh>;
 
-  TriangleMesh () = default;
+  TriangleMesh() = default;
 
-  /** \brief Builds the mesh from vertices and polygons (3 or more corners; larger ones are fan-triangulated).
-   * \return false, with a message in `error`, when the input cannot give a mesh: no vertices, NaN/Inf
-   * coordinates, an index out of range, a polygon with fewer than 3 corners, or no valid face left.
-   * Repeated-index, zero-area and duplicate faces are dropped and counted in `diagnostics()`.
+  /** \brief Builds the mesh from vertices and polygons (3 or more corners; larger ones
+   * are fan-triangulated). \return false, with a message in `error`, when the input
+   * cannot give a mesh: no vertices, NaN/Inf coordinates, an index out of range, a
+   * polygon with fewer than 3 corners, or no valid face left. Repeated-index, zero-area
+   * and duplicate faces are dropped and counted in `diagnostics()`.
    */
   bool
   build (std::vector<Eigen::Vector3d> vertices,
          const std::vector<std::vector<int>>& polygons,
-         const MeshBuildSettings& settings = MeshBuildSettings (),
+         const MeshBuildSettings& settings = MeshBuildSettings(),
          std::string* error = nullptr);
 
   /** \brief Same as above for triangles given as index triplets. */
   bool
   build (std::vector<Eigen::Vector3d> vertices,
          const std::vector<Eigen::Vector3i>& triangles,
-         const MeshBuildSettings& settings = MeshBuildSettings (),
+         const MeshBuildSettings& settings = MeshBuildSettings(),
          std::string* error = nullptr);
 
   bool
   empty () const
   {
-    return faces_.empty ();
+    return faces_.empty();
   }
   int
   numVertices () const
   {
-    return static_cast<int> (vertices_.size ());
+    return static_cast<int> (vertices_.size());
   }
   int
   numFaces () const
   {
-    return static_cast<int> (faces_.size ());
+    return static_cast<int> (faces_.size());
   }
   int
   numEdges () const
   {
-    return static_cast<int> (edges_.size ());
+    return static_cast<int> (edges_.size());
   }
 
   const std::vector<Eigen::Vector3d>&
@@ -178,7 +191,8 @@ public:
   {
     return vertex_neighbors_;
   }
-  /** \brief Faces incident to each edge: 1 = boundary, 2 = interior, more = non-manifold. */
+  /** \brief Faces incident to each edge: 1 = boundary, 2 = interior, more =
+   * non-manifold. */
   const CSRAdjacency&
   edgeFaces () const
   {
@@ -187,7 +201,8 @@ public:
   /** \brief Edge id joining a and b, or -1. O(degree). */
   int
   findEdge (int a, int b) const;
-  /** \brief The face across edge `edge` from face `f`, or -1 on a boundary or non-manifold edge. */
+  /** \brief The face across edge `edge` from face `f`, or -1 on a boundary or
+   * non-manifold edge. */
   int
   oppositeFace (int edge, int f) const;
 
@@ -201,8 +216,9 @@ public:
   {
     return boundary_vertex_[v] != 0;
   }
-  /** \brief Closed loops of boundary vertices (holes and borders), each in boundary-edge order. Boundaries
-   * through non-manifold vertices are split where the walk cannot continue. */
+  /** \brief Closed loops of boundary vertices (holes and borders), each in
+   * boundary-edge order. Boundaries through non-manifold vertices are split where the
+   * walk cannot continue. */
   const std::vector<std::vector<int>>&
   boundaryLoops () const
   {
@@ -225,14 +241,15 @@ public:
   {
     return face_areas_;
   }
-  /** \brief Unit vertex normals (angle- or area-weighted, see MeshBuildSettings); zero for isolated vertices. */
+  /** \brief Unit vertex normals (angle- or area-weighted, see MeshBuildSettings); zero
+   * for isolated vertices. */
   const std::vector<Eigen::Vector3d>&
   vertexNormals () const
   {
     return vertex_normals_;
   }
-  /** \brief Mixed Voronoi areas (Meyer et al. 2003): Voronoi for non-obtuse triangles, area/2 at the
-   * obtuse corner, area/4 at the others. They sum to the total area. */
+  /** \brief Mixed Voronoi areas (Meyer et al. 2003): Voronoi for non-obtuse triangles,
+   * area/2 at the obtuse corner, area/4 at the others. They sum to the total area. */
   const std::vector<double>&
   vertexAreas () const
   {
@@ -256,7 +273,8 @@ public:
     return static_cast<int> (diagnostics_.components);
   }
 
-  /** \brief Length of the main diagonal of the axis-aligned bounding box of the used vertices ("D"). */
+  /** \brief Length of the main diagonal of the axis-aligned bounding box of the used
+   * vertices ("D"). */
   double
   boundingBoxDiagonal () const
   {
@@ -295,11 +313,13 @@ public:
     return settings_;
   }
 
-  /** \brief Applies a rigid (or any affine) motion to the vertices and recomputes the geometry. */
+  /** \brief Applies a rigid (or any affine) motion to the vertices and recomputes the
+   * geometry. */
   void
   transform (const Eigen::Isometry3d& motion);
 
-  /** \brief Reverses every face's winding (normals flip) and recomputes the geometry. */
+  /** \brief Reverses every face's winding (normals flip) and recomputes the geometry.
+   */
   void
   flipOrientation ();
 
@@ -322,7 +342,8 @@ private:
   std::vector<Eigen::Vector3i> face_edges_;
   CSRAdjacency vertex_faces_;
   CSRAdjacency vertex_neighbors_;
-  CSRAdjacency vertex_edges_; ///< aligned with vertex_neighbors_: the edge to each neighbour
+  CSRAdjacency
+      vertex_edges_; ///< aligned with vertex_neighbors_: the edge to each neighbour
   CSRAdjacency edge_faces_;
   std::vector<char> boundary_vertex_;
   std::vector<std::vector<int>> boundary_loops_;

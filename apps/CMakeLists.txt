@@ -18,3 +18,24 @@ endfunction()
 pcl_mchmm_add_app(mchmm_describe SOURCES mchmm_describe.cpp)
 pcl_mchmm_add_app(mchmm_eval_tosca SOURCES mchmm_eval_tosca.cpp)
 pcl_mchmm_add_app(mchmm_make_scenes SOURCES mchmm_make_scenes.cpp)
+
+# mchmm_register: the only app that renders (--screenshot), so only it links PCL's visualization (VTK
+# rendering). Without it the app builds all the same and --screenshot says why it cannot render.
+pcl_mchmm_add_app(mchmm_register SOURCES mchmm_register.cpp)
+find_package(PCL 1.13 QUIET COMPONENTS visualization)
+if(PCL_VISUALIZATION_FOUND)
+  target_link_libraries(mchmm_register PRIVATE ${PCL_VISUALIZATION_LIBRARIES})
+  target_compile_definitions(mchmm_register PRIVATE PCL_MCHMM_HAVE_VISUALIZATION=1)
+else()
+  target_compile_definitions(mchmm_register PRIVATE PCL_MCHMM_HAVE_VISUALIZATION=0)
+endif()
+
+# Recognition (issue #7). mchmm_recognize draws (--screenshot), so it links visualization like mchmm_register.
+pcl_mchmm_add_app(mchmm_eval_recognition SOURCES mchmm_eval_recognition.cpp)
+pcl_mchmm_add_app(mchmm_recognize SOURCES mchmm_recognize.cpp)
+if(PCL_VISUALIZATION_FOUND)
+  target_link_libraries(mchmm_recognize PRIVATE ${PCL_VISUALIZATION_LIBRARIES})
+  target_compile_definitions(mchmm_recognize PRIVATE PCL_MCHMM_HAVE_VISUALIZATION=1)
+else()
+  target_compile_definitions(mchmm_recognize PRIVATE PCL_MCHMM_HAVE_VISUALIZATION=0)
+endif()

@@ -1,17 +1,25 @@
-// mchmm_eval_tosca: the paper's TOSCA matching protocol (§4.1) for MC-HMM signatures.
-#include "app_common.h"
-
+// mchmm_eval_tosca: the paper's TOSCA matching protocol (§4.1) for MC-HMM and the
+// baselines (method.md §8): geodesic spin images, the exponential map descriptor, and
+// PCL's SHOT, FPFH, spin images and RoPS, all on the same keypoints, with the same
+// support radius and the same ranking code.
 #include <pcl_mchmm/common/data_directory.h>
+#include <pcl_mchmm/features/exponential_map_descriptor.h>
+#include <pcl_mchmm/features/geodesic_spin_image.h>
 #include <pcl_mchmm/features/mchmm_signature.h>
+#include <pcl_mchmm/features/pcl_descriptors.h>
 #include <pcl_mchmm/mesh/primitives.h>
 
 #include <pcl/console/parse.h>
 #include <pcl/console/print.h>
 
-#include <algorithm>
+#include "app_common.h"
 #include <dirent.h>
+#include <sys/stat.h>
+
+#include <algorithm>
 #include <iostream>
 #include <map>
+#include <memory>
 #include <regex>
 #include <sstream>
 
@@ -20,27 +28,49 @@ using nlohmann::json;
 
 namespace {
 
+const std::vector<std::string> kAllDescriptors = {
+    "mchmm", "gsi", "emd", "shot", "fpfh", "spin", "rops"};
+
 void
 printHelp (const char* program)
 {
   std::cout
-      << "Usage: " << program << " --out RESULT.json [options]\n\n"
-      << "TOSCA point-to-point matching (Castellani et al. 2011, §4.1): keypoints are detected on each\n"
-      << "class's pose 0; their correspondents on the other poses are the same vertex indices. Each\n"
-      << "reference keypoint ranks all test keypoints by the score; precision(P) is the fraction whose\n"
-      << "true correspondent ranks within the first P, averaged over the test poses.\n\n"
+      << "Usage: " << program << " --out RESULT.json [options]\n"
+      << "       " << program << " --descriptor all --out-dir DIR [options]\n\n"
+      << "TOSCA point-to-point matching (Castellani et al. 2011, §4.1): keypoints are "
+         "the MC-HMM saliency\n"
+      << "keypoints of each class's pose 0; their correspondents on the other poses "
+         "are the same vertex\n"
+      << "indices. Every descriptor describes the same keypoints with the same support "
+         "radius d_K (5% of the\n"
+      << "reference's bounding-box diagonal, or --support-radius); each reference "
+         "keypoint ranks all test\n"
+      << "keypoints by the descriptor's cost; precision(P) is the fraction whose true "
+         "correspondent ranks\n"
+      << "within the first P, averaged over the test poses.\n\n"
       << "Options:\n"
       << "  --data DIR         TOSCA folder (default $PCL_MCHMM_DATA_DIR/tosca)\n"
-      << "  --out FILE         result JSON (required)\n"
-      << "  --classes LIST     comma-separated classes (default cat,centaur,david,dog)\n"
-      << "  --descriptor NAME  mchmm (default; the only one this build knows)\n"
-      << "  --score NAME       jr (default), smyth or one-sided\n"
-      << "  --unnormalized     rank by Eq. 3 as printed (no tr(A^T) normalisation)\n"
-      << "  --plot FILE.png    precision curves, one per class\n"
-      << "  --noise LIST       noise experiment instead: david0 against seeded noisy copies, sigma in\n"
+      << "  --descriptor NAME  mchmm (default), gsi, emd, shot, fpfh, spin, rops, a "
+         "comma-separated list, or all\n"
+      << "  --out FILE         result JSON (one descriptor)\n"
+      << "  --out-dir DIR      several descriptors: DIR/RESULT_<name>.json, "
+         "DIR/RESULTS.md (table) and one PNG\n"
+      << "                     of all precision curves per class (or per noise level)\n"
+      << "  --classes LIST     comma-separated classes (default "
+         "cat,centaur,david,dog)\n"
+      << "  --score NAME       MC-HMM score: jr (default), smyth or one-sided (all six "
+         "variants are reported\n"
+      << "                     in the JSON's ablation)\n"
+      << "  --unnormalized     MC-HMM: rank by Eq. 3 as printed (no tr(A^T) "
+         "normalisation)\n"
+      << "  --plot FILE.png    precision curves, one per class (one descriptor)\n"
+      << "  --noise LIST       noise experiment instead: david0 against seeded noisy "
+         "copies, sigma in\n"
       << "                     TOSCA units (e.g. 0.25,0.5,0.75,1.0)\n"
       << "  --noise-class C    class of the noise experiment (default david)\n"
-      << apps::descriptorSettingsHelp () << "  -h, --help         this text\n";
+      << "  --gsi-lambda L     GSI: lambda of C = atanh(R)^2 - lambda/(N-3) (default "
+         "3)\n"
+      << apps::descriptorSettingsHelp() << "  -h, --help         this text\n";
 }
 
 std::vector<std::string>
@@ -50,18 +80,19 @@ splitList (const std::string& text)
   std::stringstream ss (text);
   std::string item;
   while (std::getline (ss, item, ','))
-    if (!item.empty ())
+    if (!item.empty())
       out.push_back (item);
   return out;
 }
 
-/// Pose files of a class, sorted by pose number: "david0.off", "david1.off", "david6.off", ...
+/// Pose files of a class, sorted by pose number: "david0.off", "david1.off",
+/// "david6.off", ...
 std::vector<std::pair<int, std::string>>
 poseFiles (const std::string& dir, const std::string& cls)
 {
   std::vector<std::pair<int, std::string>> poses;
   const std::regex pattern (cls + "([0-9]+)\\.off");
-  if (DIR* d = opendir (dir.c_str ())) {
+  if (DIR* d = opendir (dir.c_str())) {
     while (dirent* e = readdir (d)) {
       std::smatch m;
       const std::string name = e->d_name;
@@ -70,23 +101,78 @@ poseFiles (const std::string& dir, const std::string& cls)
     }
     closedir (d);
   }
-  std::sort (poses.begin (), poses.end ());
+  std::sort (poses.begin(), poses.end());
   return poses;
 }
 
-/// Signatures of a mesh at the given vertices, as the library ships them (float-rounded).
-struct DescribedMesh {
+// --- the one code path: describe a mesh at vertices -> opaque descriptors; cost matrix
+// ref x test -------
+
+/// A mesh to describe: the support radius is the reference's d_K for every mesh of a
+/// class.
+struct MeshContext {
+  std::string name;
+  std::shared_ptr<const mesh::TriangleMesh> mesh;
+  double support_radius = 0.0;
+  /// MC-HMM describer already prepared on this mesh (the reference: it detected the
+  /// keypoints).
+  features::MCHMMDescriber::Ptr prepared;
+};
+
+/// Opaque descriptors of one mesh; valid[i] = 0 for keypoints the descriptor could not
+/// describe.
+struct Described {
+  virtual ~Described() = default;
+  std::vector<char> valid;
+};
+
+class DescriptorEngine {
+public:
+  virtual ~DescriptorEngine() = default;
+  /// "mchmm", "gsi", ...
+  virtual std::string
+  name () const = 0;
+  /// Name of the primary ranking (reported as "score").
+  virtual std::string
+  primary () const = 0;
+  /// Every ranking costs() returns (the primary first).
+  virtual std::vector<std::string>
+  variants () const
+  {
+    return {primary()};
+  }
+  virtual std::unique_ptr<Described>
+  describe (const MeshContext& mesh, const std::vector<int>& vertices) = 0;
+  /// Cost matrices ref x test per variant; lower = better; +inf for an invalid pair.
+  virtual std::map<std::string, Eigen::MatrixXd>
+  costs (const Described& ref, const Described& test) = 0;
+  virtual json
+  settingsJson () const = 0;
+  virtual json
+  stagesJson () const
+  {
+    return json::object();
+  }
+  virtual bool
+  normalized () const
+  {
+    return false;
+  }
+};
+
+// MC-HMM
+// -------------------------------------------------------------------------------------------------
+
+struct MCHMMDescribed : Described {
   std::vector<hmm::CircularGaussianHMM> models;
   std::vector<hmm::MultiSequence> observations;
-  std::vector<char> valid;
   std::vector<float> self_score[2];
-  std::vector<int> detected; ///< keypoints the detector found (reference pose only)
 
   std::vector<hmm::ScoredKeypoint>
   keys (bool normalized) const
   {
-    std::vector<hmm::ScoredKeypoint> out (models.size ());
-    for (std::size_t i = 0; i < models.size (); ++i)
+    std::vector<hmm::ScoredKeypoint> out (models.size());
+    for (std::size_t i = 0; i < models.size(); ++i)
       if (valid[i]) {
         out[i].model = &models[i];
         out[i].observations = &observations[i];
@@ -98,106 +184,413 @@ struct DescribedMesh {
   }
 };
 
-bool
-describe (std::shared_ptr<const mesh::TriangleMesh> mesh,
-          const features::MCHMMSettings& settings,
-          const std::vector<int>* vertices,
-          DescribedMesh& out,
-          features::DescriberTimings& timings,
-          std::size_t& described)
-{
-  features::MCHMMDescriber describer (settings);
-  std::string error;
-  if (!describer.setMesh (mesh, &error)) {
-    pcl::console::print_error ("error: %s\n", error.c_str ());
-    return false;
-  }
-  out.detected = describer.saliency ().keypoints;
-  const std::vector<int>& ids = vertices != nullptr ? *vertices : out.detected;
-  std::vector<features::KeypointDescription> descriptions;
-  describer.describe (ids, descriptions);
-  const std::size_t n = ids.size ();
-  out.models.assign (n, hmm::CircularGaussianHMM ());
-  out.observations.assign (n, hmm::MultiSequence ());
-  out.valid.assign (n, 0);
-  out.self_score[0].assign (n, 0.f);
-  out.self_score[1].assign (n, 0.f);
-  for (std::size_t i = 0; i < n; ++i) {
-    MCHMMSignature signature;
-    if (!descriptions[i].valid ||
-        !toSignature (descriptions[i].model, descriptions[i].observations, signature))
-      continue;
-    out.valid[i] = fromSignature (signature, out.models[i], out.observations[i]);
-    out.self_score[0][i] = signature.self_score[0];
-    out.self_score[1][i] = signature.self_score[1];
-  }
-  const auto& t = describer.timings ();
-  timings.curvature += t.curvature;
-  timings.saliency += t.saliency;
-  timings.rings += t.rings;
-  timings.observations += t.observations;
-  timings.hmm += t.hmm;
-  described += n;
-  return true;
-}
-
-/// Mean log-likelihoods per observation, forward L(O_test_j | λ_ref_i) and backward L(O_ref_i | λ_test_j).
-struct CrossLikelihoods {
-  Eigen::MatrixXd forward, backward;
+struct Variant {
+  hmm::ScoreType type;
+  bool normalized;
 };
 
-CrossLikelihoods
-crossLikelihoods (const DescribedMesh& ref, const DescribedMesh& test, bool normalized, int threads)
+std::string
+variantName (const Variant& v)
 {
-  hmm::ScoreMatrixSettings one_sided;
-  one_sided.type = hmm::ScoreType::OneSided;
-  one_sided.normalized = normalized;
-  one_sided.num_threads = threads;
-  CrossLikelihoods out;
-  Eigen::MatrixXd cost;
-  hmm::computeCostMatrix (ref.keys (normalized), test.keys (normalized), one_sided, cost);
-  out.forward = -cost;
-  hmm::computeCostMatrix (test.keys (normalized), ref.keys (normalized), one_sided, cost);
-  out.backward = -cost.transpose ();
-  return out;
+  return hmm::toString (v.type) + (v.normalized ? "" : "-unnormalized");
 }
 
-Eigen::MatrixXd
-costFrom (const CrossLikelihoods& l,
-          const DescribedMesh& ref,
-          const DescribedMesh& test,
-          hmm::ScoreType type,
-          bool normalized)
-{
-  const Eigen::Index m = l.forward.rows (), n = l.forward.cols ();
-  Eigen::MatrixXd cost (m, n);
-  const int s = normalized ? 1 : 0;
-  for (Eigen::Index i = 0; i < m; ++i)
-    for (Eigen::Index j = 0; j < n; ++j) {
-      const double f = l.forward (i, j), b = l.backward (i, j);
-      double c;
-      if (type == hmm::ScoreType::OneSided)
-        c = -f;
-      else if (type == hmm::ScoreType::Smyth)
-        c = -0.5 * (f + b);
-      else
-        c = hmm::JuangRabinerDistance::fromTerms (f, b, ref.self_score[s][i], test.self_score[s][j]);
-      cost (i, j) = std::isfinite (c) ? c : std::numeric_limits<double>::infinity ();
+class MCHMMEngine : public DescriptorEngine {
+public:
+  MCHMMEngine (const features::MCHMMSettings& settings,
+               const hmm::ScoreMatrixSettings& score)
+  : settings_ (settings), score_ (score)
+  {}
+  std::string
+  name () const override
+  {
+    return "mchmm";
+  }
+  std::string
+  primary () const override
+  {
+    return variantName ({score_.type, score_.normalized});
+  }
+  std::vector<std::string>
+  variants () const override
+  {
+    std::vector<std::string> out = {primary()};
+    for (const auto& v : allVariants())
+      if (variantName (v) != primary())
+        out.push_back (variantName (v));
+    return out;
+  }
+  bool
+  normalized () const override
+  {
+    return score_.normalized;
+  }
+
+  std::unique_ptr<Described>
+  describe (const MeshContext& ctx, const std::vector<int>& vertices) override
+  {
+    auto out = std::make_unique<MCHMMDescribed>();
+    features::MCHMMDescriber::Ptr describer = ctx.prepared;
+    if (!describer) {
+      features::MCHMMSettings s = settings_;
+      s.support_radius = ctx.support_radius;
+      describer = std::make_shared<features::MCHMMDescriber> (s);
+      std::string error;
+      if (!describer->setMesh (ctx.mesh, &error)) {
+        pcl::console::print_error ("error: %s: %s\n", ctx.name.c_str(), error.c_str());
+        return nullptr;
+      }
     }
-  return cost;
-}
+    const features::DescriberTimings before = describer->timings();
+    std::vector<features::KeypointDescription> descriptions;
+    describer->describe (vertices, descriptions);
+    const std::size_t n = vertices.size();
+    out->models.assign (n, hmm::CircularGaussianHMM());
+    out->observations.assign (n, hmm::MultiSequence());
+    out->valid.assign (n, 0);
+    out->self_score[0].assign (n, 0.f);
+    out->self_score[1].assign (n, 0.f);
+    for (std::size_t i = 0; i < n; ++i) {
+      // Through the shipped signature (float-rounded), as a user of the library gets
+      // it.
+      MCHMMSignature signature;
+      if (!descriptions[i].valid ||
+          !toSignature (descriptions[i].model, descriptions[i].observations, signature))
+        continue;
+      out->valid[i] = fromSignature (signature, out->models[i], out->observations[i]);
+      out->self_score[0][i] = signature.self_score[0];
+      out->self_score[1][i] = signature.self_score[1];
+    }
+    // A prepared describer's curvature and saliency were timed when it was prepared
+    // (see main).
+    const auto& t = describer->timings();
+    timings_.curvature += ctx.prepared ? t.curvature : t.curvature - before.curvature;
+    timings_.saliency += ctx.prepared ? t.saliency : t.saliency - before.saliency;
+    timings_.rings += t.rings - before.rings;
+    timings_.observations += t.observations - before.observations;
+    timings_.hmm += t.hmm - before.hmm;
+    return out;
+  }
 
-/// rank_i = 1 + number of test keypoints strictly better than the true one (ties count against it).
+  std::map<std::string, Eigen::MatrixXd>
+  costs (const Described& ref_base, const Described& test_base) override
+  {
+    const auto& ref = static_cast<const MCHMMDescribed&> (ref_base);
+    const auto& test = static_cast<const MCHMMDescribed&> (test_base);
+    std::map<std::string, Eigen::MatrixXd> out;
+    for (bool normalized : {true, false}) {
+      // Mean log-likelihoods per observation, forward L(O_test_j | ref_i) and backward
+      // L(O_ref_i | test_j).
+      hmm::ScoreMatrixSettings one_sided;
+      one_sided.type = hmm::ScoreType::OneSided;
+      one_sided.normalized = normalized;
+      one_sided.num_threads = settings_.num_threads;
+      Eigen::MatrixXd cost, forward, backward;
+      hmm::computeCostMatrix (
+          ref.keys (normalized), test.keys (normalized), one_sided, cost);
+      forward = -cost;
+      hmm::computeCostMatrix (
+          test.keys (normalized), ref.keys (normalized), one_sided, cost);
+      backward = -cost.transpose();
+      const int s = normalized ? 1 : 0;
+      for (const auto& v : allVariants()) {
+        if (v.normalized != normalized)
+          continue;
+        Eigen::MatrixXd c (forward.rows(), forward.cols());
+        for (Eigen::Index i = 0; i < c.rows(); ++i)
+          for (Eigen::Index j = 0; j < c.cols(); ++j) {
+            const double f = forward (i, j), b = backward (i, j);
+            double x;
+            if (v.type == hmm::ScoreType::OneSided)
+              x = -f;
+            else if (v.type == hmm::ScoreType::Smyth)
+              x = -0.5 * (f + b);
+            else
+              x = hmm::JuangRabinerDistance::fromTerms (
+                  f, b, ref.self_score[s][i], test.self_score[s][j]);
+            c (i, j) = std::isfinite (x) ? x : std::numeric_limits<double>::infinity();
+          }
+        out[variantName (v)] = c;
+      }
+    }
+    return out;
+  }
+
+  json
+  settingsJson () const override
+  {
+    return {{"num_states", settings_.hmm.num_states},
+            {"restarts", settings_.hmm.restarts},
+            {"rings", settings_.rings.num_rings},
+            {"samples_per_ring", settings_.rings.samples_per_ring}};
+  }
+  json
+  stagesJson () const override
+  {
+    return {{"curvature", timings_.curvature},
+            {"saliency", timings_.saliency},
+            {"rings", timings_.rings},
+            {"observations", timings_.observations},
+            {"hmm", timings_.hmm}};
+  }
+  static std::vector<Variant>
+  allVariants ()
+  {
+    return {{hmm::ScoreType::JuangRabiner, true},
+            {hmm::ScoreType::JuangRabiner, false},
+            {hmm::ScoreType::Smyth, true},
+            {hmm::ScoreType::Smyth, false},
+            {hmm::ScoreType::OneSided, true},
+            {hmm::ScoreType::OneSided, false}};
+  }
+
+private:
+  features::MCHMMSettings settings_;
+  hmm::ScoreMatrixSettings score_;
+  features::DescriberTimings timings_;
+};
+
+// Geodesic spin image
+// -----------------------------------------------------------------------------------
+
+struct FloatDescribed : Described {
+  std::vector<std::vector<float>> data;
+  std::vector<int> orientations; ///< EMD only
+};
+
+class GSIEngine : public DescriptorEngine {
+public:
+  GSIEngine (const features::GeodesicSpinImageSettings& settings) : settings_ (settings)
+  {}
+  std::string
+  name () const override
+  {
+    return "gsi";
+  }
+  std::string
+  primary () const override
+  {
+    return settings_.use_correlation_only ? "jh-correlation" : "jh-similarity";
+  }
+  std::unique_ptr<Described>
+  describe (const MeshContext& ctx, const std::vector<int>& vertices) override
+  {
+    features::GeodesicSpinImageSettings s = settings_;
+    s.support_radius = ctx.support_radius;
+    features::GeodesicSpinImageDescriber describer (s);
+    std::string error;
+    if (!describer.setMesh (ctx.mesh, &error)) {
+      pcl::console::print_error ("error: %s: %s\n", ctx.name.c_str(), error.c_str());
+      return nullptr;
+    }
+    std::vector<features::GeodesicSpinImage> images;
+    describer.describe (vertices, images);
+    auto out = std::make_unique<FloatDescribed>();
+    for (auto& g : images) {
+      out->valid.push_back (g.valid);
+      out->data.push_back (std::move (g.histogram));
+    }
+    return out;
+  }
+  std::map<std::string, Eigen::MatrixXd>
+  costs (const Described& ref_base, const Described& test_base) override
+  {
+    const auto& ref = static_cast<const FloatDescribed&> (ref_base);
+    const auto& test = static_cast<const FloatDescribed&> (test_base);
+    Eigen::MatrixXd c (ref.data.size(), test.data.size());
+    for (std::size_t i = 0; i < ref.data.size(); ++i)
+      for (std::size_t j = 0; j < test.data.size(); ++j) {
+        const double sim =
+            ref.valid[i] && test.valid[j]
+                ? features::spinImageSimilarity (ref.data[i].data(),
+                                                 test.data[j].data(),
+                                                 GSI_BINS,
+                                                 settings_.lambda,
+                                                 settings_.use_correlation_only)
+                : -std::numeric_limits<double>::infinity();
+        c (i, j) = std::isfinite (sim) ? -sim : std::numeric_limits<double>::infinity();
+      }
+    return {{primary(), c}};
+  }
+  json
+  settingsJson () const override
+  {
+    return {
+        {"rows", GSI_ROWS},
+        {"cols", GSI_COLS},
+        {"bin_size", "d_K/15"},
+        {"alpha", settings_.alpha_from_projection ? "sqrt(d_geo^2-beta^2)" : "d_geo"},
+        {"support_angle_deg", settings_.support_angle_deg},
+        {"lambda", settings_.lambda}};
+  }
+
+private:
+  features::GeodesicSpinImageSettings settings_;
+};
+
+// Exponential map descriptor
+// ----------------------------------------------------------------------------
+
+class EMDEngine : public DescriptorEngine {
+public:
+  EMDEngine (const features::ExponentialMapSettings& settings) : settings_ (settings) {}
+  std::string
+  name () const override
+  {
+    return "emd";
+  }
+  std::string
+  primary () const override
+  {
+    return "ncc";
+  }
+  std::unique_ptr<Described>
+  describe (const MeshContext& ctx, const std::vector<int>& vertices) override
+  {
+    features::ExponentialMapSettings s = settings_;
+    s.support_radius = ctx.support_radius;
+    features::ExponentialMapDescriber describer (s);
+    std::string error;
+    if (!describer.setMesh (ctx.mesh, &error)) {
+      pcl::console::print_error ("error: %s: %s\n", ctx.name.c_str(), error.c_str());
+      return nullptr;
+    }
+    std::vector<features::ExponentialMapDescription> descriptions;
+    describer.describe (vertices, descriptions);
+    auto out = std::make_unique<FloatDescribed>();
+    for (auto& e : descriptions) {
+      out->valid.push_back (e.valid);
+      out->orientations.push_back (e.orientations);
+      out->data.push_back (std::move (e.grid));
+    }
+    return out;
+  }
+  std::map<std::string, Eigen::MatrixXd>
+  costs (const Described& ref_base, const Described& test_base) override
+  {
+    const auto& ref = static_cast<const FloatDescribed&> (ref_base);
+    const auto& test = static_cast<const FloatDescribed&> (test_base);
+    Eigen::MatrixXd c (ref.data.size(), test.data.size());
+#pragma omp parallel for num_threads(std::max(1, settings_.num_threads))               \
+    schedule(dynamic, 4)
+    for (int i = 0; i < static_cast<int> (ref.data.size()); ++i)
+      for (std::size_t j = 0; j < test.data.size(); ++j) {
+        const double ncc =
+            ref.valid[i] && test.valid[j]
+                ? features::exponentialMapSimilarity (ref.data[i].data(),
+                                                      ref.orientations[i],
+                                                      test.data[j].data(),
+                                                      test.orientations[j],
+                                                      settings_.min_overlap)
+                : -std::numeric_limits<double>::infinity();
+        c (i, j) = std::isfinite (ncc) ? -ncc : std::numeric_limits<double>::infinity();
+      }
+    return {{primary(), c}};
+  }
+  json
+  settingsJson () const override
+  {
+    return {{"grid", EMD_GRID},
+            {"exponential_map", settings_.use_exponential_map},
+            {"rescale_to_geodesic", settings_.rescale_to_geodesic},
+            {"orientation_bins", settings_.orientation_bins},
+            {"second_peak_ratio", settings_.second_peak_ratio},
+            {"min_overlap", settings_.min_overlap}};
+  }
+
+private:
+  features::ExponentialMapSettings settings_;
+};
+
+// PCL descriptors
+// ---------------------------------------------------------------------------------------
+
+struct MatrixDescribed : Described {
+  Eigen::MatrixXf rows;
+};
+
+class PCLEngine : public DescriptorEngine {
+public:
+  PCLEngine (features::PCLDescriptorType type, int threads)
+  : type_ (type), threads_ (threads)
+  {}
+  std::string
+  name () const override
+  {
+    return features::toString (type_);
+  }
+  std::string
+  primary () const override
+  {
+    return "l2";
+  }
+  std::unique_ptr<Described>
+  describe (const MeshContext& ctx, const std::vector<int>& vertices) override
+  {
+    auto out = std::make_unique<MatrixDescribed>();
+    std::string error;
+    if (!features::computePCLDescriptors (type_,
+                                          *ctx.mesh,
+                                          vertices,
+                                          ctx.support_radius,
+                                          threads_,
+                                          out->rows,
+                                          out->valid,
+                                          &error)) {
+      pcl::console::print_error ("error: %s: %s\n", ctx.name.c_str(), error.c_str());
+      return nullptr;
+    }
+    return out;
+  }
+  std::map<std::string, Eigen::MatrixXd>
+  costs (const Described& ref_base, const Described& test_base) override
+  {
+    const auto& ref = static_cast<const MatrixDescribed&> (ref_base);
+    const auto& test = static_cast<const MatrixDescribed&> (test_base);
+    return {
+        {primary(),
+         features::euclideanCostMatrix (ref.rows, ref.valid, test.rows, test.valid)}};
+  }
+  json
+  settingsJson () const override
+  {
+    switch (type_) {
+    case features::PCLDescriptorType::SHOT:
+      return {
+          {"class", "pcl::SHOTEstimationOMP"}, {"size", 352}, {"lrf_radius", "d_K"}};
+    case features::PCLDescriptorType::FPFH:
+      return {{"class", "pcl::FPFHEstimationOMP"}, {"size", 33}};
+    case features::PCLDescriptorType::SpinImage:
+      return {{"class", "pcl::SpinImageEstimation"}, {"size", 153}, {"image_width", 8}};
+    case features::PCLDescriptorType::RoPS:
+      return {{"class", "pcl::ROPSEstimation"},
+              {"size", 135},
+              {"partition_bins", 5},
+              {"rotations", 3}};
+    }
+    return json::object();
+  }
+
+private:
+  features::PCLDescriptorType type_;
+  int threads_;
+};
+
+// --- evaluation (shared by every descriptor)
+// ------------------------------------------------------------
+
+/// rank_i = 1 + number of test keypoints not worse than the true one (ties count
+/// against it).
 std::vector<int>
 trueRanks (const Eigen::MatrixXd& cost, const std::vector<char>& ref_valid)
 {
   std::vector<int> ranks;
-  for (Eigen::Index i = 0; i < cost.rows (); ++i) {
+  for (Eigen::Index i = 0; i < cost.rows(); ++i) {
     if (!ref_valid[i])
       continue;
     const double truth = cost (i, i);
     int rank = 1;
-    for (Eigen::Index j = 0; j < cost.cols (); ++j)
+    for (Eigen::Index j = 0; j < cost.cols(); ++j)
       if (j != i && !(cost (i, j) > truth))
         ++rank;
     ranks.push_back (rank);
@@ -213,68 +606,218 @@ precisionCurve (const std::vector<int>& ranks, int length)
     int hits = 0;
     for (int r : ranks)
       hits += r <= p;
-    curve[p - 1] = ranks.empty () ? 0.0 : static_cast<double> (hits) / ranks.size ();
+    curve[p - 1] = ranks.empty() ? 0.0 : static_cast<double> (hits) / ranks.size();
   }
   return curve;
 }
 
-struct Variant {
-  hmm::ScoreType type;
-  bool normalized;
-};
-
-/// One class (or noise level): the reference against each test mesh, every score variant.
+/// One class (or noise level) for one descriptor: mean precision curve per variant.
 struct ClassResult {
-  int keypoints = 0, valid_reference = 0;
-  std::map<std::string, std::vector<double>> curves; ///< variant name -> mean precision curve
+  int keypoints = 0, valid_reference = 0, tests = 0;
+  double support_radius = 0.0;
+  std::map<std::string, std::vector<double>> curves;
 };
-
-std::string
-variantName (const Variant& v)
-{
-  return hmm::toString (v.type) + (v.normalized ? "" : "-unnormalized");
-}
-
-ClassResult
-evaluate (const DescribedMesh& ref,
-          const std::vector<DescribedMesh>& tests,
-          const std::vector<Variant>& variants,
-          int threads,
-          double& match_seconds)
-{
-  ClassResult result;
-  result.keypoints = static_cast<int> (ref.models.size ());
-  result.valid_reference = static_cast<int> (std::count (ref.valid.begin (), ref.valid.end (), 1));
-  const int length = std::max (1, result.keypoints);
-  for (const auto& v : variants)
-    result.curves[variantName (v)].assign (length, 0.0);
-  for (const auto& test : tests) {
-    apps::Stopwatch watch;
-    std::map<bool, CrossLikelihoods> cross;
-    for (bool normalized : {true, false})
-      cross[normalized] = crossLikelihoods (ref, test, normalized, threads);
-    match_seconds += watch.seconds ();
-    for (const auto& v : variants) {
-      const auto curve =
-          precisionCurve (trueRanks (costFrom (cross[v.normalized], ref, test, v.type, v.normalized),
-                                     ref.valid),
-                          length);
-      auto& acc = result.curves[variantName (v)];
-      for (int p = 0; p < length; ++p)
-        acc[p] += curve[p] / tests.size ();
-    }
-  }
-  return result;
-}
 
 json
 classJson (const ClassResult& r, const std::string& variant)
 {
   const auto& c = r.curves.at (variant);
-  auto at = [&] (int p) { return c[std::min<int> (p, c.size ()) - 1]; };
-  return {{"keypoints", r.keypoints}, {"valid_reference_keypoints", r.valid_reference},
-          {"p1", at (1)},           {"p5", at (5)},
-          {"p15", at (15)},         {"curve", c}};
+  auto at = [&] (int p) { return c[std::min<int> (p, c.size()) - 1]; };
+  return {{"keypoints", r.keypoints},
+          {"valid_reference_keypoints", r.valid_reference},
+          {"support_radius", r.support_radius},
+          {"p1", at (1)},
+          {"p5", at (5)},
+          {"p15", at (15)},
+          {"curve", c}};
+}
+
+/// Per-descriptor bookkeeping of a run.
+struct EngineRun {
+  std::unique_ptr<DescriptorEngine> engine;
+  std::map<std::string, ClassResult> results; ///< class or "sigma<s>"
+  std::vector<std::string> order;
+  json noise_levels = json::array();
+  double describe_seconds = 0.0, match_seconds = 0.0;
+  std::size_t described = 0;
+  std::unique_ptr<Described> ref; ///< the current class's reference descriptors
+};
+
+std::unique_ptr<DescriptorEngine>
+makeEngine (const std::string& name,
+            const features::MCHMMSettings& settings,
+            const hmm::ScoreMatrixSettings& score,
+            double gsi_lambda)
+{
+  if (name == "mchmm")
+    return std::make_unique<MCHMMEngine> (settings, score);
+  if (name == "gsi") {
+    features::GeodesicSpinImageSettings s;
+    s.rings = settings.rings;
+    s.lambda = gsi_lambda;
+    s.num_threads = settings.num_threads;
+    return std::make_unique<GSIEngine> (s);
+  }
+  if (name == "emd") {
+    features::ExponentialMapSettings s;
+    s.rings = settings.rings;
+    s.num_threads = settings.num_threads;
+    return std::make_unique<EMDEngine> (s);
+  }
+  const std::map<std::string, features::PCLDescriptorType> pcl_types = {
+      {"shot", features::PCLDescriptorType::SHOT},
+      {"fpfh", features::PCLDescriptorType::FPFH},
+      {"spin", features::PCLDescriptorType::SpinImage},
+      {"rops", features::PCLDescriptorType::RoPS}};
+  const auto it = pcl_types.find (name);
+  if (it != pcl_types.end())
+    return std::make_unique<PCLEngine> (it->second, settings.num_threads);
+  return nullptr;
+}
+
+void
+accumulate (EngineRun& run,
+            const std::string& key,
+            const Described& test,
+            int tests_in_key)
+{
+  apps::Stopwatch watch;
+  const auto costs = run.engine->costs (*run.ref, test);
+  run.match_seconds += watch.seconds();
+  ClassResult& r = run.results[key];
+  const int length = std::max (1, r.keypoints);
+  for (const auto& [variant, cost] : costs) {
+    auto& acc = r.curves[variant];
+    acc.resize (length, 0.0);
+    const auto curve = precisionCurve (trueRanks (cost, run.ref->valid), length);
+    for (int p = 0; p < length; ++p)
+      acc[p] += curve[p] / tests_in_key;
+  }
+  ++r.tests;
+}
+
+json
+resultJson (const EngineRun& run,
+            const features::MCHMMSettings& settings,
+            bool noise_mode)
+{
+  const std::string primary = run.engine->primary();
+  json out = {{"descriptor", run.engine->name()},
+              {"score", primary},
+              {"normalized", run.engine->normalized()}};
+  out["settings"] = {{"support_ratio", settings.support_ratio},
+                     {"support_radius", settings.support_radius},
+                     {"use_saliency", settings.observations.use_saliency},
+                     {"max_keypoints", settings.saliency.max_keypoints},
+                     {"threads", settings.num_threads},
+                     {"seed", settings.seed},
+                     {"descriptor", run.engine->settingsJson()}};
+  out["classes"] = json::object();
+  std::map<std::string, double> mean_sum;
+  for (const auto& name : run.order) {
+    const json c = classJson (run.results.at (name), primary);
+    out["classes"][name] = c;
+    for (const char* k : {"p1", "p5", "p15"})
+      mean_sum[k] += c[k].get<double>() / run.order.size();
+  }
+  out["mean"] = {
+      {"p1", mean_sum["p1"]}, {"p5", mean_sum["p5"]}, {"p15", mean_sum["p15"]}};
+  json ablation = json::object();
+  for (const auto& v : run.engine->variants()) {
+    double p1 = 0, p5 = 0, p15 = 0;
+    for (const auto& name : run.order) {
+      const json c = classJson (run.results.at (name), v);
+      p1 += c["p1"].get<double>() / run.order.size();
+      p5 += c["p5"].get<double>() / run.order.size();
+      p15 += c["p15"].get<double>() / run.order.size();
+    }
+    ablation[v] = {{"p1", p1}, {"p5", p5}, {"p15", p15}};
+  }
+  out["ablation"] = ablation;
+  if (noise_mode)
+    out["noise_levels"] = run.noise_levels;
+  out["seconds"] = {
+      {"describe", run.describe_seconds},
+      {"match", run.match_seconds},
+      {"total", run.describe_seconds + run.match_seconds},
+      {"describe_ms_per_keypoint",
+       1000.0 * run.describe_seconds / std::max<std::size_t> (1, run.described)},
+      {"described_keypoints", run.described},
+      {"stages_cpu", run.engine->stagesJson()}};
+  return out;
+}
+
+std::string
+fmt (double x, int digits = 2)
+{
+  char buf[32];
+  std::snprintf (buf, sizeof (buf), "%.*f", digits, x);
+  return buf;
+}
+
+/// The combined markdown table of a run.
+std::string
+markdownTable (const std::vector<EngineRun>& runs, bool noise_mode)
+{
+  std::ostringstream md;
+  const auto& order = runs.front().order;
+  if (noise_mode)
+    md << "| descriptor | score |";
+  else
+    md << "| descriptor | score |";
+  for (const auto& name : order)
+    md << " " << name << (noise_mode ? " P@1 / P@15 |" : " P@1 / P@5 / P@15 |");
+  md << (noise_mode ? " mean P@1 / P@15 |" : " mean P@1 / P@5 / P@15 |")
+     << " describe ms/keypoint |\n|---|---|";
+  for (std::size_t k = 0; k <= order.size(); ++k)
+    md << "---|";
+  md << "---|\n";
+  for (const auto& run : runs) {
+    const std::string primary = run.engine->primary();
+    md << "| " << run.engine->name() << " | " << primary << " |";
+    double m1 = 0, m5 = 0, m15 = 0;
+    for (const auto& name : order) {
+      const json c = classJson (run.results.at (name), primary);
+      const double p1 = c["p1"], p5 = c["p5"], p15 = c["p15"];
+      m1 += p1 / order.size();
+      m5 += p5 / order.size();
+      m15 += p15 / order.size();
+      md << " " << fmt (p1) << " / " << (noise_mode ? "" : fmt (p5) + " / ")
+         << fmt (p15) << " |";
+    }
+    md << " **" << fmt (m1) << "** / " << (noise_mode ? "" : fmt (m5) + " / ")
+       << fmt (m15) << " | "
+       << fmt (1000.0 * run.describe_seconds / std::max<std::size_t> (1, run.described),
+               1)
+       << " |\n";
+  }
+  return md.str();
+}
+
+bool
+makeDirectory (const std::string& dir)
+{
+  if (dir.empty())
+    return true;
+  struct stat st;
+  if (stat (dir.c_str(), &st) == 0)
+    return S_ISDIR (st.st_mode);
+  const auto slash = dir.find_last_of ('/');
+  if (slash != std::string::npos && slash > 0 && !makeDirectory (dir.substr (0, slash)))
+    return false;
+  return mkdir (dir.c_str(), 0755) == 0;
+}
+
+apps::Curve
+curveOf (const std::string& label, const std::vector<double>& y)
+{
+  apps::Curve c;
+  c.name = label;
+  for (std::size_t p = 0; p < y.size(); ++p) {
+    c.x.push_back (p + 1);
+    c.y.push_back (y[p]);
+  }
+  return c;
 }
 
 } // namespace
@@ -286,196 +829,293 @@ main (int argc, char** argv)
     printHelp (argv[0]);
     return argc < 2 ? 1 : 0;
   }
-  std::string data_dir = dataPath ("tosca"), out_path, plot_path, classes_arg = "cat,centaur,david,dog";
-  std::string descriptor = "mchmm", noise_arg, noise_class = "david";
+  std::string data_dir = dataPath ("tosca"), out_path, out_dir, plot_path,
+              classes_arg = "cat,centaur,david,dog";
+  std::string descriptor_arg = "mchmm", noise_arg, noise_class = "david";
+  double gsi_lambda = 3.0;
   pcl::console::parse_argument (argc, argv, "--data", data_dir);
   pcl::console::parse_argument (argc, argv, "--out", out_path);
+  pcl::console::parse_argument (argc, argv, "--out-dir", out_dir);
   pcl::console::parse_argument (argc, argv, "--plot", plot_path);
   pcl::console::parse_argument (argc, argv, "--classes", classes_arg);
-  pcl::console::parse_argument (argc, argv, "--descriptor", descriptor);
+  pcl::console::parse_argument (argc, argv, "--descriptor", descriptor_arg);
   pcl::console::parse_argument (argc, argv, "--noise", noise_arg);
   pcl::console::parse_argument (argc, argv, "--noise-class", noise_class);
-  if (out_path.empty ()) {
-    pcl::console::print_error ("error: --out RESULT.json is required (see --help)\n");
+  pcl::console::parse_argument (argc, argv, "--gsi-lambda", gsi_lambda);
+
+  const std::vector<std::string> names =
+      descriptor_arg == "all" ? kAllDescriptors : splitList (descriptor_arg);
+  if (names.empty()) {
+    pcl::console::print_error ("error: --descriptor needs a name (see --help)\n");
     return 1;
   }
-  if (descriptor != "mchmm") {
-    pcl::console::print_error ("error: --descriptor %s is not available in this build (mchmm)\n",
-                               descriptor.c_str ());
+  for (const auto& n : names)
+    if (std::find (kAllDescriptors.begin(), kAllDescriptors.end(), n) ==
+        kAllDescriptors.end()) {
+      pcl::console::print_error ("error: unknown --descriptor %s (mchmm, gsi, emd, "
+                                 "shot, fpfh, spin, rops, all)\n",
+                                 n.c_str());
+      return 1;
+    }
+  if (names.size() > 1 && out_dir.empty()) {
+    pcl::console::print_error (
+        "error: several descriptors need --out-dir DIR (see --help)\n");
+    return 1;
+  }
+  if (names.size() == 1 && out_path.empty() && out_dir.empty()) {
+    pcl::console::print_error (
+        "error: --out RESULT.json (or --out-dir DIR) is required (see --help)\n");
+    return 1;
+  }
+  if (!out_dir.empty() && !makeDirectory (out_dir)) {
+    pcl::console::print_error ("error: cannot create %s\n", out_dir.c_str());
     return 1;
   }
   const features::MCHMMSettings settings = apps::parseDescriptorSettings (argc, argv);
   hmm::ScoreMatrixSettings score;
   if (!apps::parseScoreSettings (argc, argv, score))
     return 1;
-  const std::vector<Variant> variants = {
-      {hmm::ScoreType::JuangRabiner, true}, {hmm::ScoreType::JuangRabiner, false},
-      {hmm::ScoreType::Smyth, true},        {hmm::ScoreType::Smyth, false},
-      {hmm::ScoreType::OneSided, true},     {hmm::ScoreType::OneSided, false}};
-  const std::string primary = variantName ({score.type, score.normalized});
 
-  features::DescriberTimings timings;
-  std::size_t described = 0;
-  double match_seconds = 0.0;
-  apps::Stopwatch total, describe_watch;
-  double describe_seconds = 0.0;
-  std::map<std::string, ClassResult> results;
-  std::vector<std::string> order;
-  json noise_levels = json::array ();
+  std::vector<EngineRun> runs;
+  for (const auto& n : names) {
+    runs.emplace_back();
+    runs.back().engine = makeEngine (n, settings, score, gsi_lambda);
+  }
 
-  const bool noise_mode = !noise_arg.empty ();
-  const std::vector<std::string> classes = noise_mode ? std::vector<std::string>{noise_class}
-                                                      : splitList (classes_arg);
+  const bool noise_mode = !noise_arg.empty();
+  const std::vector<std::string> classes =
+      noise_mode ? std::vector<std::string>{noise_class} : splitList (classes_arg);
+  apps::Stopwatch total;
   for (const auto& cls : classes) {
     const auto poses = poseFiles (data_dir, cls);
-    if (poses.empty () || (!noise_mode && poses.size () < 2)) {
-      pcl::console::print_error ("error: no %s poses (%s0.off, ...) in %s\n", cls.c_str (), cls.c_str (),
-                                 data_dir.c_str ());
+    if (poses.empty() || (!noise_mode && poses.size() < 2)) {
+      pcl::console::print_error ("error: no %s poses (%s0.off, ...) in %s\n",
+                                 cls.c_str(),
+                                 cls.c_str(),
+                                 data_dir.c_str());
       return 1;
     }
-    auto ref_mesh = std::make_shared<mesh::TriangleMesh> ();
+    auto ref_mesh = std::make_shared<mesh::TriangleMesh>();
     if (!apps::loadMesh (poses[0].second, *ref_mesh, false))
       return 1;
-    std::cerr << "[" << cls << "] reference " << poses[0].second << ": " << ref_mesh->numVertices ()
-              << " vertices\n";
-    apps::Stopwatch watch;
-    DescribedMesh ref;
-    if (!describe (ref_mesh, settings, nullptr, ref, timings, described))
+    // One d_K per class, the reference's (method.md §0), for every pose and every
+    // descriptor.
+    const double d_k = settings.support_radius > 0.0
+                           ? settings.support_radius
+                           : settings.support_ratio * ref_mesh->boundingBoxDiagonal();
+    std::cerr << "[" << cls << "] reference " << poses[0].second << ": "
+              << ref_mesh->numVertices() << " vertices, d_K = " << d_k << "\n";
+
+    // Keypoints: the MC-HMM saliency keypoints of the reference (the same for every
+    // descriptor). The describer that found them is reused by MC-HMM, so its
+    // curvature/saliency time counts as MC-HMM's.
+    apps::Stopwatch detect_watch;
+    features::MCHMMSettings ref_settings = settings;
+    ref_settings.support_radius = d_k;
+    auto detector = std::make_shared<features::MCHMMDescriber> (ref_settings);
+    std::string error;
+    if (!detector->setMesh (ref_mesh, &error)) {
+      pcl::console::print_error ("error: %s\n", error.c_str());
       return 1;
-    std::cerr << "  " << ref.detected.size () << " keypoints, "
-              << std::count (ref.valid.begin (), ref.valid.end (), 1) << " valid (" << watch.seconds ()
+    }
+    const double detect_seconds = detect_watch.seconds();
+    const std::vector<int> keypoints = detector->saliency().keypoints;
+    std::cerr << "  " << keypoints.size() << " keypoints (" << detect_seconds
               << " s)\n";
 
-    std::vector<std::pair<std::string, std::shared_ptr<mesh::TriangleMesh>>> test_meshes;
-    if (noise_mode) {
-      for (const auto& s : splitList (noise_arg))
-        test_meshes.emplace_back (
-            "sigma" + s, std::make_shared<mesh::TriangleMesh> (mesh::addVertexNoise (
-                             *ref_mesh, std::stod (s), 1000 + test_meshes.size ())));
+    MeshContext ref_ctx{poses[0].second, ref_mesh, d_k, detector};
+    for (auto& run : runs) {
+      apps::Stopwatch w;
+      run.ref = run.engine->describe (ref_ctx, keypoints);
+      if (!run.ref)
+        return 1;
+      const double s =
+          w.seconds() + (run.engine->name() == "mchmm" ? detect_seconds : 0.0);
+      run.describe_seconds += s;
+      run.described += keypoints.size();
+      std::cerr << "  " << run.engine->name() << ": "
+                << std::count (run.ref->valid.begin(), run.ref->valid.end(), 1)
+                << " valid (" << s << " s)\n";
     }
+
+    std::vector<std::pair<std::string, std::string>> tests; // (key, file or sigma)
+    if (noise_mode)
+      for (const auto& s : splitList (noise_arg))
+        tests.emplace_back ("sigma" + s, s);
     else
-      for (std::size_t p = 1; p < poses.size (); ++p) {
-        auto m = std::make_shared<mesh::TriangleMesh> ();
-        if (!apps::loadMesh (poses[p].second, *m, false))
+      for (std::size_t p = 1; p < poses.size(); ++p)
+        tests.emplace_back (cls, poses[p].second);
+    for (auto& run : runs) {
+          noise_mode ? std::vector<std::string>{} : std::vector<std::string>{cls};
+      for (const auto& [key, what] : tests) {
+        if (run.results.count (key))
+          continue;
+        ClassResult& r = run.results[key];
+        r.keypoints = static_cast<int> (keypoints.size());
+        r.valid_reference = static_cast<int> (
+            std::count (run.ref->valid.begin(), run.ref->valid.end(), 1));
+        r.support_radius = d_k;
+        run.order.push_back (key);
+      }
+    }
+    for (std::size_t t = 0; t < tests.size(); ++t) {
+      const auto& [key, what] = tests[t];
+      std::shared_ptr<mesh::TriangleMesh> m;
+      if (noise_mode)
+        m = std::make_shared<mesh::TriangleMesh> (
+            mesh::addVertexNoise (*ref_mesh, std::stod (what), 1000 + t));
+      else {
+        m = std::make_shared<mesh::TriangleMesh>();
+        if (!apps::loadMesh (what, *m, false))
           return 1;
-        if (m->numVertices () != ref_mesh->numVertices ()) {
-          pcl::console::print_error ("error: %s has %d vertices, the reference %d: TOSCA poses must "
-                                     "share vertex indexing\n",
-                                     poses[p].second.c_str (), m->numVertices (),
-                                     ref_mesh->numVertices ());
+        if (m->numVertices() != ref_mesh->numVertices()) {
+          pcl::console::print_error (
+              "error: %s has %d vertices, the reference %d: TOSCA poses must share "
+              "vertex indexing\n",
+              what.c_str(),
+              m->numVertices(),
+              ref_mesh->numVertices());
           return 1;
         }
-        test_meshes.emplace_back (poses[p].second, m);
       }
+      const MeshContext ctx{noise_mode ? key : what, m, d_k, nullptr};
+      for (auto& run : runs) {
+        apps::Stopwatch w;
+        const auto test = run.engine->describe (ctx, keypoints);
+        if (!test)
+          return 1;
+        const double s = w.seconds();
+        run.describe_seconds += s;
+        run.described += keypoints.size();
+        accumulate (run, key, *test, noise_mode ? 1 : static_cast<int> (tests.size()));
+        const auto& c = run.results[key].curves.at (run.engine->primary());
+        std::cerr << "  test " << ctx.name << " " << run.engine->name() << ": "
+                  << std::count (test->valid.begin(), test->valid.end(), 1)
+                  << " valid (" << s << " s), P@1 so far "
+                  << c[0] * (noise_mode ? 1 : double (tests.size()) / (t + 1)) << "\n";
+      }
+    }
+    if (noise_mode)
+      for (auto& run : runs)
+        for (const auto& [key, what] : tests) {
+          const std::string primary = run.engine->primary();
+          const ClassResult& r = run.results.at (key);
+          json level = {{"sigma", std::stod (what)},
+                        {"descriptor", run.engine->name()},
+                        {"score", primary},
+                        {"classes", {{cls, classJson (r, primary)}}}};
+          level["mean"] = {{"p1", level["classes"][cls]["p1"]},
+                           {"p5", level["classes"][cls]["p5"]},
+                           {"p15", level["classes"][cls]["p15"]}};
+          json ablation = json::object();
+          for (const auto& v : run.engine->variants())
+            ablation[v] = {
+                {"p1", r.curves.at (v)[0]},
+                {"p15",
+                 r.curves.at (v)[std::min<int> (14, r.curves.at (v).size() - 1)]}};
+          level["ablation"] = ablation;
+          run.noise_levels.push_back (level);
+        }
+    for (auto& run : runs)
+      run.ref.reset();
+  }
 
-    std::vector<DescribedMesh> tests;
-    for (const auto& [name, m] : test_meshes) {
-      apps::Stopwatch w;
-      tests.emplace_back ();
-      if (!describe (m, settings, &ref.detected, tests.back (), timings, described))
+  // Report: one JSON per descriptor (the MC-HMM shape), the table, the plots.
+  for (const auto& run : runs) {
+    const json out = resultJson (run, settings, noise_mode);
+    std::printf ("\n== %s (%s)\n%-14s %5s %7s %7s %7s\n",
+                 run.engine->name().c_str(),
+                 run.engine->primary().c_str(),
+                 "class",
+                 "kp",
+                 "P@1",
+                 "P@5",
+                 "P@15");
+    for (const auto& name : run.order) {
+      const json& c = out["classes"][name];
+      std::printf ("%-14s %5d %7.3f %7.3f %7.3f\n",
+                   name.c_str(),
+                   c["keypoints"].get<int>(),
+                   c["p1"].get<double>(),
+                   c["p5"].get<double>(),
+                   c["p15"].get<double>());
+    }
+    std::printf ("%-14s %5s %7.3f %7.3f %7.3f\n",
+                 "mean",
+                 "",
+                 out["mean"]["p1"].get<double>(),
+                 out["mean"]["p5"].get<double>(),
+                 out["mean"]["p15"].get<double>());
+    if (run.engine->variants().size() > 1) {
+      std::printf ("ablation (mean over %s):\n",
+                   noise_mode ? "noise levels" : "classes");
+      for (const auto& [v, a] : out["ablation"].items())
+        std::printf ("  %-24s %7.3f %7.3f %7.3f\n",
+                     v.c_str(),
+                     a["p1"].get<double>(),
+                     a["p5"].get<double>(),
+                     a["p15"].get<double>());
+    }
+    std::printf (
+        "describe %.1f s (%zu keypoint descriptions, %.1f ms each), match %.1f s\n",
+        run.describe_seconds,
+        run.described,
+        1000.0 * run.describe_seconds / std::max<std::size_t> (1, run.described),
+        run.match_seconds);
+    const std::string path = names.size() == 1 && !out_path.empty()
+                                 ? out_path
+                                 : out_dir + "/RESULT_" + run.engine->name() + ".json";
+    if (!apps::writeJson (path, out))
+      return 1;
+  }
+  std::cerr << "total " << total.seconds() << " s\n";
+  if (!out_dir.empty() && runs.size() > 1) {
+    const std::string table = markdownTable (runs, noise_mode);
+    std::printf ("\n%s", table.c_str());
+    if (!apps::writeJson (out_dir + "/RESULTS.json", {{"table_markdown", table}}))
+      return 1;
+    FILE* f = std::fopen ((out_dir + "/RESULTS.md.tmp").c_str(), "w");
+    if (!f || std::fputs (table.c_str(), f) < 0 || std::fclose (f) != 0 ||
+        std::rename ((out_dir + "/RESULTS.md.tmp").c_str(),
+                     (out_dir + "/RESULTS.md").c_str()) != 0) {
+      pcl::console::print_error ("error: cannot write %s/RESULTS.md\n",
+                                 out_dir.c_str());
+      return 1;
+    }
+    for (const auto& key : runs.front().order) {
+      std::vector<apps::Curve> curves;
+      for (const auto& run : runs)
+        curves.push_back (
+            curveOf (run.engine->name(),
+                     run.results.at (key).curves.at (run.engine->primary())));
+      const std::string title =
+          noise_mode
+              ? "TOSCA " + noise_class + "0 + noise " + key.substr (5) + " (units)"
+              : "TOSCA " + key + ": precision(P), all descriptors";
+      if (!apps::plotCurves (
+              out_dir + "/" + (noise_mode ? "noise_" + key : "tosca_" + key) + ".png",
+              title,
+              "rank P",
+              "precision(P)",
+              curves,
+              "set yrange [0:1.02]\nset xrange [1:30]\nset key right bottom"))
         return 1;
-      std::cerr << "  test " << name << ": "
-                << std::count (tests.back ().valid.begin (), tests.back ().valid.end (), 1)
-                << " valid (" << w.seconds () << " s)\n";
-      if (noise_mode) {
-        const ClassResult r =
-            evaluate (ref, {tests.back ()}, variants, settings.num_threads, match_seconds);
-        json level = {{"sigma", std::stod (name.substr (5))},
-                      {"descriptor", descriptor},
-                      {"score", primary},
-                      {"classes", {{cls, classJson (r, primary)}}}};
-        level["mean"] = {{"p1", level["classes"][cls]["p1"]},
-                         {"p5", level["classes"][cls]["p5"]},
-                         {"p15", level["classes"][cls]["p15"]}};
-        json ablation = json::object ();
-        for (const auto& v : variants)
-          ablation[variantName (v)] = {{"p1", r.curves.at (variantName (v))[0]},
-                                       {"p15", r.curves.at (variantName (v))[std::min<int> (
-                                                   14, r.curves.at (variantName (v)).size () - 1)]}};
-        level["ablation"] = ablation;
-        noise_levels.push_back (level);
-        results[name] = r;
-        order.push_back (name);
-        tests.clear ();
-      }
-    }
-    if (!noise_mode) {
-      results[cls] = evaluate (ref, tests, variants, settings.num_threads, match_seconds);
-      order.push_back (cls);
     }
   }
-  describe_seconds = total.seconds () - match_seconds;
-
-  // Report.
-  json out = {{"descriptor", descriptor}, {"score", primary}, {"normalized", score.normalized}};
-  out["settings"] = {{"support_ratio", settings.support_ratio},
-                     {"support_radius", settings.support_radius},
-                     {"use_saliency", settings.observations.use_saliency},
-                     {"max_keypoints", settings.saliency.max_keypoints},
-                     {"threads", settings.num_threads},
-                     {"seed", settings.seed}};
-  out["classes"] = json::object ();
-  std::printf ("\n%-14s %5s %7s %7s %7s\n", "class", "kp", "P@1", "P@5", "P@15");
-  std::map<std::string, double> mean_sum;
-  for (const auto& name : order) {
-    const json c = classJson (results[name], primary);
-    out["classes"][name] = c;
-    std::printf ("%-14s %5d %7.3f %7.3f %7.3f\n", name.c_str (), results[name].keypoints,
-                 c["p1"].get<double> (), c["p5"].get<double> (), c["p15"].get<double> ());
-    for (const char* k : {"p1", "p5", "p15"})
-      mean_sum[k] += c[k].get<double> () / order.size ();
-  }
-  out["mean"] = {{"p1", mean_sum["p1"]}, {"p5", mean_sum["p5"]}, {"p15", mean_sum["p15"]}};
-  std::printf ("%-14s %5s %7.3f %7.3f %7.3f   (score %s)\n", "mean", "", mean_sum["p1"],
-               mean_sum["p5"], mean_sum["p15"], primary.c_str ());
-
-  // Ablation: every score x normalisation on the same descriptors.
-  json ablation = json::object ();
-  std::printf ("\nablation (mean over %s):\n%-24s %7s %7s %7s\n", noise_mode ? "noise levels" : "classes",
-               "score", "P@1", "P@5", "P@15");
-  for (const auto& v : variants) {
-    double p1 = 0, p5 = 0, p15 = 0;
-    for (const auto& name : order) {
-      const json c = classJson (results[name], variantName (v));
-      p1 += c["p1"].get<double> () / order.size ();
-      p5 += c["p5"].get<double> () / order.size ();
-      p15 += c["p15"].get<double> () / order.size ();
-    }
-    ablation[variantName (v)] = {{"p1", p1}, {"p5", p5}, {"p15", p15}};
-    std::printf ("%-24s %7.3f %7.3f %7.3f\n", variantName (v).c_str (), p1, p5, p15);
-  }
-  out["ablation"] = ablation;
-  if (noise_mode)
-    out["noise_levels"] = noise_levels;
-  out["seconds"] = {{"describe", describe_seconds},
-                    {"match", match_seconds},
-                    {"total", total.seconds ()},
-                    {"describe_ms_per_keypoint", 1000.0 * describe_seconds / std::max<std::size_t> (1, described)},
-                    {"stages_cpu",
-                     {{"curvature", timings.curvature},
-                      {"saliency", timings.saliency},
-                      {"rings", timings.rings},
-                      {"observations", timings.observations},
-                      {"hmm", timings.hmm}}}};
-  std::printf ("\ndescribe %.1f s (%zu keypoint descriptions, %.1f ms each), match %.1f s\n",
-               describe_seconds, described, 1000.0 * describe_seconds / std::max<std::size_t> (1, described),
-               match_seconds);
-  if (!apps::writeJson (out_path, out))
-    return 1;
-  if (!plot_path.empty ()) {
+  if (!plot_path.empty()) {
     std::vector<apps::Curve> curves;
-    for (const auto& name : order) {
-      apps::Curve c;
-      c.name = name;
-      const auto& y = results[name].curves.at (primary);
-      for (std::size_t p = 0; p < y.size (); ++p) {
-        c.x.push_back (p + 1);
-        c.y.push_back (y[p]);
-      }
-      curves.push_back (c);
-    }
-    if (!apps::plotCurves (plot_path, "MC-HMM precision on TOSCA (" + primary + ")", "rank P",
-                           "precision(P)", curves, "set yrange [0:1.02]\nset xrange [1:30]"))
+    for (const auto& run : runs)
+      for (const auto& name : run.order)
+        curves.push_back (
+            curveOf (runs.size() > 1 ? run.engine->name() + " " + name : name,
+                     run.results.at (name).curves.at (run.engine->primary())));
+    if (!apps::plotCurves (plot_path,
+                           "Precision on TOSCA (" + runs.front().engine->primary() +
+                               ")",
+                           "rank P",
+                           "precision(P)",
+                           curves,
+                           "set yrange [0:1.02]\nset xrange [1:30]"))
       return 1;
   }
   return 0;

@@ -44,6 +44,13 @@ set(PCL_MCHMM_SCENES_SOURCES
   recognition/scene_generator.cpp
 )
 
+# Baselines (method.md §8): geodesic spin image, exponential map descriptor (Eigen only).
+set(PCL_MCHMM_BASELINE_SOURCES
+  features/geodesic_patch_field.cpp
+  features/geodesic_spin_image.cpp
+  features/exponential_map_descriptor.cpp
+)
+
 add_library(pcl_mchmm_core STATIC
   ${PCL_MCHMM_COMMON_SOURCES}
   ${PCL_MCHMM_MESH_SOURCES}
@@ -53,6 +60,7 @@ add_library(pcl_mchmm_core STATIC
   ${PCL_MCHMM_KEYPOINTS_SOURCES}
   ${PCL_MCHMM_DESCRIBER_SOURCES}
   ${PCL_MCHMM_SCENES_SOURCES}
+  ${PCL_MCHMM_BASELINE_SOURCES}
 )
 target_include_directories(pcl_mchmm_core PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
@@ -79,15 +87,25 @@ set(PCL_MCHMM_REGISTRATION_SOURCES
   registration/rigid_ransac.cpp
   registration/correspondence_rejection_one_to_one_assignment.cpp
   registration/correspondence_rejection_rigid_ransac.cpp
+  registration/pairwise_registration.cpp
+  registration/view_graph.cpp
+  registration/multiview_icp.cpp
 )
 set(PCL_MCHMM_RECOGNITION_SOURCES
+  recognition/recognition_by_fitting.cpp
 )
 
+# Baselines, PCL side: the GSI / EMD pcl::Feature layers and PCL's SHOT, FPFH, spin images, RoPS on a mesh.
+set(PCL_MCHMM_BASELINE_PCL_SOURCES
+  features/baseline_estimation.cpp
+  features/pcl_descriptors.cpp
+)
 add_library(pcl_mchmm SHARED
   ${PCL_MCHMM_IO_SOURCES}
   ${PCL_MCHMM_FEATURES_SOURCES}
   ${PCL_MCHMM_REGISTRATION_SOURCES}
   ${PCL_MCHMM_RECOGNITION_SOURCES}
+  ${PCL_MCHMM_BASELINE_PCL_SOURCES}
 )
 include(GenerateExportHeader)
 generate_export_header(pcl_mchmm

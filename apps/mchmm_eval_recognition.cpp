@@ -1,0 +1,318 @@
+// mchmm_eval_recognition: recognition rate vs occlusion on generated scenes (GitHub
+// issue #7), MC-HMM recognition by fitting against PCL's classic SHOT +
+// GeometricConsistencyGrouping pipeline (same ICP and verification) in the same run.
+#include "app_common.h"
+#include "recognition_app_common.h"
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+
+using namespace pcl_mchmm;
+using recognition::DescriptorType;
+using recognition::GroupingType;
+
+namespace {
+
+void
+printHelp (const char* program)
+{
+  std::cout
+      << "Usage: " << program
+      << " --scenes DIR --models M... --out RESULT.json [options]\n\n"
+         "Runs recognition on every DIR/scene_*.ply with its ground truth "
+         "DIR/scene_*.json\n"
+         "(from mchmm_make_scenes) and writes rates per 5% occlusion bin, the rate at "
+         "<= 84%\n"
+         "occlusion, false positives and timings, plus RESULT.png (rate vs "
+         "occlusion).\n"
+         "Correct = right model, rotation error < 7.5 deg, translation error < 10% of "
+         "its\n"
+         "bounding-box diagonal. A reported model absent from the scene or in a wrong "
+         "pose is a\n"
+         "false positive.\n\n"
+         "Options:\n"
+         "  --descriptor mchmm|shot   main method (default mchmm)\n"
+         "  --grouping fitting|gc|hough  (default fitting for mchmm, gc for shot)\n"
+         "  --no-baseline             skip the SHOT + GC baseline\n"
+         "  --max-scenes N            first N scenes only (default all)\n"
+      << apps::recognitionHelp() << "  -h, --help\n";
+}
+
+struct Instance {
+  std::string scene, name;
+  double occlusion = 1.0;
+  bool correct = false;
+  double rot_err = -1.0, trans_err = -1.0, diag = 0.0;
+};
+
+Eigen::Matrix4d
+fromRowMajor (const nlohmann::json& a)
+{
+  Eigen::Matrix4d m;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c)
+      m (r, c) = a.at (r * 4 + c).get<double>();
+  return m;
+}
+
+nlohmann::json
+runMethod (const std::vector<std::string>& scenes,
+           const std::string& dir,
+           const std::vector<std::string>& model_names,
+           DescriptorType descriptor,
+           GroupingType grouping,
+           const recognition::RecognitionSettings& settings,
+           double model_size,
+           const std::string& cache,
+           std::vector<apps::Curve>& curves)
+{
+  recognition::RecognitionByFitting rec;
+  rec.setSettings (settings);
+  rec.setDescriptor (descriptor);
+  rec.setGrouping (grouping);
+  const std::string label =
+      recognition::toString (descriptor) + "+" + recognition::toString (grouping);
+  if (!apps::loadLibrary (rec, model_names, model_size, cache))
+    return nullptr;
+  std::vector<Instance> instances;
+  int false_positives = 0;
+  double seconds = 0.0;
+  recognition::RecognitionTimings sum;
+  nlohmann::json per_scene = nlohmann::json::array();
+  for (const auto& name : scenes) {
+    std::ifstream in (dir + "/" + name + ".json");
+    nlohmann::json truth;
+    try {
+      in >> truth;
+    }
+    catch (const std::exception& e) {
+      std::cerr << "error: " << name << ".json: " << e.what() << "\n";
+      return nullptr;
+    }
+    std::string error;
+    apps::Stopwatch clock;
+    auto scene = apps::loadScene (dir + "/" + truth["mesh"].get<std::string>(),
+                                  settings.verification.viewpoint,
+                                  error);
+    if (!scene) {
+      std::cerr << "error: " << error << "\n";
+      return nullptr;
+    }
+    const double load_seconds = clock.seconds();
+    apps::Stopwatch run;
+    std::vector<recognition::RecognitionHypothesis> found;
+    if (!rec.setScene (scene, &error) || !rec.recognize (found, &error)) {
+      std::cerr << "error: " << name << ": " << error << "\n";
+      return nullptr;
+    }
+    const double s = run.seconds();
+    seconds += s;
+    const auto& t = rec.timings();
+    sum.scene_setup += t.scene_setup;
+    sum.scene_describe += t.scene_describe;
+    sum.matching += t.matching;
+    sum.hypotheses += t.hypotheses;
+    sum.icp_verify += t.icp_verify;
+    nlohmann::json reported = nlohmann::json::array();
+    std::vector<char> used (found.size(), 0);
+    for (const auto& gt : truth["models"]) {
+      Instance inst;
+      inst.scene = name;
+      inst.name = gt["name"].get<std::string>();
+      inst.occlusion = gt["occlusion"].get<double>();
+      inst.diag = gt["bbox_diagonal"].get<double>();
+      const Eigen::Matrix4d T = fromRowMajor (gt["model_to_scene"]);
+      for (std::size_t k = 0; k < found.size(); ++k)
+        if (found[k].name == inst.name) {
+          recognition::poseError (found[k].pose, T, inst.rot_err, inst.trans_err);
+          inst.correct = inst.rot_err < 7.5 && inst.trans_err < 0.1 * inst.diag;
+          used[k] = inst.correct;
+        }
+      instances.push_back (inst);
+    }
+    int fp = 0;
+    for (std::size_t k = 0; k < found.size(); ++k) {
+      if (!used[k])
+        ++fp;
+      reported.push_back ({{"model", found[k].name},
+                           {"correct", used[k] != 0},
+                           {"inliers", found[k].pose_inliers},
+                           {"correspondences", found[k].correspondences},
+                           {"visible_fraction", found[k].verification.visible_fraction},
+                           {"model_fraction", found[k].verification.model_fraction},
+                           {"explained", found[k].verification.explained}});
+    }
+    false_positives += fp;
+    int ok = 0;
+    for (std::size_t i = instances.size() - truth["models"].size();
+         i < instances.size();
+         ++i)
+      ok += instances[i].correct;
+    std::cerr << label << " " << name << ": " << ok << "/" << truth["models"].size()
+              << " correct, " << fp << " false positive(s), " << s << " s (load "
+              << load_seconds << " s; setup " << t.scene_setup << ", describe "
+              << t.scene_describe << ", match " << t.matching << ", hypotheses "
+              << t.hypotheses << ", icp+verify " << t.icp_verify << ")\n";
+    nlohmann::json gts = nlohmann::json::array();
+    for (std::size_t i = instances.size() - truth["models"].size();
+         i < instances.size();
+         ++i)
+      gts.push_back ({{"model", instances[i].name},
+                      {"occlusion", instances[i].occlusion},
+                      {"correct", instances[i].correct},
+                      {"rotation_error_deg", instances[i].rot_err},
+                      {"translation_error", instances[i].trans_err}});
+    per_scene.push_back ({{"scene", name},
+                          {"seconds", s},
+                          {"scene_keypoints", rec.sceneKeypoints().size()},
+                          {"instances", gts},
+                          {"reported", reported}});
+  }
+  auto rate = [&] (double lo, double hi, int& n) {
+    int c = 0;
+    n = 0;
+    for (const auto& i : instances)
+      if (i.occlusion > lo && i.occlusion <= hi) {
+        ++n;
+        c += i.correct;
+      }
+    return n > 0 ? static_cast<double> (c) / n : 0.0;
+  };
+  nlohmann::json bins = nlohmann::json::array();
+  apps::Curve curve;
+  curve.name = label;
+  for (double lo = 0.55; lo < 0.949; lo += 0.05) {
+    int n = 0;
+    const double r = rate (lo, lo + 0.05, n);
+    bins.push_back ({{"occlusion", {lo, lo + 0.05}}, {"n", n}, {"rate", r}});
+    if (n > 0) {
+      curve.x.push_back (100.0 * (lo + 0.025));
+      curve.y.push_back (100.0 * r);
+    }
+  }
+  curves.push_back (curve);
+  int n84 = 0, n92 = 0, nall = 0;
+  const double r84 = rate (-1.0, 0.84, n84);
+  const double r92 = rate (0.84, 0.92, n92);
+  const double rall = rate (-1.0, 1.0, nall);
+  const double ns = std::max<std::size_t> (1, scenes.size());
+  std::cerr << label << ": rate <= 84% " << r84 << " (" << n84 << "), 84-92% " << r92
+            << " (" << n92 << "), all " << rall << ", false positives "
+            << false_positives << ", " << seconds / ns << " s/scene\n";
+  return {{"descriptor", recognition::toString (descriptor)},
+          {"grouping", recognition::toString (grouping)},
+          {"scenes", scenes.size()},
+          {"instances", instances.size()},
+          {"rate_le_84", r84},
+          {"instances_le_84", n84},
+          {"rate_84_92", r92},
+          {"instances_84_92", n92},
+          {"rate_all", rall},
+          {"bins", bins},
+          {"false_positives", false_positives},
+          {"seconds_per_scene", seconds / ns},
+          {"seconds_breakdown_per_scene",
+           {{"scene_setup", sum.scene_setup / ns},
+            {"scene_describe", sum.scene_describe / ns},
+            {"matching", sum.matching / ns},
+            {"hypotheses", sum.hypotheses / ns},
+            {"icp_verify", sum.icp_verify / ns}}},
+          {"threads", settings.num_threads},
+          {"support_radius", settings.support_radius},
+          {"model_size", model_size},
+          {"per_scene", per_scene}};
+}
+
+} // namespace
+
+int
+main (int argc, char** argv)
+{
+  if (apps::wantsHelp (argc, argv) || argc < 2) {
+    printHelp (argv[0]);
+    return argc < 2 ? 1 : 0;
+  }
+  std::string dir, out, desc_name = "mchmm", group_name,
+                        cache = "/tmp/mchmm_model_cache";
+  std::vector<std::string> models;
+  int max_scenes = -1;
+  double model_size = 275.0;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--models")
+      while (i + 1 < argc && argv[i + 1][0] != '-')
+        models.push_back (argv[++i]);
+  }
+  pcl::console::parse_argument (argc, argv, "--scenes", dir);
+  pcl::console::parse_argument (argc, argv, "--out", out);
+  pcl::console::parse_argument (argc, argv, "--descriptor", desc_name);
+  pcl::console::parse_argument (argc, argv, "--grouping", group_name);
+  pcl::console::parse_argument (argc, argv, "--max-scenes", max_scenes);
+  pcl::console::parse_argument (argc, argv, "--model-size", model_size);
+  pcl::console::parse_argument (argc, argv, "--cache", cache);
+  const bool baseline = !pcl::console::find_switch (argc, argv, "--no-baseline");
+  DescriptorType descriptor;
+  GroupingType grouping = GroupingType::Fitting;
+  if (!recognition::parseDescriptorType (desc_name, descriptor)) {
+    std::cerr << "error: --descriptor must be mchmm or shot\n";
+    return 1;
+  }
+  if (descriptor == DescriptorType::SHOT)
+    grouping = GroupingType::GC;
+  if (!group_name.empty() && !recognition::parseGroupingType (group_name, grouping)) {
+    std::cerr << "error: --grouping must be fitting, gc or hough\n";
+    return 1;
+  }
+  if (dir.empty() || out.empty() || models.empty()) {
+    std::cerr << "error: --scenes, --models and --out are required (see --help)\n";
+    return 1;
+  }
+  std::vector<std::string> scenes;
+  for (const auto& e : std::filesystem::directory_iterator (dir))
+    if (e.path().extension() == ".json" &&
+        e.path().stem().string().rfind ("scene_", 0) == 0)
+      scenes.push_back (e.path().stem().string());
+  std::sort (scenes.begin(), scenes.end());
+  if (max_scenes > 0 && static_cast<int> (scenes.size()) > max_scenes)
+    scenes.resize (max_scenes);
+  if (scenes.empty()) {
+    std::cerr << "error: no scene_*.json in " << dir << "\n";
+    return 1;
+  }
+  const recognition::RecognitionSettings settings =
+      apps::parseRecognitionSettings (argc, argv);
+  std::vector<apps::Curve> curves;
+  nlohmann::json result = runMethod (
+      scenes, dir, models, descriptor, grouping, settings, model_size, cache, curves);
+  if (result.is_null())
+    return 1;
+  if (baseline &&
+      !(descriptor == DescriptorType::SHOT && grouping == GroupingType::GC)) {
+    nlohmann::json b = runMethod (scenes,
+                                  dir,
+                                  models,
+                                  DescriptorType::SHOT,
+                                  GroupingType::GC,
+                                  settings,
+                                  model_size,
+                                  cache,
+                                  curves);
+    if (b.is_null())
+      return 1;
+    result["baseline"] = b;
+  }
+  if (!apps::writeJson (out, result))
+    return 1;
+  const std::string png =
+      std::filesystem::path (out).replace_extension (".png").string();
+  apps::plotCurves (
+      png,
+      "Recognition rate vs occlusion (" + std::to_string (scenes.size()) + " scenes)",
+      "occlusion (%)",
+      "recognition rate (%)",
+      curves,
+      "set yrange [0:105]\nset xrange [55:95]\nset key bottom left\nset grid");
+  std::cerr << "wrote " << out << " and " << png << "\n";
+  return 0;
+}

@@ -1,0 +1,322 @@
+// mchmm_recognize: recognise library models in one cluttered scene (GitHub issue #7).
+// Prints each recognised model with its pose and score, writes them to JSON and,
+// optionally, a screenshot with the recognised models overlaid on the scene in colours
+// (the paper's Fig. 7). Point clouds without faces (e.g. UWA's chef.pcd / rs1.pcd) are
+// triangulated first (voxel grid + normals + greedy projection).
+#include <pcl/features/normal_3d_omp.h>
+#include <pcl/filters/voxel_grid.h>
+#include <pcl/io/pcd_io.h>
+#include <pcl/surface/gp3.h>
+
+#include "app_common.h"
+#include "recognition_app_common.h"
+#if PCL_MCHMM_HAVE_VISUALIZATION
+#include <pcl/visualization/pcl_visualizer.h>
+#endif
+
+#include <filesystem>
+
+using namespace pcl_mchmm;
+
+namespace {
+
+void
+printHelp (const char* program)
+{
+  std::cout << "Usage: " << program
+            << " --models M... --scene SCENE -o RESULT.json [options]\n\n"
+               "Options:\n"
+               "  --descriptor mchmm|shot       (default mchmm)\n"
+               "  --grouping fitting|gc|hough   (default fitting)\n"
+               "  --screenshot FILE.png         overlay of the recognised models on "
+               "the scene\n"
+               "  --triangulate-voxel V         voxel size for clouds without faces "
+               "(default 0 =\n"
+               "                                0.5 x support radius)\n"
+               "  --viewpoint X,Y,Z             scanner position in the scene frame "
+               "(default 0,0,0)\n"
+            << apps::recognitionHelp()
+            << "  Use --model-size 0 to keep the models' own size (e.g. UWA files in "
+               "metres).\n"
+               "  -h, --help\n";
+}
+
+/** Triangulates an unorganized cloud (PCD without faces): voxel grid, normals oriented
+ * towards the viewpoint, greedy projection triangulation. */
+std::shared_ptr<mesh::TriangleMesh>
+triangulateCloud (const std::string& path,
+                  double voxel,
+                  const Eigen::Vector3d& viewpoint,
+                  bool orient_outward,
+                  std::string& error)
+{
+  pcl::PointCloud<pcl::PointXYZ>::Ptr raw (new pcl::PointCloud<pcl::PointXYZ>);
+  if (pcl::io::loadPCDFile (path, *raw) != 0) {
+    error = "cannot read " + path;
+    return nullptr;
+  }
+  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud (new pcl::PointCloud<pcl::PointXYZ>);
+  pcl::VoxelGrid<pcl::PointXYZ> vg;
+  vg.setInputCloud (raw);
+  vg.setLeafSize (voxel, voxel, voxel);
+  vg.filter (*cloud);
+  pcl::NormalEstimationOMP<pcl::PointXYZ, pcl::Normal> ne;
+  ne.setNumberOfThreads (2);
+  ne.setInputCloud (cloud);
+  ne.setRadiusSearch (3.0 * voxel);
+  ne.setViewPoint (viewpoint.x(), viewpoint.y(), viewpoint.z());
+  pcl::PointCloud<pcl::Normal> normals;
+  ne.compute (normals);
+  pcl::PointCloud<pcl::PointNormal>::Ptr pn (new pcl::PointCloud<pcl::PointNormal>);
+  for (std::size_t i = 0; i < cloud->size(); ++i) {
+    if (!std::isfinite (normals[i].normal_x))
+      continue;
+    pcl::PointNormal p;
+    p.getVector3fMap() = (*cloud)[i].getVector3fMap();
+    p.getNormalVector3fMap() = normals[i].getNormalVector3fMap();
+    pn->push_back (p);
+  }
+  pcl::search::KdTree<pcl::PointNormal>::Ptr tree (
+      new pcl::search::KdTree<pcl::PointNormal>);
+  pcl::GreedyProjectionTriangulation<pcl::PointNormal> gp3;
+  gp3.setSearchRadius (4.0 * voxel);
+  gp3.setMu (3.0);
+  gp3.setMaximumNearestNeighbors (100);
+  gp3.setMaximumSurfaceAngle (M_PI / 4);
+  gp3.setMinimumAngle (M_PI / 18);
+  gp3.setMaximumAngle (2 * M_PI / 3);
+  gp3.setNormalConsistency (false);
+  gp3.setInputCloud (pn);
+  gp3.setSearchMethod (tree);
+  pcl::PolygonMesh pm;
+  gp3.reconstruct (pm);
+  mesh::MeshBuildSettings bs;
+  if (!orient_outward) {
+    bs.orient_outward = false;
+    bs.viewpoint = viewpoint;
+  }
+  auto m = std::make_shared<mesh::TriangleMesh>();
+  if (!io::toTriangleMesh (pm, *m, bs, &error))
+    return nullptr;
+  std::cerr << path << ": " << raw->size() << " points -> " << m->numVertices()
+            << " vertices, " << m->numFaces() << " faces (voxel " << voxel << ")\n";
+  return m;
+}
+
+bool
+isUnorganizedCloud (const std::string& path)
+{
+  if (std::filesystem::path (path).extension() != ".pcd")
+    return false;
+  pcl::PCLPointCloud2 header;
+  pcl::PCDReader reader;
+  Eigen::Vector4f o;
+  Eigen::Quaternionf q;
+  int version, type;
+  unsigned int offset;
+  if (reader.readHeader (path, header, o, q, version, type, offset) != 0)
+    return false;
+  return header.height <= 1;
+}
+
+} // namespace
+
+int
+main (int argc, char** argv)
+{
+  if (apps::wantsHelp (argc, argv) || argc < 2) {
+    printHelp (argv[0]);
+    return argc < 2 ? 1 : 0;
+  }
+  std::string scene_path, out, shot, desc_name = "mchmm", group_name = "fitting",
+                                     cache = "/tmp/mchmm_model_cache", vp_text;
+  std::vector<std::string> models;
+  double model_size = 275.0, voxel = 0.0;
+  for (int i = 1; i < argc; ++i)
+    if (std::string (argv[i]) == "--models")
+      while (i + 1 < argc && argv[i + 1][0] != '-')
+        models.push_back (argv[++i]);
+  pcl::console::parse_argument (argc, argv, "--scene", scene_path);
+  pcl::console::parse_argument (argc, argv, "-o", out);
+  pcl::console::parse_argument (argc, argv, "--screenshot", shot);
+  pcl::console::parse_argument (argc, argv, "--descriptor", desc_name);
+  pcl::console::parse_argument (argc, argv, "--grouping", group_name);
+  pcl::console::parse_argument (argc, argv, "--model-size", model_size);
+  pcl::console::parse_argument (argc, argv, "--cache", cache);
+  pcl::console::parse_argument (argc, argv, "--triangulate-voxel", voxel);
+  pcl::console::parse_argument (argc, argv, "--viewpoint", vp_text);
+  if (models.empty() || scene_path.empty() || out.empty()) {
+    std::cerr << "error: --models, --scene and -o are required (see --help)\n";
+    return 1;
+  }
+  recognition::RecognitionSettings settings =
+      apps::parseRecognitionSettings (argc, argv);
+  if (!vp_text.empty()) {
+    double x, y, z;
+    if (std::sscanf (vp_text.c_str(), "%lf,%lf,%lf", &x, &y, &z) != 3) {
+      std::cerr << "error: --viewpoint needs X,Y,Z\n";
+      return 1;
+    }
+    settings.verification.viewpoint = Eigen::Vector3d (x, y, z);
+  }
+  recognition::DescriptorType descriptor;
+  recognition::GroupingType grouping;
+  if (!recognition::parseDescriptorType (desc_name, descriptor) ||
+      !recognition::parseGroupingType (group_name, grouping)) {
+    std::cerr << "error: bad --descriptor or --grouping\n";
+    return 1;
+  }
+  if (voxel <= 0.0)
+    voxel = 0.5 * settings.support_radius;
+  recognition::RecognitionByFitting rec;
+  rec.setSettings (settings);
+  rec.setDescriptor (descriptor);
+  rec.setGrouping (grouping);
+
+  apps::Stopwatch clock;
+  // Models: point clouds are triangulated (and cached as meshes next to the
+  // descriptors).
+  std::vector<std::string> model_files;
+  for (const auto& name : models) {
+    const std::string path = apps::resolveModelPath (name);
+    if (!path.empty() && isUnorganizedCloud (path)) {
+      std::string error;
+      auto m = triangulateCloud (path, voxel, Eigen::Vector3d::Zero(), true, error);
+      if (!m) {
+        std::cerr << "error: " << error << "\n";
+        return 1;
+      }
+      pcl::PolygonMesh pm;
+      io::fromTriangleMesh (*m, pm);
+      std::filesystem::create_directories (cache);
+      const std::string mesh_path =
+          cache + "/" + std::filesystem::path (path).stem().string() + ".ply";
+      if (!io::savePolygonMesh (mesh_path, pm, &error)) {
+        std::cerr << "error: " << error << "\n";
+        return 1;
+      }
+      model_files.push_back (mesh_path);
+    }
+    else
+      model_files.push_back (name);
+  }
+  if (!apps::loadLibrary (rec, model_files, model_size, cache))
+    return 1;
+  const double library_seconds = clock.seconds();
+
+  std::string error;
+  std::shared_ptr<mesh::TriangleMesh> scene;
+  if (isUnorganizedCloud (scene_path))
+    scene = triangulateCloud (
+        scene_path, voxel, settings.verification.viewpoint, false, error);
+  else
+    scene = apps::loadScene (scene_path, settings.verification.viewpoint, error);
+  if (!scene) {
+    std::cerr << "error: " << error << "\n";
+    return 1;
+  }
+  apps::Stopwatch run;
+  std::vector<recognition::RecognitionHypothesis> found;
+  if (!rec.setScene (scene, &error) || !rec.recognize (found, &error)) {
+    std::cerr << "error: " << error << "\n";
+    return 1;
+  }
+  const double seconds = run.seconds();
+  const auto& t = rec.timings();
+  std::cout << scene_path << ": " << scene->numVertices() << " vertices, "
+            << rec.sceneKeypoints().size() << " keypoints; " << found.size()
+            << " model(s) recognised in " << seconds << " s (setup " << t.scene_setup
+            << ", describe " << t.scene_describe << ", match " << t.matching
+            << ", hypotheses " << t.hypotheses << ", icp+verify " << t.icp_verify
+            << "; library " << library_seconds << " s)\n";
+  nlohmann::json list = nlohmann::json::array();
+  for (const auto& h : found) {
+    std::cout << "  " << h.name << ": inliers " << h.pose_inliers << "/"
+              << h.correspondences << ", visible fraction "
+              << h.verification.visible_fraction << ", model fraction "
+              << h.verification.model_fraction << ", explained "
+              << h.verification.explained << "\n  pose (model -> scene):\n"
+              << h.pose << "\n";
+    nlohmann::json pose = nlohmann::json::array();
+    for (int r = 0; r < 4; ++r)
+      for (int c = 0; c < 4; ++c)
+        pose.push_back (h.pose (r, c));
+    list.push_back ({{"model", h.name},
+                     {"model_to_scene", pose},
+                     {"ransac_inliers", h.pose_inliers},
+                     {"correspondences", h.correspondences},
+                     {"visible_fraction", h.verification.visible_fraction},
+                     {"model_fraction", h.verification.model_fraction},
+                     {"explained_scene_vertices", h.verification.explained},
+                     {"round", h.round}});
+  }
+  nlohmann::json result = {{"scene", scene_path},
+                           {"descriptor", recognition::toString (descriptor)},
+                           {"grouping", recognition::toString (grouping)},
+                           {"support_radius", settings.support_radius},
+                           {"scene_vertices", scene->numVertices()},
+                           {"scene_keypoints", rec.sceneKeypoints().size()},
+                           {"seconds", seconds},
+                           {"recognised", list}};
+  if (!apps::writeJson (out, result))
+    return 1;
+
+  if (!shot.empty()) {
+#if PCL_MCHMM_HAVE_VISUALIZATION
+    pcl::visualization::PCLVisualizer viewer ("mchmm_recognize", false);
+    viewer.setBackgroundColor (1.0, 1.0, 1.0);
+    viewer.setSize (1280, 960);
+    pcl::PolygonMesh scene_pm;
+    io::fromTriangleMesh (*scene, scene_pm);
+    viewer.addPolygonMesh (scene_pm, "scene");
+    viewer.setPointCloudRenderingProperties (
+        pcl::visualization::PCL_VISUALIZER_COLOR, 0.7, 0.7, 0.7, "scene");
+    const double colours[6][3] = {{0.9, 0.1, 0.1},
+                                  {0.1, 0.6, 0.1},
+                                  {0.1, 0.3, 0.9},
+                                  {0.9, 0.6, 0.0},
+                                  {0.7, 0.1, 0.8},
+                                  {0.0, 0.7, 0.7}};
+    for (std::size_t k = 0; k < found.size(); ++k) {
+      const auto& lm = rec.model (found[k].model);
+      std::vector<Eigen::Vector3d> v = lm.mesh->vertices();
+      for (auto& p : v)
+        p = found[k].pose.topLeftCorner<3, 3>() * p +
+            found[k].pose.topRightCorner<3, 1>();
+      mesh::TriangleMesh moved;
+      moved.build (v, lm.mesh->faces());
+      pcl::PolygonMesh pm;
+      io::fromTriangleMesh (moved, pm);
+      const std::string id = "model" + std::to_string (k);
+      viewer.addPolygonMesh (pm, id);
+      const double* c = colours[k % 6];
+      viewer.setPointCloudRenderingProperties (
+          pcl::visualization::PCL_VISUALIZER_COLOR, c[0], c[1], c[2], id);
+      viewer.addText (found[k].name,
+                      10,
+                      940 - 22 * static_cast<int> (k),
+                      18,
+                      c[0],
+                      c[1],
+                      c[2],
+                      "label" + id);
+    }
+    viewer.resetCamera();
+    // Look from the scanner: camera at the viewpoint, towards the scene centre.
+    Eigen::Vector4f centroid = Eigen::Vector4f::Zero();
+    for (const auto& p : scene->vertices())
+      centroid.head<3>() += p.cast<float>();
+    centroid /= static_cast<float> (scene->numVertices());
+    const Eigen::Vector3d vp = settings.verification.viewpoint;
+    viewer.setCameraPosition (
+        vp.x(), vp.y(), vp.z(), centroid.x(), centroid.y(), centroid.z(), 0, -1, 0);
+    viewer.spinOnce (50);
+    viewer.saveScreenshot (shot);
+    std::cout << "screenshot " << shot << "\n";
+#else
+    std::cerr << "error: built without PCL visualization; no screenshot\n";
+    return 1;
+#endif
+  }
+  return 0;
+}

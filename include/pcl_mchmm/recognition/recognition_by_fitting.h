@@ -1,0 +1,419 @@
+#pragma once
+
+/** \file recognition_by_fitting.h
+ * \brief Cluttered-scene object recognition (GitHub issue #7, method.md §9.3): Mian's
+ * "recognition by fitting" loop on MC-HMM correspondences, plus PCL's classic
+ * SHOT + GeometricConsistencyGrouping pipeline as the baseline, sharing one ICP and one
+ * verification stage so the comparison is fair.
+ *
+ * Units: whatever the meshes use (the generated scenes and the apps use mm). The
+ * support radius d_K is one metric length shared by the models and the scene
+ * (method.md §0): supports are only comparable when they cover the same physical area.
+ *
+ * Loop (per scene):
+ *   active scene keypoints = all; remaining models = library
+ *   repeat:
+ *     for each remaining model: candidate poses (MC-HMM: cost matrix -> one-to-one
+ *       assignment -> rigid RANSAC; or GC / Hough clusters) -> ICP on the dense
+ * surfaces
+ *       -> verification (SceneVerifier)
+ *     report the verified hypothesis that explains most scene points; remove the scene
+ *     region it covers (vertices and keypoints); drop the model
+ *   until no hypothesis verifies
+ */
+
+#include <pcl_mchmm/features/mchmm_describer.h>
+#include <pcl_mchmm/features/mchmm_signature.h>
+#include <pcl_mchmm/hmm/score_matrix.h>
+#include <pcl_mchmm/mesh/triangle_mesh.h>
+#include <pcl_mchmm/registration/rigid_ransac.h>
+
+#include <pcl/correspondence.h>
+
+#include <Eigen/Core>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace pcl_mchmm {
+namespace recognition {
+
+/** \brief Which local descriptor produces the model-scene correspondences. */
+enum class DescriptorType {
+  MCHMM, ///< MC-HMM on saliency keypoints, JR distance (the paper's)
+  SHOT   ///< PCL's SHOT352 on uniformly sampled keypoints, L2 nearest neighbour
+         ///< (baseline)
+};
+
+/** \brief How correspondences become pose hypotheses. */
+enum class GroupingType {
+  Fitting, ///< one-to-one assignment + rigid RANSAC (method.md §7.3): one pose per
+           ///< model
+  GC,      ///< pcl::GeometricConsistencyGrouping: one pose per cluster
+  Hough    ///< pcl::Hough3DGrouping with BOARD frames: one pose per cluster
+};
+
+bool
+parseDescriptorType (const std::string& name, DescriptorType& type);
+bool
+parseGroupingType (const std::string& name, GroupingType& type);
+std::string
+toString (DescriptorType type);
+std::string
+toString (GroupingType type);
+
+/** \brief Settings of the verification stage (SceneVerifier). Lengths in mesh units. */
+struct VerificationSettings {
+  /// tau_v: a predicted-visible model point "lies on the scene" when a scene vertex is
+  /// within this distance (default 0 = 3 x the scene's mean edge length).
+  double distance = 0.0;
+  /// ... and their normals agree within this angle (default 60 degrees).
+  double max_normal_angle_deg = 60.0;
+  /// Model points seen at a larger incidence angle are not predicted visible (the
+  /// scanner gives no return there; default 75 degrees).
+  double max_incidence_deg = 75.0;
+  /// Sensor position in the scene frame (default the origin: a scan is in its camera
+  /// frame).
+  Eigen::Vector3d viewpoint = Eigen::Vector3d::Zero();
+  /// Accept when inliers / (inliers + conflicts) >= this (default 0.75, unitless).
+  /// Conflicts are predicted-visible model points in front of which the scanner saw
+  /// nothing, i.e. where it saw *through* the hypothesised surface.
+  double min_visible_fraction = 0.75;
+  /// Accept only when the inliers are at least this fraction of all sampled model
+  /// points (default 0.04: an object 92 % occluded still shows ~8 % of its surface).
+  double min_model_fraction = 0.04;
+  /// Model points sampled for ICP and verification (default 3000).
+  int model_samples = 3000;
+};
+
+/** \brief Verification outcome of one pose. */
+struct VerificationResult {
+  bool accepted = false;
+  int inliers = 0;   ///< predicted-visible model points on the scene surface
+  int conflicts = 0; ///< predicted-visible model points the scan contradicts
+  int occluded = 0;  ///< predicted-visible points behind the scene surface
+  int samples = 0;   ///< model points tested
+  int explained = 0; ///< distinct active scene vertices within tau_v of an inlier
+  double visible_fraction = 0.0; ///< inliers / (inliers + conflicts)
+  double model_fraction = 0.0;   ///< inliers / samples
+};
+
+/** \brief Verifies and refines rigid model hypotheses against one scene surface: a k-d
+ * tree over the scene vertices and a depth map around the viewpoint (angular grid) for
+ * the occlusion reasoning. Scene vertices can be deactivated (segmented away). */
+class SceneVerifier {
+public:
+  SceneVerifier();
+  ~SceneVerifier();
+  SceneVerifier (const SceneVerifier&) = delete;
+  SceneVerifier&
+  operator= (const SceneVerifier&) = delete;
+
+  /** \brief Indexes the scene. \return false with a message on an empty mesh. */
+  bool
+  setScene (std::shared_ptr<const mesh::TriangleMesh> scene,
+            const VerificationSettings& settings,
+            std::string* error = nullptr);
+  double
+  distance () const
+  {
+    return tau_;
+  }
+
+  /** \brief Point-to-point ICP of `points` (model frame; normals for the visibility
+   * test) onto the active scene, starting at `pose`; the gate shrinks from
+   * `start_gate` to 1.5 tau_v over `iterations` iterations. Only predicted-visible
+   * points take part. \return the refined pose (the input when too few pairs remain).
+   */
+  Eigen::Matrix4d
+  icp (const std::vector<Eigen::Vector3d>& points,
+       const std::vector<Eigen::Vector3d>& normals,
+       const Eigen::Matrix4d& pose,
+       double start_gate,
+       int iterations) const;
+
+  /** \brief Scores a pose (see VerificationResult). `explained_vertices` (optional)
+   * receives the active scene vertices the inliers cover. */
+  VerificationResult
+  verify (const std::vector<Eigen::Vector3d>& points,
+          const std::vector<Eigen::Vector3d>& normals,
+          const Eigen::Matrix4d& pose,
+          std::vector<int>* explained_vertices = nullptr) const;
+
+  /** \brief Deactivates the scene vertices within `radius` of the posed points; returns
+   * how many were newly deactivated. */
+  int
+  removeRegion (const std::vector<Eigen::Vector3d>& points,
+                const Eigen::Matrix4d& pose,
+                double radius);
+  bool
+  isActive (int vertex) const
+  {
+    return active_[vertex] != 0;
+  }
+
+private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  std::vector<char> active_;
+  double tau_ = 0.0;
+};
+
+/** \brief Every setting of RecognitionByFitting (defaults tuned on the generated
+ * UWA-like scenes, mm). */
+struct RecognitionSettings {
+  /// d_K, shared by the models and the scene, mesh units (default 20 mm; REQUIRED > 0).
+  double support_radius = 20.0;
+  /// MC-HMM descriptor settings (support_radius is overwritten by the one above). The
+  /// detector's size reference descriptor.saliency.diagonal (<= 0, the default, means
+  /// 20 d_K, i.e. d_K = 5% of it as in the paper) is used for the models and the scene
+  /// alike, so the saliency filter scales are the same metric lengths on both.
+  features::MCHMMSettings descriptor;
+  /// Keypoints per model (full mesh, default 100) and per scene (default 150).
+  int model_keypoints = 100;
+  int scene_keypoints = 150;
+  /// Saliency threshold tau on the scene (default 0.05; lower than the models' 0.15,
+  /// since the clutter's strongest peaks set the scale of the scene map).
+  double scene_saliency_threshold = 0.05;
+  /// Scene detector NMS radius and border margin, as fractions of d_K (defaults 0.25
+  /// and 0.25, against the models' 0.5 and 0.5). A range scan is cut by depth jumps
+  /// everywhere, and the margin and the NMS (whose competitors include the border
+  /// vertices) thin the keypoints near every silhouette; denser scene keypoints raise
+  /// the chance that one lands on each model keypoint. Measured on the unit test's
+  /// two-sphere scan (d_K 15): 6 scene keypoints at 0.5 / 0.5, 8 at 0.25 / 0.25, 10 at
+  /// 0.25 / 0.1 - a small effect; keypoint repeatability remains the weak stage.
+  double scene_nms_radius_ratio = 0.25;
+  double scene_border_margin_ratio = 0.25;
+  /// MC-HMM matching score. prefilter_top_k (default 0 = exact JR for every pair) > 0
+  /// keeps, per model keypoint, only the scene keypoints with the lowest model-only
+  /// dissimilarity: at 12 most model keypoints shortlisted the same ~20 scene keypoints
+  /// and only 9-13 pairs survived the assignment. Exact JR put the true scene keypoint
+  /// at rank 0 for most repeatable keypoints (generated scene_000: 6 of 7), but costs
+  /// ~32 s for 5 models x ~65 keypoints x 147 scene keypoints on 2 busy cores.
+  hmm::ScoreMatrixSettings score = defaultScore();
+  /// Dummy-cost quantile of the one-to-one assignment (default 0.5).
+  double assignment_quantile = 0.5;
+  /// RANSAC (inlier_threshold <= 0 means 0.5 d_K).
+  registration::RigidRANSACSettings ransac;
+  /// GC grouping: consensus size (<= 0 means the RANSAC inlier threshold) and threshold
+  /// (default 4).
+  double gc_size = 0.0;
+  int gc_threshold = 4;
+  /// Hough grouping: bin size (<= 0 means d_K) and threshold (default 4); BOARD frames
+  /// on the keypoints with radius d_K.
+  double hough_bin = 0.0;
+  double hough_threshold = 4.0;
+  /// Hypotheses per model per round (GC / Hough clusters; largest first; default 5).
+  int max_hypotheses_per_model = 5;
+  /// SHOT baseline: keypoint sampling radius (<= 0 means 0.5 d_K), SHOT radius (<= 0
+  /// means 1.5 d_K: SHOT needs a larger support than rings to be stable) and the
+  /// squared-L2 acceptance (default 0.25, the PCL tutorial's).
+  double shot_sampling = 0.0;
+  double shot_radius = 0.0;
+  double shot_max_distance = 0.25;
+  /// ICP iterations (default 25) and start gate (<= 0 means d_K).
+  int icp_iterations = 25;
+  double icp_start_gate = 0.0;
+  VerificationSettings verification;
+  /// Scene region removed around a recognised model (<= 0 means 2 tau_v).
+  double segmentation_radius = 0.0;
+  /// (Scene keypoints whose vertex falls in a removed region are dropped with it.)
+  /// OpenMP threads for description, matching and the per-model loop (default 2;
+  /// results do not depend on it).
+  int num_threads = 2;
+
+  static hmm::ScoreMatrixSettings
+  defaultScore ()
+  {
+    hmm::ScoreMatrixSettings s;
+    s.prefilter_top_k = 0;
+    return s;
+  }
+};
+
+/** \brief One library model: its mesh (at physical scale), keypoints and descriptors.
+ */
+struct LibraryModel {
+  std::string name;
+  std::shared_ptr<const mesh::TriangleMesh> mesh;
+  std::vector<Eigen::Vector3d> keypoints, keypoint_normals;
+  std::vector<int> keypoint_vertices;
+  std::vector<features::KeypointDescription> mchmm; ///< one per keypoint (MC-HMM)
+  std::vector<std::vector<float>> shot; ///< one per keypoint (SHOT), 352 floats
+  std::vector<Eigen::Vector3d> samples, sample_normals; ///< for ICP and verification
+};
+
+/** \brief A recognised (or tested) model instance. */
+struct RecognitionHypothesis {
+  int model = -1;
+  std::string name;
+  Eigen::Matrix4d pose = Eigen::Matrix4d::Identity(); ///< model -> scene
+  int correspondences = 0; ///< candidate pairs given to the grouping
+  int pose_inliers = 0;    ///< RANSAC inliers or cluster size
+  VerificationResult verification;
+  int round = 0; ///< loop iteration that reported it
+};
+
+/** \brief Wall-clock seconds per stage (summed over calls). */
+struct RecognitionTimings {
+  double scene_setup = 0.0; ///< curvature + saliency / sampling + normals
+  double scene_describe = 0.0;
+  double matching = 0.0;   ///< cost matrices / feature matching
+  double hypotheses = 0.0; ///< assignment + RANSAC / grouping
+  double icp_verify = 0.0;
+  double
+  total () const
+  {
+    return scene_setup + scene_describe + matching + hypotheses + icp_verify;
+  }
+};
+
+/** \brief Recognition by fitting (Mian et al. 2006) with MC-HMM or SHOT
+ * correspondences.
+ *
+ * Usage: setSettings; addModel (describes the full mesh, or loadModel from a cache
+ * written by saveModel); setScene; recognize. Deterministic for a given input whatever
+ * the thread count.
+ */
+class RecognitionByFitting {
+public:
+  RecognitionByFitting();
+  ~RecognitionByFitting();
+
+  void
+  setSettings (const RecognitionSettings& settings)
+  {
+    settings_ = settings;
+  }
+  const RecognitionSettings&
+  getSettings () const
+  {
+    return settings_;
+  }
+  void
+  setDescriptor (DescriptorType type)
+  {
+    descriptor_ = type;
+  }
+  DescriptorType
+  getDescriptor () const
+  {
+    return descriptor_;
+  }
+  void
+  setGrouping (GroupingType type)
+  {
+    grouping_ = type;
+  }
+  GroupingType
+  getGrouping () const
+  {
+    return grouping_;
+  }
+
+  /** \brief Adds a model at its physical scale (same units as the scenes) and describes
+   * it with the current descriptor. \return false with a message on failure. */
+  bool
+  addModel (const std::string& name,
+            std::shared_ptr<const mesh::TriangleMesh> mesh,
+            std::string* error = nullptr);
+  /** \brief Saves model `index`'s keypoints and descriptors (binary PCD) to `path`. */
+  bool
+  saveModel (int index, const std::string& path, std::string* error = nullptr) const;
+  /** \brief Adds a model from a file written by saveModel with the same descriptor and
+   * support radius; false (nothing added) when the file is missing, of another
+   * descriptor or radius, or of another mesh size. */
+  bool
+  loadModel (const std::string& name,
+             std::shared_ptr<const mesh::TriangleMesh> mesh,
+             const std::string& path,
+             std::string* error = nullptr);
+  int
+  numModels () const
+  {
+    return static_cast<int> (models_.size());
+  }
+  const LibraryModel&
+  model (int index) const
+  {
+    return models_[index];
+  }
+
+  /** \brief Prepares the scene: keypoints and descriptors, verifier index. */
+  bool
+  setScene (std::shared_ptr<const mesh::TriangleMesh> scene,
+            std::string* error = nullptr);
+  const std::vector<Eigen::Vector3d>&
+  sceneKeypoints () const
+  {
+    return scene_keypoints_;
+  }
+
+  /** \brief Model-scene correspondences of model `index` with PCL's convention
+   * (index_query = model keypoint, index_match = scene keypoint, distance = descriptor
+   * distance, lower = better), one-to-one, on the active scene keypoints. For MC-HMM
+   * these are the assignment pairs of the JR cost matrix. */
+  bool
+  correspondences (int index, pcl::Correspondences& out) const;
+
+  /** \brief Runs the loop; `out` holds the recognised models in the order found. */
+  bool
+  recognize (std::vector<RecognitionHypothesis>& out, std::string* error = nullptr);
+
+  /** \brief Descriptor cost matrix of model `index` (model keypoints x scene
+   * keypoints, lower = better; +inf where not scored) of the current scene. */
+  const Eigen::MatrixXd&
+  costMatrix (int index) const
+  {
+    return cost_[index];
+  }
+
+  const RecognitionTimings&
+  timings () const
+  {
+    return timings_;
+  }
+
+private:
+  bool
+  describeMesh (const mesh::TriangleMesh::ConstPtr& mesh,
+                bool is_scene,
+                std::vector<Eigen::Vector3d>& kp,
+                std::vector<Eigen::Vector3d>& kn,
+                std::vector<int>& kv,
+                std::vector<features::KeypointDescription>& mchmm,
+                std::vector<std::vector<float>>& shot,
+                std::string* error);
+  void
+  hypothesesFor (int model, std::vector<RecognitionHypothesis>& out) const;
+  double
+  inlierThreshold () const;
+  double
+  saliencyDiagonal () const;
+
+  RecognitionSettings settings_;
+  DescriptorType descriptor_ = DescriptorType::MCHMM;
+  GroupingType grouping_ = GroupingType::Fitting;
+  std::vector<LibraryModel> models_;
+  std::shared_ptr<const mesh::TriangleMesh> scene_;
+  std::vector<Eigen::Vector3d> scene_keypoints_, scene_normals_;
+  std::vector<int> scene_vertices_;
+  std::vector<features::KeypointDescription> scene_mchmm_;
+  std::vector<std::vector<float>> scene_shot_;
+  std::vector<char> scene_active_;
+  std::vector<Eigen::MatrixXd> cost_; ///< per model: model keypoints x scene keypoints
+  std::unique_ptr<SceneVerifier> verifier_;
+  RecognitionTimings timings_;
+};
+
+/** \brief Pose error of an estimate against ground truth: rotation angle (degrees) and
+ * translation distance. */
+void
+poseError (const Eigen::Matrix4d& estimate,
+           const Eigen::Matrix4d& truth,
+           double& rotation_deg,
+           double& translation);
+
+} // namespace recognition
+} // namespace pcl_mchmm

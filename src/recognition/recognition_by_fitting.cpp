@@ -1,0 +1,1006 @@
+#include <pcl_mchmm/point_types.h>
+#include <pcl_mchmm/recognition/recognition_by_fitting.h>
+#include <pcl_mchmm/registration/assignment.h>
+
+#include <pcl/features/board.h>
+#include <pcl/features/shot_omp.h>
+#include <pcl/io/pcd_io.h>
+#include <pcl/kdtree/kdtree_flann.h>
+#include <pcl/recognition/cg/geometric_consistency.h>
+#include <pcl/recognition/cg/hough_3d.h>
+
+#include <Eigen/SVD>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <numeric>
+#include <sstream>
+#include <unordered_map>
+
+namespace pcl_mchmm {
+namespace recognition {
+
+namespace {
+
+double
+secondsSince (std::chrono::steady_clock::time_point start)
+{
+  return std::chrono::duration<double> (std::chrono::steady_clock::now() - start)
+      .count();
+}
+
+bool
+fail (std::string* error, const std::string& message)
+{
+  if (error != nullptr)
+    *error = message;
+  return false;
+}
+
+Eigen::Vector3d
+apply (const Eigen::Matrix4d& T, const Eigen::Vector3d& p)
+{
+  return T.topLeftCorner<3, 3>() * p + T.topRightCorner<3, 1>();
+}
+
+pcl::PointCloud<pcl::PointXYZ>::Ptr
+toCloud (const std::vector<Eigen::Vector3d>& points)
+{
+  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud (new pcl::PointCloud<pcl::PointXYZ>);
+  cloud->resize (points.size());
+  for (std::size_t i = 0; i < points.size(); ++i)
+    (*cloud)[i].getVector3fMap() = points[i].cast<float>();
+  return cloud;
+}
+
+pcl::PointCloud<pcl::Normal>::Ptr
+toNormals (const std::vector<Eigen::Vector3d>& normals)
+{
+  pcl::PointCloud<pcl::Normal>::Ptr cloud (new pcl::PointCloud<pcl::Normal>);
+  cloud->resize (normals.size());
+  for (std::size_t i = 0; i < normals.size(); ++i)
+    (*cloud)[i].getNormalVector3fMap() = normals[i].cast<float>();
+  return cloud;
+}
+
+/** Deterministic voxel subsampling: the lowest-index vertex of every occupied voxel. */
+std::vector<int>
+voxelSample (const std::vector<Eigen::Vector3d>& points, double voxel)
+{
+  std::map<std::tuple<long, long, long>, int> first;
+  for (int i = 0; i < static_cast<int> (points.size()); ++i) {
+    const auto key =
+        std::make_tuple (static_cast<long> (std::floor (points[i].x() / voxel)),
+                         static_cast<long> (std::floor (points[i].y() / voxel)),
+                         static_cast<long> (std::floor (points[i].z() / voxel)));
+    first.emplace (key, i);
+  }
+  std::vector<int> out;
+  out.reserve (first.size());
+  for (const auto& kv : first)
+    out.push_back (kv.second);
+  std::sort (out.begin(), out.end());
+  return out;
+}
+
+/** Rigid motion (proper rotation) from paired points; false when degenerate. */
+bool
+kabsch (const std::vector<Eigen::Vector3d>& a,
+        const std::vector<Eigen::Vector3d>& b,
+        Eigen::Matrix4d& T)
+{
+  Eigen::Matrix3Xd src (3, a.size()), tgt (3, b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    src.col (i) = a[i];
+    tgt.col (i) = b[i];
+  }
+  Eigen::Matrix3d R;
+  Eigen::Vector3d t;
+  if (!registration::estimateRigidKabsch (src, tgt, R, t))
+    return false;
+  T.setIdentity();
+  T.topLeftCorner<3, 3>() = R;
+  T.topRightCorner<3, 1>() = t;
+  return true;
+}
+
+bool
+isRigid (const Eigen::Matrix4d& T)
+{
+  const Eigen::Matrix3d R = T.topLeftCorner<3, 3>();
+  return T.allFinite() &&
+         (R.transpose() * R - Eigen::Matrix3d::Identity()).norm() < 1e-3 &&
+         R.determinant() > 0.0;
+}
+
+} // namespace
+
+bool
+parseDescriptorType (const std::string& name, DescriptorType& type)
+{
+  if (name == "mchmm")
+    type = DescriptorType::MCHMM;
+  else if (name == "shot")
+    type = DescriptorType::SHOT;
+  else
+    return false;
+  return true;
+}
+
+bool
+parseGroupingType (const std::string& name, GroupingType& type)
+{
+  if (name == "fitting")
+    type = GroupingType::Fitting;
+  else if (name == "gc")
+    type = GroupingType::GC;
+  else if (name == "hough")
+    type = GroupingType::Hough;
+  else
+    return false;
+  return true;
+}
+
+std::string
+toString (DescriptorType type)
+{
+  return type == DescriptorType::MCHMM ? "mchmm" : "shot";
+}
+
+std::string
+toString (GroupingType type)
+{
+  switch (type) {
+  case GroupingType::Fitting:
+    return "fitting";
+  case GroupingType::GC:
+    return "gc";
+  default:
+    return "hough";
+  }
+}
+
+void
+poseError (const Eigen::Matrix4d& estimate,
+           const Eigen::Matrix4d& truth,
+           double& rotation_deg,
+           double& translation)
+{
+  const Eigen::Matrix3d dR =
+      truth.topLeftCorner<3, 3>().transpose() * estimate.topLeftCorner<3, 3>();
+  const double c = std::clamp ((dR.trace() - 1.0) / 2.0, -1.0, 1.0);
+  rotation_deg = std::acos (c) * 180.0 / M_PI;
+  translation = (estimate.topRightCorner<3, 1>() - truth.topRightCorner<3, 1>()).norm();
+}
+
+// --- SceneVerifier -------------------------------------------------------------------
+
+struct SceneVerifier::Impl {
+  std::shared_ptr<const mesh::TriangleMesh> scene;
+  VerificationSettings settings;
+  pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+  std::vector<Eigen::Vector3d> normals; // oriented towards the viewpoint
+  // Depth map on an angular grid: (u, v) = tangent coordinates / depth along `axis`.
+  Eigen::Vector3d axis, e1, e2;
+  double cell = 1.0, u0 = 0.0, v0 = 0.0;
+  int nu = 0, nv = 0;
+  std::vector<float> depth; // min depth per cell, +inf when empty
+
+  bool
+  project (const Eigen::Vector3d& p, int& iu, int& iv, double& z) const
+  {
+    const Eigen::Vector3d d = p - settings.viewpoint;
+    z = d.dot (axis);
+    if (!(z > 0.0))
+      return false;
+    iu = static_cast<int> (std::floor ((d.dot (e1) / z - u0) / cell));
+    iv = static_cast<int> (std::floor ((d.dot (e2) / z - v0) / cell));
+    return iu >= 0 && iv >= 0 && iu < nu && iv < nv;
+  }
+  /** Scene depth seen at the cell of p (own cell, else the 3x3 minimum); +inf = none.
+   */
+  double
+  sceneDepth (int iu, int iv) const
+  {
+    const float own = depth[static_cast<std::size_t> (iv) * nu + iu];
+    if (std::isfinite (own))
+      return own;
+    float best = std::numeric_limits<float>::infinity();
+    for (int dv = -1; dv <= 1; ++dv)
+      for (int du = -1; du <= 1; ++du) {
+        const int a = iu + du, b = iv + dv;
+        if (a >= 0 && b >= 0 && a < nu && b < nv)
+          best = std::min (best, depth[static_cast<std::size_t> (b) * nu + a]);
+      }
+    return best;
+  }
+  bool
+  facing (const Eigen::Vector3d& p, const Eigen::Vector3d& n, double min_cos) const
+  {
+    const Eigen::Vector3d to_sensor = (settings.viewpoint - p).normalized();
+    return n.dot (to_sensor) > min_cos;
+  }
+};
+
+SceneVerifier::SceneVerifier() : impl_ (new Impl) {}
+SceneVerifier::~SceneVerifier() = default;
+
+bool
+SceneVerifier::setScene (std::shared_ptr<const mesh::TriangleMesh> scene,
+                         const VerificationSettings& settings,
+                         std::string* error)
+{
+  if (!scene || scene->empty())
+    return fail (error, "SceneVerifier: the scene mesh is empty");
+  Impl& m = *impl_;
+  m.scene = scene;
+  m.settings = settings;
+  const double mr = scene->meanEdgeLength();
+  tau_ = settings.distance > 0.0 ? settings.distance : 3.0 * mr;
+  if (!(tau_ > 0.0) || !std::isfinite (tau_))
+    return fail (error, "SceneVerifier: degenerate scene (zero mean edge length)");
+  const auto& V = scene->vertices();
+  m.tree.setInputCloud (toCloud (V));
+  const auto& N = scene->vertexNormals();
+  m.normals.resize (V.size());
+  Eigen::Vector3d mean_dir = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < V.size(); ++i) {
+    Eigen::Vector3d n = N[i];
+    if (n.dot (settings.viewpoint - V[i]) < 0.0)
+      n = -n;
+    m.normals[i] = n;
+    mean_dir += (V[i] - settings.viewpoint).normalized();
+  }
+  m.axis = mean_dir.normalized();
+  m.e1 = m.axis.unitOrthogonal();
+  m.e2 = m.axis.cross (m.e1);
+  // Cell size: 1.5 mean edges at the median depth, so each cell of the surface holds a
+  // point.
+  std::vector<double> zs (V.size());
+  double umin = 1e300, umax = -1e300, vmin = 1e300, vmax = -1e300;
+  for (std::size_t i = 0; i < V.size(); ++i) {
+    const Eigen::Vector3d d = V[i] - settings.viewpoint;
+    zs[i] = d.dot (m.axis);
+    if (zs[i] > 0.0) {
+      umin = std::min (umin, d.dot (m.e1) / zs[i]);
+      umax = std::max (umax, d.dot (m.e1) / zs[i]);
+      vmin = std::min (vmin, d.dot (m.e2) / zs[i]);
+      vmax = std::max (vmax, d.dot (m.e2) / zs[i]);
+    }
+  }
+  std::vector<double> sorted = zs;
+  std::nth_element (sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+  const double zmed = sorted[sorted.size() / 2];
+  if (!(zmed > 0.0))
+    return fail (error, "SceneVerifier: the scene is not in front of the viewpoint");
+  m.cell = 1.5 * mr / zmed;
+  const double margin = 0.25 * std::max (umax - umin, vmax - vmin);
+  m.u0 = umin - margin;
+  m.v0 = vmin - margin;
+  m.nu = std::min (8192, static_cast<int> ((umax - umin + 2 * margin) / m.cell) + 1);
+  m.nv = std::min (8192, static_cast<int> ((vmax - vmin + 2 * margin) / m.cell) + 1);
+  m.cell = std::max (
+      m.cell, std::max (umax - umin + 2 * margin, vmax - vmin + 2 * margin) / 8191.0);
+  m.depth.assign (static_cast<std::size_t> (m.nu) * m.nv,
+                  std::numeric_limits<float>::infinity());
+  for (std::size_t i = 0; i < V.size(); ++i) {
+    int iu, iv;
+    double z;
+    if (m.project (V[i], iu, iv, z)) {
+      float& d = m.depth[static_cast<std::size_t> (iv) * m.nu + iu];
+      d = std::min (d, static_cast<float> (z));
+    }
+  }
+  active_.assign (V.size(), 1);
+  return true;
+}
+
+Eigen::Matrix4d
+SceneVerifier::icp (const std::vector<Eigen::Vector3d>& points,
+                    const std::vector<Eigen::Vector3d>& normals,
+                    const Eigen::Matrix4d& pose,
+                    double start_gate,
+                    int iterations) const
+{
+  const Impl& m = *impl_;
+  Eigen::Matrix4d T = pose;
+  if (!m.scene || iterations <= 0)
+    return T;
+  const double end_gate = 1.5 * tau_;
+  start_gate = std::max (start_gate, end_gate);
+  const double min_cos = std::cos (m.settings.max_incidence_deg * M_PI / 180.0);
+  std::vector<int> idx (1);
+  std::vector<float> d2 (1);
+  std::vector<Eigen::Vector3d> a, b;
+  for (int it = 0; it < iterations; ++it) {
+    const double f = iterations > 1 ? static_cast<double> (it) / (iterations - 1) : 1.0;
+    const double gate = start_gate * std::pow (end_gate / start_gate, f);
+    a.clear();
+    b.clear();
+    const Eigen::Matrix3d R = T.topLeftCorner<3, 3>();
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      const Eigen::Vector3d p = apply (T, points[i]);
+      const Eigen::Vector3d n = R * normals[i];
+      if (!m.facing (p, n, min_cos))
+        continue;
+      pcl::PointXYZ q;
+      q.getVector3fMap() = p.cast<float>();
+      if (m.tree.nearestKSearch (q, 1, idx, d2) < 1 || d2[0] > gate * gate ||
+          !active_[idx[0]])
+        continue;
+      if (n.dot (m.normals[idx[0]]) < 0.5)
+        continue;
+      a.push_back (p);
+      b.push_back (m.scene->vertex (idx[0]));
+    }
+    if (a.size() < 10)
+      break;
+    Eigen::Matrix4d dT;
+    if (!kabsch (a, b, dT))
+      break;
+    T = dT * T;
+    if ((dT - Eigen::Matrix4d::Identity()).norm() < 1e-7)
+      break;
+  }
+  return T;
+}
+
+VerificationResult
+SceneVerifier::verify (const std::vector<Eigen::Vector3d>& points,
+                       const std::vector<Eigen::Vector3d>& normals,
+                       const Eigen::Matrix4d& pose,
+                       std::vector<int>* explained_vertices) const
+{
+  VerificationResult r;
+  const Impl& m = *impl_;
+  if (!m.scene || !isRigid (pose))
+    return r;
+  const double min_cos = std::cos (m.settings.max_incidence_deg * M_PI / 180.0);
+  const double normal_cos = std::cos (m.settings.max_normal_angle_deg * M_PI / 180.0);
+  const Eigen::Matrix3d R = pose.topLeftCorner<3, 3>();
+  std::vector<int> idx (1), ridx;
+  std::vector<float> d2 (1), rd2;
+  std::vector<char> covered (m.scene->numVertices(), 0);
+  r.samples = static_cast<int> (points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const Eigen::Vector3d p = apply (pose, points[i]);
+    const Eigen::Vector3d n = R * normals[i];
+    if (!m.facing (p, n, min_cos))
+      continue;
+    pcl::PointXYZ q;
+    q.getVector3fMap() = p.cast<float>();
+    const bool near =
+        m.tree.nearestKSearch (q, 1, idx, d2) >= 1 && d2[0] <= tau_ * tau_;
+    if (near && n.dot (m.normals[idx[0]]) >= normal_cos) {
+      if (!active_[idx[0]]) {
+        ++r.occluded; // explained by an object found before
+        continue;
+      }
+      ++r.inliers;
+      if (m.tree.radiusSearch (q, tau_, ridx, rd2) > 0)
+        for (int v : ridx)
+          if (active_[v])
+            covered[v] = 1;
+      continue;
+    }
+    int iu, iv;
+    double z;
+    if (!m.project (p, iu, iv, z))
+      continue;
+    const double zs = m.sceneDepth (iu, iv);
+    if (!std::isfinite (zs))
+      continue; // no return there: unknown (grazing, dark, outside the scan)
+    if (zs < z - tau_)
+      ++r.occluded;
+    else
+      ++r.conflicts;
+  }
+  for (std::size_t v = 0; v < covered.size(); ++v)
+    if (covered[v]) {
+      ++r.explained;
+      if (explained_vertices != nullptr)
+        explained_vertices->push_back (static_cast<int> (v));
+    }
+  r.visible_fraction = r.inliers + r.conflicts > 0
+                           ? static_cast<double> (r.inliers) / (r.inliers + r.conflicts)
+                           : 0.0;
+  r.model_fraction = r.samples > 0 ? static_cast<double> (r.inliers) / r.samples : 0.0;
+  r.accepted = r.visible_fraction >= m.settings.min_visible_fraction &&
+               r.model_fraction >= m.settings.min_model_fraction;
+  return r;
+}
+
+int
+SceneVerifier::removeRegion (const std::vector<Eigen::Vector3d>& points,
+                             const Eigen::Matrix4d& pose,
+                             double radius)
+{
+  const Impl& m = *impl_;
+  if (!m.scene)
+    return 0;
+  int removed = 0;
+  std::vector<int> idx;
+  std::vector<float> d2;
+  for (const auto& p0 : points) {
+    pcl::PointXYZ q;
+    q.getVector3fMap() = apply (pose, p0).cast<float>();
+    if (m.tree.radiusSearch (q, radius, idx, d2) > 0)
+      for (int v : idx)
+        if (active_[v]) {
+          active_[v] = 0;
+          ++removed;
+        }
+  }
+  return removed;
+}
+
+// --- RecognitionByFitting ------------------------------------------------------------
+
+RecognitionByFitting::RecognitionByFitting() = default;
+RecognitionByFitting::~RecognitionByFitting() = default;
+
+double
+RecognitionByFitting::saliencyDiagonal() const
+{
+  return settings_.descriptor.saliency.diagonal > 0.0
+             ? settings_.descriptor.saliency.diagonal
+             : settings_.support_radius / 0.05;
+}
+
+double
+RecognitionByFitting::inlierThreshold() const
+{
+  return settings_.ransac.inlier_threshold > 0.0 ? settings_.ransac.inlier_threshold
+                                                 : 0.5 * settings_.support_radius;
+}
+
+bool
+RecognitionByFitting::describeMesh (const mesh::TriangleMesh::ConstPtr& mesh,
+                                    bool is_scene,
+                                    std::vector<Eigen::Vector3d>& kp,
+                                    std::vector<Eigen::Vector3d>& kn,
+                                    std::vector<int>& kv,
+                                    std::vector<features::KeypointDescription>& mchmm,
+                                    std::vector<std::vector<float>>& shot,
+                                    std::string* error)
+{
+  kp.clear();
+  kn.clear();
+  kv.clear();
+  mchmm.clear();
+  shot.clear();
+  const double dk = settings_.support_radius;
+  if (!(dk > 0.0) || !std::isfinite (dk))
+    return fail (error, "RecognitionByFitting: support_radius must be > 0");
+  auto start = std::chrono::steady_clock::now();
+  if (descriptor_ == DescriptorType::MCHMM) {
+    features::MCHMMSettings s = settings_.descriptor;
+    s.support_radius = dk;
+    s.num_threads = settings_.num_threads;
+    s.saliency.max_keypoints =
+        is_scene ? settings_.scene_keypoints : settings_.model_keypoints;
+    // The detector's filter scale eps follows its size reference D; left to default,
+    // D is each mesh's own box diagonal, so a scene (a metre of clutter) is filtered
+    // ~4x coarser than a 275 mm model and their keypoints land on different spots.
+    // One metric D for models and scene makes eps a shared length like d_K.
+    s.saliency.diagonal = saliencyDiagonal();
+    if (is_scene) {
+      s.saliency.threshold = settings_.scene_saliency_threshold;
+      s.saliency.nms_radius_ratio = settings_.scene_nms_radius_ratio;
+      s.saliency.border_margin_ratio = settings_.scene_border_margin_ratio;
+    }
+    features::MCHMMDescriber describer (s);
+    std::string why;
+    if (!describer.setMesh (mesh, &why))
+      return fail (error, why);
+    if (is_scene)
+      timings_.scene_setup += secondsSince (start);
+    start = std::chrono::steady_clock::now();
+    std::vector<features::KeypointDescription> all;
+    describer.describe (describer.saliency().keypoints, all);
+    for (auto& d : all)
+      if (d.valid) {
+        kv.push_back (d.vertex);
+        kp.push_back (mesh->vertex (d.vertex));
+        kn.push_back (describer.curvature().normals[d.vertex]);
+        mchmm.push_back (std::move (d));
+      }
+    if (is_scene)
+      timings_.scene_describe += secondsSince (start);
+    return true;
+  }
+  // SHOT: uniform keypoints (voxel of shot_sampling), SHOT352 over the full surface.
+  const double sampling =
+      settings_.shot_sampling > 0.0 ? settings_.shot_sampling : 0.5 * dk;
+  const double radius = settings_.shot_radius > 0.0 ? settings_.shot_radius : 1.5 * dk;
+  const auto& V = mesh->vertices();
+  std::vector<Eigen::Vector3d> N = mesh->vertexNormals();
+  if (is_scene)
+    for (std::size_t i = 0; i < V.size(); ++i)
+      if (N[i].dot (settings_.verification.viewpoint - V[i]) < 0.0)
+        N[i] = -N[i];
+  kv = voxelSample (V, sampling);
+  for (int v : kv) {
+    kp.push_back (V[v]);
+    kn.push_back (N[v]);
+  }
+  if (is_scene)
+    timings_.scene_setup += secondsSince (start);
+  start = std::chrono::steady_clock::now();
+  pcl::SHOTEstimationOMP<pcl::PointXYZ, pcl::Normal, pcl::SHOT352> est;
+  est.setNumberOfThreads (settings_.num_threads);
+  est.setRadiusSearch (radius);
+  est.setInputCloud (toCloud (kp));
+  est.setSearchSurface (toCloud (V));
+  est.setInputNormals (toNormals (N));
+  pcl::PointCloud<pcl::SHOT352> out;
+  est.compute (out);
+  std::vector<Eigen::Vector3d> kp2, kn2;
+  std::vector<int> kv2;
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    bool finite = true;
+    for (float x : out[i].descriptor)
+      finite = finite && std::isfinite (x);
+    if (!finite)
+      continue;
+    shot.emplace_back (out[i].descriptor, out[i].descriptor + 352);
+    kp2.push_back (kp[i]);
+    kn2.push_back (kn[i]);
+    kv2.push_back (kv[i]);
+  }
+  kp.swap (kp2);
+  kn.swap (kn2);
+  kv.swap (kv2);
+  if (is_scene)
+    timings_.scene_describe += secondsSince (start);
+  return true;
+}
+
+namespace {
+void
+sampleModel (const mesh::TriangleMesh& mesh, int target, LibraryModel& m)
+{
+  const double area = mesh.totalArea();
+  const double voxel = std::sqrt (area / std::max (1, target));
+  const std::vector<int> idx = voxelSample (mesh.vertices(), voxel);
+  m.samples.clear();
+  m.sample_normals.clear();
+  for (int v : idx) {
+    m.samples.push_back (mesh.vertex (v));
+    m.sample_normals.push_back (mesh.vertexNormals()[v]);
+  }
+}
+} // namespace
+
+bool
+RecognitionByFitting::addModel (const std::string& name,
+                                std::shared_ptr<const mesh::TriangleMesh> mesh,
+                                std::string* error)
+{
+  if (!mesh || mesh->empty())
+    return fail (error, "addModel: model '" + name + "' is empty");
+  LibraryModel m;
+  m.name = name;
+  m.mesh = mesh;
+  if (!describeMesh (mesh,
+                     false,
+                     m.keypoints,
+                     m.keypoint_normals,
+                     m.keypoint_vertices,
+                     m.mchmm,
+                     m.shot,
+                     error))
+    return false;
+  if (m.keypoints.size() < 3)
+    return fail (error,
+                 "addModel: model '" + name + "' gave fewer than 3 valid keypoints");
+  sampleModel (*mesh, settings_.verification.model_samples, m);
+  models_.push_back (std::move (m));
+  return true;
+}
+
+bool
+RecognitionByFitting::saveModel (int index,
+                                 const std::string& path,
+                                 std::string* error) const
+{
+  if (index < 0 || index >= numModels())
+    return fail (error, "saveModel: no model " + std::to_string (index));
+  const LibraryModel& m = models_[index];
+  pcl::PointCloud<pcl::PointXYZINormal> kp;
+  for (std::size_t i = 0; i < m.keypoints.size(); ++i) {
+    pcl::PointXYZINormal p;
+    p.getVector3fMap() = m.keypoints[i].cast<float>();
+    p.getNormalVector3fMap() = m.keypoint_normals[i].cast<float>();
+    p.intensity = static_cast<float> (m.keypoint_vertices[i]);
+    kp.push_back (p);
+  }
+  int rc = pcl::io::savePCDFileBinary (path + ".keypoints.pcd", kp);
+  if (descriptor_ == DescriptorType::MCHMM) {
+    pcl::PointCloud<MCHMMSignature> sig;
+    for (const auto& d : m.mchmm) {
+      MCHMMSignature s;
+      toSignature (d.model, d.observations, s);
+      sig.push_back (s);
+    }
+    rc |= pcl::io::savePCDFileBinary (path, sig);
+  }
+  else {
+    pcl::PointCloud<pcl::SHOT352> sig;
+    for (const auto& d : m.shot) {
+      pcl::SHOT352 s;
+      std::copy (d.begin(), d.end(), s.descriptor);
+      std::fill (s.rf, s.rf + 9, 0.f);
+      sig.push_back (s);
+    }
+    rc |= pcl::io::savePCDFileBinary (path, sig);
+  }
+  std::ofstream meta (path + ".meta");
+  meta << "descriptor " << toString (descriptor_) << "\nsupport_radius "
+       << settings_.support_radius << "\nvertices " << m.mesh->numVertices()
+       << "\ndiagonal " << m.mesh->boundingBoxDiagonal() << "\nsaliency_diagonal "
+       << saliencyDiagonal() << "\n";
+  if (rc != 0 || !meta)
+    return fail (error, "saveModel: cannot write " + path);
+  return true;
+}
+
+bool
+RecognitionByFitting::loadModel (const std::string& name,
+                                 std::shared_ptr<const mesh::TriangleMesh> mesh,
+                                 const std::string& path,
+                                 std::string* error)
+{
+  if (!mesh || mesh->empty())
+    return fail (error, "loadModel: model '" + name + "' is empty");
+  std::ifstream meta (path + ".meta");
+  if (!meta)
+    return fail (error, "loadModel: no cache " + path);
+  std::map<std::string, std::string> kv;
+  std::string key, value;
+  while (meta >> key >> value)
+    kv[key] = value;
+  const double radius = std::atof (kv["support_radius"].c_str());
+  const double diagonal = std::atof (kv["diagonal"].c_str());
+  const double saliency_diagonal = std::atof (kv["saliency_diagonal"].c_str());
+  if (kv["descriptor"] != toString (descriptor_) ||
+      std::abs (saliency_diagonal - saliencyDiagonal()) > 1e-6 * saliencyDiagonal() ||
+      std::abs (radius - settings_.support_radius) > 1e-6 * settings_.support_radius ||
+      std::atoi (kv["vertices"].c_str()) != mesh->numVertices() ||
+      std::abs (diagonal - mesh->boundingBoxDiagonal()) > 1e-4 * diagonal)
+    return fail (error,
+                 "loadModel: cache " + path + " is for other settings or another mesh");
+  LibraryModel m;
+  m.name = name;
+  m.mesh = mesh;
+  pcl::PointCloud<pcl::PointXYZINormal> kp;
+  if (pcl::io::loadPCDFile (path + ".keypoints.pcd", kp) != 0)
+    return fail (error, "loadModel: cannot read " + path + ".keypoints.pcd");
+  if (descriptor_ == DescriptorType::MCHMM) {
+    pcl::PointCloud<MCHMMSignature> sig;
+    if (pcl::io::loadPCDFile (path, sig) != 0 || sig.size() != kp.size())
+      return fail (error, "loadModel: cannot read " + path);
+    for (std::size_t i = 0; i < sig.size(); ++i) {
+      features::KeypointDescription d;
+      d.vertex = static_cast<int> (kp[i].intensity);
+      d.valid = fromSignature (sig[i], d.model, d.observations);
+      if (!d.valid)
+        return fail (error, "loadModel: invalid signature in " + path);
+      m.mchmm.push_back (std::move (d));
+    }
+  }
+  else {
+    pcl::PointCloud<pcl::SHOT352> sig;
+    if (pcl::io::loadPCDFile (path, sig) != 0 || sig.size() != kp.size())
+      return fail (error, "loadModel: cannot read " + path);
+    for (const auto& s : sig)
+      m.shot.emplace_back (s.descriptor, s.descriptor + 352);
+  }
+  for (const auto& p : kp) {
+    m.keypoints.push_back (p.getVector3fMap().cast<double>());
+    m.keypoint_normals.push_back (p.getNormalVector3fMap().cast<double>());
+    m.keypoint_vertices.push_back (static_cast<int> (p.intensity));
+  }
+  sampleModel (*mesh, settings_.verification.model_samples, m);
+  models_.push_back (std::move (m));
+  return true;
+}
+
+bool
+RecognitionByFitting::setScene (std::shared_ptr<const mesh::TriangleMesh> scene,
+                                std::string* error)
+{
+  timings_ = RecognitionTimings();
+  scene_ = scene;
+  cost_.clear();
+  if (!scene || scene->empty())
+    return fail (error, "setScene: the scene mesh is empty");
+  if (!describeMesh (scene,
+                     true,
+                     scene_keypoints_,
+                     scene_normals_,
+                     scene_vertices_,
+                     scene_mchmm_,
+                     scene_shot_,
+                     error))
+    return false;
+  scene_active_.assign (scene_keypoints_.size(), 1);
+  auto start = std::chrono::steady_clock::now();
+  verifier_.reset (new SceneVerifier);
+  if (!verifier_->setScene (scene, settings_.verification, error))
+    return false;
+  timings_.scene_setup += secondsSince (start);
+
+  start = std::chrono::steady_clock::now();
+  cost_.resize (models_.size());
+  if (descriptor_ == DescriptorType::MCHMM) {
+    std::vector<hmm::ScoredKeypoint> targets;
+    for (const auto& d : scene_mchmm_)
+      targets.push_back (hmm::makeScoredKeypoint (
+          d.model, d.observations, settings_.score.normalized));
+    hmm::ScoreMatrixSettings ss = settings_.score;
+    ss.num_threads = settings_.num_threads;
+    for (std::size_t m = 0; m < models_.size(); ++m) {
+      std::vector<hmm::ScoredKeypoint> sources;
+      for (const auto& d : models_[m].mchmm)
+        sources.push_back (
+            hmm::makeScoredKeypoint (d.model, d.observations, ss.normalized));
+      std::string why;
+      if (!hmm::computeCostMatrix (sources, targets, ss, cost_[m], &why))
+        return fail (error, "setScene: cost matrix: " + why);
+    }
+  }
+  else {
+    // Squared L2 between SHOT descriptors (brute force; deterministic).
+    const int ns = static_cast<int> (scene_shot_.size());
+    Eigen::MatrixXf S (352, ns);
+    for (int j = 0; j < ns; ++j)
+      S.col (j) = Eigen::Map<const Eigen::VectorXf> (scene_shot_[j].data(), 352);
+    const Eigen::VectorXf s2 = S.colwise().squaredNorm().transpose();
+    for (std::size_t m = 0; m < models_.size(); ++m) {
+      const int nm = static_cast<int> (models_[m].shot.size());
+      Eigen::MatrixXf M (352, nm);
+      for (int i = 0; i < nm; ++i)
+        M.col (i) = Eigen::Map<const Eigen::VectorXf> (models_[m].shot[i].data(), 352);
+      const Eigen::VectorXf m2 = M.colwise().squaredNorm().transpose();
+      Eigen::MatrixXf D = -2.0f * (M.transpose() * S);
+      D.colwise() += m2;
+      D.rowwise() += s2.transpose();
+      cost_[m] = D.cast<double>().cwiseMax (0.0);
+    }
+  }
+  timings_.matching += secondsSince (start);
+  return true;
+}
+
+bool
+RecognitionByFitting::correspondences (int index, pcl::Correspondences& out) const
+{
+  out.clear();
+  if (index < 0 || index >= static_cast<int> (cost_.size()))
+    return false;
+  Eigen::MatrixXd C = cost_[index];
+  for (int j = 0; j < C.cols(); ++j)
+    if (!scene_active_[j])
+      C.col (j).setConstant (std::numeric_limits<double>::infinity());
+  if (descriptor_ == DescriptorType::SHOT) {
+    // PCL tutorial convention: for each scene keypoint its nearest model descriptor,
+    // kept when the squared distance is below shot_max_distance.
+    for (int j = 0; j < C.cols(); ++j) {
+      if (!scene_active_[j])
+        continue;
+      Eigen::Index i;
+      const double d = C.col (j).minCoeff (&i);
+      if (d < settings_.shot_max_distance)
+        out.emplace_back (static_cast<int> (i), j, static_cast<float> (d));
+    }
+  }
+  else {
+    std::vector<int> row_to_col;
+    registration::AssignmentSettings as;
+    as.dummy_quantile = settings_.assignment_quantile;
+    if (!registration::solveAssignment (C, row_to_col, nullptr, as))
+      return false;
+    for (int i = 0; i < static_cast<int> (row_to_col.size()); ++i)
+      if (row_to_col[i] >= 0 && std::isfinite (C (i, row_to_col[i])))
+        out.emplace_back (i, row_to_col[i], static_cast<float> (C (i, row_to_col[i])));
+  }
+  std::stable_sort (out.begin(),
+                    out.end(),
+                    [] (const pcl::Correspondence& a, const pcl::Correspondence& b) {
+                      return a.distance < b.distance;
+                    });
+  return true;
+}
+
+void
+RecognitionByFitting::hypothesesFor (int index,
+                                     std::vector<RecognitionHypothesis>& out) const
+{
+  out.clear();
+  pcl::Correspondences corr;
+  if (!correspondences (index, corr) || corr.size() < 3)
+    return;
+  const LibraryModel& model = models_[index];
+  auto make = [&] (const Eigen::Matrix4d& pose, int inliers) {
+    RecognitionHypothesis h;
+    h.model = index;
+    h.name = model.name;
+    h.pose = pose;
+    h.correspondences = static_cast<int> (corr.size());
+    h.pose_inliers = inliers;
+    out.push_back (h);
+  };
+  const double tau_in = inlierThreshold();
+  if (grouping_ == GroupingType::Fitting) {
+    std::vector<std::pair<int, int>> pairs;
+    for (const auto& c : corr)
+      pairs.emplace_back (c.index_query, c.index_match);
+    registration::RigidRANSACSettings rs = settings_.ransac;
+    rs.inlier_threshold = tau_in;
+    registration::RigidRANSACResult result;
+    if (registration::estimateRigidRANSAC (
+            model.keypoints, scene_keypoints_, pairs, rs, result))
+      make (result.transformation, static_cast<int> (result.inliers.size()));
+    return;
+  }
+  auto model_cloud = toCloud (model.keypoints);
+  auto scene_cloud = toCloud (scene_keypoints_);
+  pcl::CorrespondencesPtr cptr (new pcl::Correspondences (corr));
+  std::vector<Eigen::Matrix4f, Eigen::aligned_allocator<Eigen::Matrix4f>> poses;
+  std::vector<pcl::Correspondences> clusters;
+  if (grouping_ == GroupingType::GC) {
+    pcl::GeometricConsistencyGrouping<pcl::PointXYZ, pcl::PointXYZ> gc;
+    gc.setGCSize (settings_.gc_size > 0.0 ? settings_.gc_size : tau_in);
+    gc.setGCThreshold (settings_.gc_threshold);
+    gc.setInputCloud (model_cloud);
+    gc.setSceneCloud (scene_cloud);
+    gc.setModelSceneCorrespondences (cptr);
+    gc.recognize (poses, clusters);
+  }
+  else {
+    // BOARD frames on the keypoints, over the full surfaces.
+    auto frames = [&] (const std::vector<Eigen::Vector3d>& kp,
+                       const mesh::TriangleMesh& mesh,
+                       bool towards_viewpoint) {
+      pcl::BOARDLocalReferenceFrameEstimation<pcl::PointXYZ,
+                                              pcl::Normal,
+                                              pcl::ReferenceFrame>
+          rf;
+      std::vector<Eigen::Vector3d> N = mesh.vertexNormals();
+      if (towards_viewpoint)
+        for (std::size_t i = 0; i < N.size(); ++i)
+          if (N[i].dot (settings_.verification.viewpoint -
+                        mesh.vertex (static_cast<int> (i))) < 0.0)
+            N[i] = -N[i];
+      rf.setFindHoles (true);
+      rf.setRadiusSearch (settings_.support_radius);
+      rf.setInputCloud (toCloud (kp));
+      rf.setInputNormals (toNormals (N));
+      rf.setSearchSurface (toCloud (mesh.vertices()));
+      pcl::PointCloud<pcl::ReferenceFrame>::Ptr out (
+          new pcl::PointCloud<pcl::ReferenceFrame>);
+      rf.compute (*out);
+      return out;
+    };
+    pcl::Hough3DGrouping<pcl::PointXYZ,
+                         pcl::PointXYZ,
+                         pcl::ReferenceFrame,
+                         pcl::ReferenceFrame>
+        hough;
+    hough.setHoughBinSize (settings_.hough_bin > 0.0 ? settings_.hough_bin
+                                                     : settings_.support_radius);
+    hough.setHoughThreshold (settings_.hough_threshold);
+    hough.setUseInterpolation (true);
+    hough.setUseDistanceWeight (false);
+    hough.setInputCloud (model_cloud);
+    hough.setInputRf (frames (model.keypoints, *model.mesh, false));
+    hough.setSceneCloud (scene_cloud);
+    hough.setSceneRf (frames (scene_keypoints_, *scene_, true));
+    hough.setModelSceneCorrespondences (cptr);
+    hough.recognize (poses, clusters);
+  }
+  std::vector<int> order (poses.size());
+  std::iota (order.begin(), order.end(), 0);
+  std::stable_sort (order.begin(), order.end(), [&] (int a, int b) {
+    return clusters[a].size() > clusters[b].size();
+  });
+  for (int k : order) {
+    const Eigen::Matrix4d T = poses[k].cast<double>();
+    // Gotcha 1: a cluster whose RANSAC failed comes back with the identity pose.
+    if (T.isIdentity (1e-9) || !isRigid (T))
+      continue;
+    make (T, static_cast<int> (clusters[k].size()));
+    if (static_cast<int> (out.size()) >= settings_.max_hypotheses_per_model)
+      break;
+  }
+}
+
+bool
+RecognitionByFitting::recognize (std::vector<RecognitionHypothesis>& out,
+                                 std::string* error)
+{
+  out.clear();
+  if (!scene_ || !verifier_)
+    return fail (error, "recognize: no scene set");
+  if (models_.empty())
+    return fail (error, "recognize: the model library is empty");
+  std::vector<char> remaining (models_.size(), 1);
+  const double tau_v = verifier_->distance();
+  const double seg =
+      settings_.segmentation_radius > 0.0 ? settings_.segmentation_radius : 2.0 * tau_v;
+  const double gate = settings_.icp_start_gate > 0.0 ? settings_.icp_start_gate
+                                                     : settings_.support_radius;
+  // Hypotheses of earlier rounds stay candidates: removing a found object's keypoints
+  // changes a model's assignment and its RANSAC chance level, so a pose that was
+  // correct (but explained less than the winner) can be lost when only the new round's
+  // hypotheses are kept. Old poses are re-verified against the reduced scene.
+  const int nm = static_cast<int> (models_.size());
+  std::vector<std::vector<RecognitionHypothesis>> earlier (nm);
+  for (int round = 0;; ++round) {
+    RecognitionHypothesis best;
+    bool found = false;
+    // Per model: hypotheses, ICP, verification. Models run in parallel; the choice
+    // below is made in model order, so the result does not depend on the thread count.
+    std::vector<std::vector<RecognitionHypothesis>> per_model (nm);
+    std::vector<double> t_hyp (nm, 0.0), t_icp (nm, 0.0);
+#pragma omp parallel for schedule(dynamic, 1)                                          \
+    num_threads(std::max(1, settings_.num_threads))
+    for (int m = 0; m < nm; ++m) {
+      if (!remaining[m])
+        continue;
+      auto start = std::chrono::steady_clock::now();
+      hypothesesFor (m, per_model[m]);
+      t_hyp[m] = secondsSince (start);
+      start = std::chrono::steady_clock::now();
+      for (auto& h : per_model[m]) {
+        h.pose = verifier_->icp (models_[m].samples,
+                                 models_[m].sample_normals,
+                                 h.pose,
+                                 gate,
+                                 settings_.icp_iterations);
+        h.verification =
+            verifier_->verify (models_[m].samples, models_[m].sample_normals, h.pose);
+        h.round = round;
+      }
+      for (auto h : earlier[m]) {
+        h.verification =
+            verifier_->verify (models_[m].samples, models_[m].sample_normals, h.pose);
+        per_model[m].push_back (h);
+      }
+      earlier[m] = per_model[m];
+      t_icp[m] = secondsSince (start);
+    }
+    // Wall time of the parallel loop is approximated by the per-thread sums / threads.
+    const double threads = std::max (1, std::min (settings_.num_threads, nm));
+    timings_.hypotheses += std::accumulate (t_hyp.begin(), t_hyp.end(), 0.0) / threads;
+    timings_.icp_verify += std::accumulate (t_icp.begin(), t_icp.end(), 0.0) / threads;
+    for (int m = 0; m < nm; ++m)
+      for (const auto& h : per_model[m])
+        if (h.verification.accepted &&
+            (!found || h.verification.explained > best.verification.explained)) {
+          best = h;
+          found = true;
+        }
+    if (!found)
+      break;
+    best.round = round;
+    out.push_back (best);
+    remaining[best.model] = 0;
+    verifier_->removeRegion (models_[best.model].samples, best.pose, seg);
+    for (std::size_t j = 0; j < scene_vertices_.size(); ++j)
+      if (!verifier_->isActive (scene_vertices_[j]))
+        scene_active_[j] = 0;
+    if (std::none_of (
+            remaining.begin(), remaining.end(), [] (char c) { return c != 0; }))
+      break;
+  }
+  return true;
+}
+
+} // namespace recognition
+} // namespace pcl_mchmm

@@ -1,0 +1,248 @@
+// Tests of recognition by fitting (issue #7) on a small synthetic range scene: two
+// moved bumpy spheres (25 bumps each) rendered by the virtual scanner (partial, noisy
+// views), a third library model that is absent. Checks the recovered poses against the
+// ground truth, that the absent model is not reported, and that the MC-HMM
+// correspondences drive PCL's GeometricConsistencyGrouping and Hough3DGrouping to the
+// right pose (proper rotation, never the identity "failure" pose of pcl_notes §3.5
+// Gotcha 1).
+#include <pcl_mchmm/io/mesh_io.h>
+#include <pcl_mchmm/mesh/primitives.h>
+#include <pcl_mchmm/recognition/recognition_by_fitting.h>
+#include <pcl_mchmm/recognition/scene_generator.h>
+
+#include <pcl/recognition/cg/geometric_consistency.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+using namespace pcl_mchmm;
+using namespace pcl_mchmm::recognition;
+
+namespace {
+
+Eigen::Matrix4d
+pose (double ax, double ay, double az, double angle_deg, const Eigen::Vector3d& t)
+{
+  Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
+  T.topLeftCorner<3, 3>() =
+      Eigen::AngleAxisd (angle_deg * M_PI / 180.0,
+                         Eigen::Vector3d (ax, ay, az).normalized())
+          .toRotationMatrix();
+  T.topRightCorner<3, 1>() = t;
+  return T;
+}
+
+struct Fixture {
+  std::vector<std::shared_ptr<mesh::TriangleMesh>> models;
+  std::shared_ptr<mesh::TriangleMesh> scene;
+  Eigen::Matrix4d pose_a, pose_b;
+};
+
+const Fixture&
+fixture ()
+{
+  static Fixture f = [] {
+    Fixture f;
+    for (std::uint64_t seed : {11, 22, 33})
+      f.models.push_back (std::make_shared<mesh::TriangleMesh> (
+          mesh::makeBumpySphere (40.0, 5, 25, 0.15, seed)));
+    f.pose_a = pose (1, 2, 0.5, 50, Eigen::Vector3d (-50, 0, 600));
+    f.pose_b = pose (-1, 0.3, 1, 120, Eigen::Vector3d (55, 10, 620));
+    std::vector<SceneObject> objects (2);
+    objects[0].name = "a";
+    objects[0].mesh = f.models[0].get();
+    objects[0].model_to_scene = f.pose_a;
+    objects[1].name = "b";
+    objects[1].mesh = f.models[1].get();
+    objects[1].model_to_scene = f.pose_b;
+    SceneSettings s;
+    s.width = 320;
+    s.height = 240;
+    s.focal_length_px = 800.0; // 0.75 mm per pixel at 600 mm: a 240 x 180 mm view
+    s.noise_sigma = 0.05;
+    GeneratedScene g;
+    std::string error;
+    if (!renderScene (objects, s, nullptr, 7, g, &error))
+      ADD_FAILURE() << error;
+    pcl::PointCloud<pcl::PointXYZ> cloud (g.camera.width, g.camera.height);
+    for (std::size_t p = 0; p < cloud.size(); ++p)
+      cloud[p].getVector3fMap() = g.points[p].cast<float>();
+    io::RangeScanSettings range;
+    range.viewpoint = Eigen::Vector3d::Zero();
+    pcl::PolygonMesh pm;
+    if (!io::triangulateOrganizedCloud (cloud, pm, range, &error))
+      ADD_FAILURE() << error;
+    mesh::MeshBuildSettings bs;
+    bs.orient_outward = false;
+    bs.viewpoint = Eigen::Vector3d::Zero();
+    f.scene = std::make_shared<mesh::TriangleMesh>();
+    if (!io::toTriangleMesh (pm, *f.scene, bs, &error))
+      ADD_FAILURE() << error;
+    return f;
+  }();
+  return f;
+}
+
+RecognitionSettings
+testSettings ()
+{
+  RecognitionSettings s;
+  // d_K = 10 mm on spheres of 40 mm radius: a bbox diagonal of ~14 d_K, like the
+  // benchmark's 275 mm models at 20 mm. 25 bumps and an NMS radius of d_K / 4 on the
+  // models too: a sphere shows about half its surface, and with 10 bumps, d_K = 15 and
+  // the default NMS only 5-9 model keypoints per sphere were visible and 0-5 of them
+  // had a scene keypoint within d_K / 4 (too few for RANSAC's a-contrario test).
+  s.support_radius = 10.0;
+  s.model_keypoints = 80;
+  s.descriptor.saliency.nms_radius_ratio = 0.25;
+  s.scene_keypoints = 150;
+  s.scene_saliency_threshold = 0.0;
+  // Each sphere gets 5-6 true pairs among 25-40 assignment pairs: with the default
+  // Hough threshold of 4 votes (interpolated, so fractional) no cluster survives; 2
+  // does and verification removes the rest (3 at a bin of d_K / 2 also fails; 3 at 2
+  // d_K finds the spheres but 3-3.7 degrees off).
+  s.hough_threshold = 2.0;
+  s.descriptor.hmm.max_iterations = 30;
+  s.score.prefilter_top_k = 0; // exact JR for every pair (small sets)
+  s.num_threads = 2;
+  return s;
+}
+
+void
+expectPose (const Eigen::Matrix4d& estimate,
+            const Eigen::Matrix4d& truth,
+            double max_deg,
+            double max_t)
+{
+  double r, t;
+  poseError (estimate, truth, r, t);
+  EXPECT_LT (r, max_deg);
+  EXPECT_LT (t, max_t);
+  const double det = estimate.topLeftCorner<3, 3>().determinant();
+  EXPECT_GT (det, 0.999);
+  EXPECT_FALSE (estimate.isIdentity (1e-6)); // Gotcha 1
+}
+
+} // namespace
+
+TEST (RecognitionByFitting, FindsBothObjectsAndNotTheAbsentOne)
+{
+  const Fixture& f = fixture();
+  ASSERT_GT (f.scene->numVertices(), 1000);
+  RecognitionByFitting rec;
+  rec.setSettings (testSettings());
+  std::string error;
+  for (int m = 0; m < 3; ++m)
+    ASSERT_TRUE (rec.addModel (
+        std::string (1, static_cast<char> ('a' + m)), f.models[m], &error))
+        << error;
+  ASSERT_TRUE (rec.setScene (f.scene, &error)) << error;
+  std::vector<RecognitionHypothesis> found;
+  ASSERT_TRUE (rec.recognize (found, &error)) << error;
+  ASSERT_EQ (found.size(), 2u);
+  for (const auto& h : found) {
+    ASSERT_NE (h.name, "c") << "the absent model was reported";
+    expectPose (h.pose, h.name == "a" ? f.pose_a : f.pose_b, 3.0, 2.0);
+    EXPECT_TRUE (h.verification.accepted);
+    EXPECT_GT (h.verification.visible_fraction, 0.9);
+  }
+}
+
+TEST (RecognitionByFitting, VerifierRejectsWrongPoseAndAcceptsTrueOne)
+{
+  const Fixture& f = fixture();
+  RecognitionSettings s = testSettings();
+  SceneVerifier v;
+  std::string error;
+  ASSERT_TRUE (v.setScene (f.scene, s.verification, &error)) << error;
+  std::vector<Eigen::Vector3d> pts, nrm;
+  for (int i = 0; i < f.models[0]->numVertices(); i += 2) {
+    pts.push_back (f.models[0]->vertex (i));
+    nrm.push_back (f.models[0]->vertexNormals()[i]);
+  }
+  const VerificationResult good = v.verify (pts, nrm, f.pose_a);
+  EXPECT_TRUE (good.accepted);
+  EXPECT_GT (good.visible_fraction, 0.95);
+  // Pushed 30 mm towards the camera: the scanner saw the sphere's surface behind it.
+  Eigen::Matrix4d near = f.pose_a;
+  near (2, 3) -= 30.0;
+  const VerificationResult bad = v.verify (pts, nrm, near);
+  EXPECT_FALSE (bad.accepted);
+  EXPECT_LT (bad.visible_fraction, 0.2);
+  // The wrong model at the right place.
+  std::vector<Eigen::Vector3d> pc, nc;
+  for (int i = 0; i < f.models[2]->numVertices(); i += 2) {
+    pc.push_back (f.models[2]->vertex (i));
+    nc.push_back (f.models[2]->vertexNormals()[i]);
+  }
+  EXPECT_LT (v.verify (pc, nc, f.pose_a).inliers, good.inliers);
+}
+
+TEST (RecognitionByFitting, CorrespondencesDrivePclGrouping)
+{
+  const Fixture& f = fixture();
+  for (GroupingType g : {GroupingType::GC, GroupingType::Hough}) {
+    RecognitionByFitting rec;
+    RecognitionSettings s = testSettings();
+    rec.setSettings (s);
+    rec.setGrouping (g);
+    std::string error;
+    ASSERT_TRUE (rec.addModel ("a", f.models[0], &error)) << error;
+    ASSERT_TRUE (rec.addModel ("b", f.models[1], &error)) << error;
+    ASSERT_TRUE (rec.setScene (f.scene, &error)) << error;
+    pcl::Correspondences corr;
+    ASSERT_TRUE (rec.correspondences (0, corr));
+    ASSERT_GE (corr.size(), 5u);
+    for (const auto& c : corr) { // PCL's convention: query = model, match = scene
+      ASSERT_LT (c.index_query, static_cast<int> (rec.model (0).keypoints.size()));
+      ASSERT_LT (c.index_match, static_cast<int> (rec.sceneKeypoints().size()));
+    }
+    if (g == GroupingType::GC) {
+      // The raw PCL stage, before any ICP: the correspondences go in unchanged.
+      pcl::PointCloud<pcl::PointXYZ>::Ptr mk (new pcl::PointCloud<pcl::PointXYZ>),
+          sk (new pcl::PointCloud<pcl::PointXYZ>);
+      for (const auto& p : rec.model (0).keypoints)
+        mk->push_back (pcl::PointXYZ (p.x(), p.y(), p.z()));
+      for (const auto& p : rec.sceneKeypoints())
+        sk->push_back (pcl::PointXYZ (p.x(), p.y(), p.z()));
+      pcl::GeometricConsistencyGrouping<pcl::PointXYZ, pcl::PointXYZ> gc;
+      gc.setGCSize (0.5 * s.support_radius);
+      gc.setGCThreshold (4);
+      gc.setInputCloud (mk);
+      gc.setSceneCloud (sk);
+      gc.setModelSceneCorrespondences (
+          pcl::CorrespondencesConstPtr (new pcl::Correspondences (corr)));
+      std::vector<Eigen::Matrix4f, Eigen::aligned_allocator<Eigen::Matrix4f>> poses;
+      std::vector<pcl::Correspondences> clusters;
+      ASSERT_TRUE (gc.recognize (poses, clusters));
+      ASSERT_GE (poses.size(), 1u);
+      std::size_t best = 0;
+      for (std::size_t k = 1; k < clusters.size(); ++k)
+        if (clusters[k].size() > clusters[best].size())
+          best = k;
+      expectPose (poses[best].cast<double>(), f.pose_a, 6.0, 5.0);
+    }
+    std::vector<RecognitionHypothesis> found;
+    ASSERT_TRUE (rec.recognize (found, &error)) << error;
+    ASSERT_GE (found.size(), 1u) << toString (g);
+    for (const auto& h : found)
+      expectPose (h.pose, h.name == "a" ? f.pose_a : f.pose_b, 3.0, 2.0);
+  }
+}
+
+TEST (RecognitionByFitting, BadInputFailsCleanly)
+{
+  RecognitionByFitting rec;
+  std::string error;
+  std::vector<RecognitionHypothesis> found;
+  EXPECT_FALSE (rec.recognize (found, &error));
+  EXPECT_FALSE (error.empty());
+  EXPECT_FALSE (rec.addModel ("empty", std::make_shared<mesh::TriangleMesh>(), &error));
+  EXPECT_FALSE (rec.setScene (nullptr, &error));
+  RecognitionSettings s;
+  s.support_radius = -1.0;
+  rec.setSettings (s);
+  EXPECT_FALSE (rec.addModel (
+      "x", std::make_shared<mesh::TriangleMesh> (mesh::makeIcosphere (1, 2)), &error));
+}

@@ -1,11 +1,11 @@
 // End-to-end description of TOSCA david0 (52,565 vertices, all detected keypoints),
-// MC-HMM against PCL's SHOT and FPFH at the same keypoints and support radius, in the
-// same process (the machine is noisy, so only the ratios mean much).
+// MC-HMM against PCL's SHOT at the same keypoints and support radius, in the same
+// process (the machine is noisy, so only the ratio means much). FPFH is left out: at
+// d_K on this dense mesh it takes ~0.8 s per keypoint.
 #include <pcl_mchmm/common/data_directory.h>
 #include <pcl_mchmm/features/mchmm_describer.h>
 #include <pcl_mchmm/io/mesh_io.h>
 
-#include <pcl/features/fpfh_omp.h>
 #include <pcl/features/shot_omp.h>
 #include <pcl/search/kdtree.h>
 
@@ -114,18 +114,6 @@ BM_PCL_SHOT (benchmark::State& state)
          pcl::SHOT352> (state);
 }
 BENCHMARK (BM_PCL_SHOT)
-    ->Arg (1)
-    ->Arg (2)
-    ->Unit (benchmark::kMillisecond)
-    ->UseRealTime();
-
-void
-BM_PCL_FPFH (benchmark::State& state)
-{
-  runPCL<pcl::FPFHEstimationOMP<pcl::PointXYZ, pcl::Normal, pcl::FPFHSignature33>,
-         pcl::FPFHSignature33> (state);
-}
-BENCHMARK (BM_PCL_FPFH)
     ->Arg (1)
     ->Arg (2)
     ->Unit (benchmark::kMillisecond)

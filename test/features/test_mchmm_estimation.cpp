@@ -133,7 +133,7 @@ TEST (MCHMMEstimation, RigidlyMovedCopyMatchesItselfAtRankOne)
     estimation.setScoreType (type);
     pcl::Correspondences correspondences;
     estimation.determineCorrespondences (correspondences);
-    EXPECT_EQ (correspondences.size (), 12u) << hmm::toString (type);
+    EXPECT_EQ (correspondences.size(), 12u) << hmm::toString (type);
     int correct = 0;
     for (const auto& c : correspondences)
       correct += c.index_query == c.index_match;
@@ -142,9 +142,9 @@ TEST (MCHMMEstimation, RigidlyMovedCopyMatchesItselfAtRankOne)
   // The symmetric scores match every keypoint of the moved copy to itself.
   EXPECT_EQ (countCorrect (hmm::ScoreType::JuangRabiner), 12);
   EXPECT_EQ (countCorrect (hmm::ScoreType::Smyth), 12);
-  // The one-sided score is not self-normalised: a keypoint with a tight-variance model can outscore
-  // the true one (method.md §7.1); it gets 8 of 12 here (measured), which is why it is not the
-  // default. It must still beat chance by far.
+  // The one-sided score is not self-normalised: a keypoint with a tight-variance model
+  // can outscore the true one (method.md §7.1); it gets 8 of 12 here (measured), which
+  // is why it is not the default. It must still beat chance by far.
   EXPECT_GE (countCorrect (hmm::ScoreType::OneSided), 6);
   estimation.setScoreType (hmm::ScoreType::JuangRabiner);
   pcl::Correspondences reciprocal;

@@ -7,84 +7,11 @@
 
 #include <pcl_mchmm/features/exponential_map_descriptor.h>
 #include <pcl_mchmm/features/geodesic_spin_image.h>
+#include <pcl_mchmm/features/mesh_feature_base.h>
 #include <pcl_mchmm/point_types.h>
 
-#include <pcl/features/feature.h>
-#include <pcl/PolygonMesh.h>
-#include <pcl/Vertices.h>
 
 namespace pcl_mchmm {
-
-/** \brief What both baseline features share: the mesh input (search surface + polygons,
- * ROPS-style), the support radius (`setRadiusSearch`, default 5% of the bounding-box
- * diagonal), the TriangleMesh built in initCompute (cached while the surface and
- * polygons do not change) and keypoint -> nearest mesh vertex. */
-template <typename PointInT, typename PointOutT>
-class MeshFeatureBase : public pcl::Feature<PointInT, PointOutT> {
-public:
-  using Base = pcl::Feature<PointInT, PointOutT>;
-  using PointCloudOut = typename Base::PointCloudOut;
-  using Base::getClassName;
-  using Base::indices_;
-  using Base::input_;
-  using Base::k_;
-  using Base::search_radius_;
-  using Base::surface_;
-  using Base::tree_;
-
-  /** \brief The mesh: its vertices become the search surface, its polygons the
-   * connectivity. */
-  void
-  setInputMesh (const pcl::PolygonMesh::ConstPtr& mesh);
-
-  /** \brief Polygons indexing the search surface (ROPS-style). */
-  void
-  setPolygons (const std::vector<pcl::Vertices>& polygons)
-  {
-    polygons_ = polygons;
-    mesh_.reset();
-  }
-  /** \brief How faces are repaired and oriented when the mesh is built (default:
-   * outward normals). */
-  void
-  setMeshBuildSettings (const mesh::MeshBuildSettings& settings)
-  {
-    mesh_settings_ = settings;
-    mesh_.reset();
-  }
-  /** \brief Number of keypoints of the last compute that got a NaN descriptor. */
-  std::size_t
-  getNumberOfInvalid () const
-  {
-    return invalid_count_;
-  }
-  /** \brief The mesh built from the surface and polygons in the last compute. */
-  std::shared_ptr<const mesh::TriangleMesh>
-  getTriangleMesh () const
-  {
-    return mesh_;
-  }
-
-protected:
-  bool
-  initCompute () override;
-  /** \brief Nearest mesh vertex of each keypoint (-1 for a non-finite keypoint). */
-  std::vector<int>
-  keypointVertices () const;
-  /** \brief d_K: the radius search when set, else `ratio` x the mesh's bounding-box
-   * diagonal. */
-  double
-  supportRadius (double ratio) const
-  {
-    return search_radius_ > 0.0 ? search_radius_ : ratio * mesh_->boundingBoxDiagonal();
-  }
-
-  std::vector<pcl::Vertices> polygons_;
-  mesh::MeshBuildSettings mesh_settings_;
-  std::shared_ptr<const mesh::TriangleMesh> mesh_;
-  const void* mesh_surface_ = nullptr; ///< surface the cached mesh was built from
-  std::size_t invalid_count_ = 0;
-};
 
 /** \brief Geodesic Spin Images (method.md §8.1) as a pcl::Feature; output i belongs to
  * keypoint

@@ -1,11 +1,8 @@
 #pragma once
 
 #include <pcl_mchmm/features/mchmm_describer.h>
+#include <pcl_mchmm/features/mesh_feature_base.h>
 #include <pcl_mchmm/point_types.h>
-
-#include <pcl/features/feature.h>
-#include <pcl/PolygonMesh.h>
-#include <pcl/Vertices.h>
 
 namespace pcl_mchmm {
 
@@ -31,42 +28,14 @@ namespace pcl_mchmm {
  * range scans).
  */
 template <typename PointInT, typename PointOutT = MCHMMSignature>
-class MCHMMEstimation : public pcl::Feature<PointInT, PointOutT> {
+class MCHMMEstimation : public MeshFeatureBase<PointInT, PointOutT> {
 public:
   using Ptr = pcl::shared_ptr<MCHMMEstimation<PointInT, PointOutT>>;
   using ConstPtr = pcl::shared_ptr<const MCHMMEstimation<PointInT, PointOutT>>;
-  using Base = pcl::Feature<PointInT, PointOutT>;
+  using Base = MeshFeatureBase<PointInT, PointOutT>;
   using PointCloudOut = typename Base::PointCloudOut;
-  using PointCloudIn = typename Base::PointCloudIn;
 
-  using Base::feature_name_;
-  using Base::getClassName;
-  using Base::indices_;
-  using Base::input_;
-  using Base::k_;
-  using Base::search_radius_;
-  using Base::surface_;
-  using Base::tree_;
-
-  MCHMMEstimation() { feature_name_ = "MCHMMEstimation"; }
-
-  /** \brief The mesh: its vertices become the search surface, its polygons the
-   * connectivity. */
-  void
-  setInputMesh (const pcl::PolygonMesh::ConstPtr& mesh);
-
-  /** \brief Polygons indexing the search surface (ROPS-style). */
-  void
-  setPolygons (const std::vector<pcl::Vertices>& polygons)
-  {
-    polygons_ = polygons;
-    describer_.reset();
-  }
-  const std::vector<pcl::Vertices>&
-  getPolygons () const
-  {
-    return polygons_;
-  }
+  MCHMMEstimation() { this->feature_name_ = "MCHMMEstimation"; }
 
   /** \brief All stage settings (defaults documented in features::MCHMMSettings). */
   void
@@ -79,15 +48,6 @@ public:
   getSettings () const
   {
     return settings_;
-  }
-
-  /** \brief How faces are repaired and oriented when the mesh is built (default:
-   * outward normals; set a viewpoint for range scans). */
-  void
-  setMeshBuildSettings (const mesh::MeshBuildSettings& settings)
-  {
-    mesh_settings_ = settings;
-    describer_.reset();
   }
 
   /** \brief OpenMP threads (default 1); the output does not depend on it. */
@@ -104,8 +64,8 @@ public:
   }
 
   /** \brief Reuses a describer already prepared on this very mesh (same vertices, in
-   * order), e.g. one that detected the keypoints, so curvature and saliency are not
-   * computed twice. */
+   * order, same support radius), e.g. one that detected the keypoints, so curvature and
+   * saliency are not computed twice. */
   void
   setDescriber (const features::MCHMMDescriber::Ptr& describer)
   {
@@ -119,13 +79,6 @@ public:
     return describer_;
   }
 
-  /** \brief Number of keypoints of the last compute that got a NaN signature. */
-  std::size_t
-  getNumberOfInvalid () const
-  {
-    return invalid_count_;
-  }
-
 protected:
   bool
   initCompute () override;
@@ -134,16 +87,14 @@ private:
   void
   computeFeature (PointCloudOut& output) override;
 
-  std::vector<pcl::Vertices> polygons_;
   features::MCHMMSettings settings_;
-  mesh::MeshBuildSettings mesh_settings_;
   features::MCHMMDescriber::Ptr describer_;
-  std::size_t invalid_count_ = 0;
 };
 
 } // namespace pcl_mchmm
 
 #define PCL_INSTANTIATE_MCHMMEstimation(T, OutT)                                       \
+  template class pcl_mchmm::MeshFeatureBase<T, OutT>;                                  \
   template class pcl_mchmm::MCHMMEstimation<T, OutT>;
 
 #ifdef PCL_NO_PRECOMPILE

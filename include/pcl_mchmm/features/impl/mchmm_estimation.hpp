@@ -1,83 +1,29 @@
 #pragma once
 
+#include <pcl_mchmm/features/impl/mesh_feature_base.hpp>
 #include <pcl_mchmm/features/mchmm_estimation.h>
 
-#include <pcl/common/io.h>
-#include <pcl/common/point_tests.h>
-#include <pcl/conversions.h>
-
 namespace pcl_mchmm {
-
-template <typename PointInT, typename PointOutT>
-void
-MCHMMEstimation<PointInT, PointOutT>::setInputMesh (
-    const pcl::PolygonMesh::ConstPtr& mesh)
-{
-  if (!mesh) {
-    PCL_ERROR ("[pcl_mchmm::%s::setInputMesh] The mesh is null.\n",
-               getClassName().c_str());
-    return;
-  }
-  auto cloud = pcl::make_shared<pcl::PointCloud<PointInT>>();
-  pcl::fromPCLPointCloud2 (mesh->cloud, *cloud);
-  this->setSearchSurface (cloud);
-  setPolygons (mesh->polygons);
-}
 
 template <typename PointInT, typename PointOutT>
 bool
 MCHMMEstimation<PointInT, PointOutT>::initCompute()
 {
-  // The support radius is the only neighbourhood parameter; k is a placeholder so that
-  // Feature's "exactly one of k and radius" check passes when the radius is left to its
-  // default (5% of D).
-  k_ = search_radius_ > 0.0 ? 0 : 1;
   if (!Base::initCompute())
     return false;
-  if (polygons_.empty()) {
-    PCL_ERROR (
-        "[pcl_mchmm::%s::initCompute] No polygons: call setInputMesh or setPolygons.\n",
-        getClassName().c_str());
-    return false;
-  }
-  const std::size_t n = surface_->size();
-  for (const auto& poly : polygons_)
-    for (const auto idx : poly.vertices)
-      if (idx < 0 || static_cast<std::size_t> (idx) >= n) {
-        PCL_ERROR ("[pcl_mchmm::%s::initCompute] A polygon references vertex %d but "
-                   "the search surface "
-                   "has %zu points (was setSearchSurface forgotten?).\n",
-                   getClassName().c_str(),
-                   static_cast<int> (idx),
-                   n);
-        return false;
-      }
   const double support_radius =
-      search_radius_ > 0.0 ? search_radius_ : settings_.support_radius;
+      this->search_radius_ > 0.0 ? this->search_radius_ : settings_.support_radius;
   if (describer_ && describer_->getSettings().support_radius == support_radius &&
-      static_cast<std::size_t> (describer_->mesh().numVertices()) == n)
+      describer_->mesh().numVertices() == this->mesh_->numVertices())
     return true; // prepared on this mesh (setDescriber, or a previous compute)
-
   features::MCHMMSettings settings = settings_;
   settings.support_radius = support_radius;
-  std::vector<Eigen::Vector3d> vertices (n);
-  for (std::size_t i = 0; i < n; ++i)
-    vertices[i] = (*surface_)[i].getVector3fMap().template cast<double>();
-  std::vector<std::vector<int>> polygons (polygons_.size());
-  for (std::size_t i = 0; i < polygons_.size(); ++i)
-    polygons[i].assign (polygons_[i].vertices.begin(), polygons_[i].vertices.end());
-  auto mesh = std::make_shared<mesh::TriangleMesh>();
-  std::string error;
-  if (!mesh->build (std::move (vertices), polygons, mesh_settings_, &error)) {
-    PCL_ERROR ("[pcl_mchmm::%s::initCompute] Invalid mesh: %s\n",
-               getClassName().c_str(),
-               error.c_str());
-    return false;
-  }
   auto describer = std::make_shared<features::MCHMMDescriber> (settings);
-  if (!describer->setMesh (mesh, &error)) {
-    PCL_ERROR (
-        "[pcl_mchmm::%s::initCompute] %s\n", getClassName().c_str(), error.c_str());
+  std::string error;
+  if (!describer->setMesh (this->mesh_, &error)) {
+    PCL_ERROR ("[pcl_mchmm::%s::initCompute] %s\n",
+               this->getClassName().c_str(),
+               error.c_str());
     return false;
   }
   describer_ = describer;
@@ -88,32 +34,23 @@ template <typename PointInT, typename PointOutT>
 void
 MCHMMEstimation<PointInT, PointOutT>::computeFeature (PointCloudOut& output)
 {
-  // Each keypoint is described at its nearest mesh vertex.
-  std::vector<int> vertices (indices_->size(), -1);
-  pcl::Indices nn (1);
-  std::vector<float> d2 (1);
-  for (std::size_t i = 0; i < indices_->size(); ++i) {
-    const PointInT& p = (*input_)[(*indices_)[i]];
-    if (pcl::isFinite (p) && tree_->nearestKSearch (p, 1, nn, d2) == 1)
-      vertices[i] = static_cast<int> (nn[0]);
-  }
   std::vector<features::KeypointDescription> descriptions;
-  describer_->describe (vertices, descriptions);
-  invalid_count_ = 0;
+  describer_->describe (this->keypointVertices(), descriptions);
+  this->invalid_count_ = 0;
   for (std::size_t i = 0; i < descriptions.size(); ++i) {
     const auto& d = descriptions[i];
     if (!d.valid || !toSignature (d.model, d.observations, output[i])) {
       setInvalid (output[i]);
-      ++invalid_count_;
+      ++this->invalid_count_;
     }
   }
-  output.is_dense = invalid_count_ == 0;
-  if (invalid_count_ > 0)
+  output.is_dense = this->invalid_count_ == 0;
+  if (this->invalid_count_ > 0)
     PCL_WARN ("[pcl_mchmm::%s::computeFeature] %zu of %zu keypoints have an invalid "
               "neighbourhood "
               "(NaN signature).\n",
-              getClassName().c_str(),
-              invalid_count_,
+              this->getClassName().c_str(),
+              this->invalid_count_,
               descriptions.size());
 }
 

@@ -28,7 +28,7 @@ set(PCL_MCHMM_GEODESIC_SOURCES
 set(PCL_MCHMM_HMM_SOURCES
   hmm/circular_hmm.cpp
   hmm/fit.cpp
-  hmm/assignment.cpp
+  registration/assignment.cpp # Eigen only; the HMM state matching and the PCL rejectors share it
   hmm/scores.cpp
 )
 set(PCL_MCHMM_DESCRIBER_SOURCES
@@ -83,7 +83,6 @@ set(PCL_MCHMM_FEATURES_SOURCES
 )
 set(PCL_MCHMM_REGISTRATION_SOURCES
   registration/correspondence_estimation_mchmm.cpp
-  registration/assignment.cpp
   registration/rigid_ransac.cpp
   registration/correspondence_rejection_one_to_one_assignment.cpp
   registration/correspondence_rejection_rigid_ransac.cpp

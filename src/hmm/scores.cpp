@@ -1,8 +1,9 @@
-#include <pcl_mchmm/hmm/assignment.h>
 #include <pcl_mchmm/hmm/scores.h>
+#include <pcl_mchmm/registration/assignment.h>
 
 #include <Eigen/QR>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -72,8 +73,12 @@ directedBound (const CircularGaussianHMM& a, const CircularGaussianHMM& b)
       emission_kl (i, j) =
           gaussianKL (a.means(), a.variances(), i, b.means(), b.variances(), j);
   Eigen::MatrixXd cost = pi.asDiagonal() * emission_kl;
+  // State matching: a complete one-to-one assignment (no dummies) of a's states to b's.
+  registration::AssignmentSettings complete;
+  complete.dummy_quantile = -1.0;
   std::vector<int> phi;
-  if (!std::isfinite (solveAssignment (cost, phi)))
+  if (!registration::solveAssignment (cost, phi, nullptr, complete) ||
+      std::find (phi.begin(), phi.end(), -1) != phi.end())
     return kInf;
   double total = 0.0;
   for (int i = 0; i < n; ++i) {

@@ -1,8 +1,8 @@
 // Circular Baum-Welch (method.md §6.3): parameter recovery, monotonicity, degenerate
 // input, determinism.
 
-#include <pcl_mchmm/hmm/assignment.h>
 #include <pcl_mchmm/hmm/circular_hmm.h>
+#include <pcl_mchmm/registration/assignment.h>
 
 #include <gtest/gtest.h>
 
@@ -80,7 +80,9 @@ TEST (CircularBaumWelch, RecoversKnownModel)
     for (int j = 0; j < 6; ++j)
       cost (i, j) = (truth.means().row (i) - fit.means().row (j)).norm();
   std::vector<int> phi;
-  solveAssignment (cost, phi);
+  pcl_mchmm::registration::AssignmentSettings complete;
+  complete.dummy_quantile = -1.0; // every state matched
+  ASSERT_TRUE (pcl_mchmm::registration::solveAssignment (cost, phi, nullptr, complete));
 
   // Empirical statistics of the hidden truth (what a fully-informed estimator would
   // return).
@@ -264,38 +266,4 @@ TEST (CircularBaumWelch, InvalidInputIsRejectedWithAMessage)
   // Without a report pointer: still false, no crash.
   CircularGaussianHMM m;
   EXPECT_FALSE (fitCircularHMM ({}, settings, m));
-}
-
-TEST (Assignment, MatchesBruteForce)
-{
-  std::mt19937_64 rng (5);
-  for (int trial = 0; trial < 20; ++trial) {
-    const int n = 1 + trial % 5, m = n + trial % 3;
-    Eigen::MatrixXd cost (n, m);
-    for (int i = 0; i < n; ++i)
-      for (int j = 0; j < m; ++j)
-        cost (i, j) =
-            std::floor (10 * uniform01 (rng)) - 3.0; // ties and negatives on purpose
-    std::vector<int> a;
-    const double value = solveAssignment (cost, a);
-    // brute force over injective maps
-    std::vector<int> cols (m);
-    for (int j = 0; j < m; ++j)
-      cols[j] = j;
-    double best = std::numeric_limits<double>::infinity();
-    do {
-      double s = 0.0;
-      for (int i = 0; i < n; ++i)
-        s += cost (i, cols[i]);
-      best = std::min (best, s);
-    }
-    while (std::next_permutation (cols.begin(), cols.end()));
-    EXPECT_DOUBLE_EQ (value, best);
-    std::vector<int> sorted = a;
-    std::sort (sorted.begin(), sorted.end());
-    EXPECT_TRUE (std::adjacent_find (sorted.begin(), sorted.end()) == sorted.end());
-  }
-  std::vector<int> a;
-  EXPECT_EQ (solveAssignment (Eigen::MatrixXd::Zero (3, 2), a),
-             std::numeric_limits<double>::infinity());
 }

@@ -295,6 +295,7 @@ main (int argc, char** argv)
   estimation.setIndices (keypoint_indices);
   estimation.setInputMesh (polygon_mesh);
   estimation.setMeshBuildSettings (build);
+  estimation.setTriangleMesh (tri_mesh); // built above from the same PolygonMesh
   estimation.setDescriber (describer);
   pcl::PointCloud<MCHMMSignature> signatures;
   estimation.compute (signatures);

@@ -18,6 +18,7 @@
 
 #include <algorithm>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <memory>
 #include <regex>
@@ -611,11 +612,44 @@ precisionCurve (const std::vector<int>& ranks, int length)
   return curve;
 }
 
+/// Mirror twin of each keypoint of the reference mesh: the keypoint j != i nearest
+/// to keypoint i's position mirrored in x about the bounding-box centre, accepted
+/// only within 0.25 d_K (else -1). A diagnostic of left/right symmetric confusions.
+std::vector<int>
+mirrorTwins (const mesh::TriangleMesh& mesh,
+             const std::vector<int>& keypoints,
+             double d_k)
+{
+  const double centre_x = mesh.boundingBox().center().x();
+  std::vector<int> twin (keypoints.size(), -1);
+  for (std::size_t i = 0; i < keypoints.size(); ++i) {
+    Eigen::Vector3d mirrored = mesh.vertex (keypoints[i]);
+    mirrored.x() = 2.0 * centre_x - mirrored.x();
+    double best = std::numeric_limits<double>::infinity();
+    for (std::size_t j = 0; j < keypoints.size(); ++j) {
+      const double d = (mesh.vertex (keypoints[j]) - mirrored).norm();
+      if (j != i && d < best) {
+        best = d;
+        twin[i] = static_cast<int> (j);
+      }
+    }
+    if (!(best <= 0.25 * d_k))
+      twin[i] = -1;
+  }
+  return twin;
+}
+
 /// One class (or noise level) for one descriptor: mean precision curve per variant.
 struct ClassResult {
   int keypoints = 0, valid_reference = 0, tests = 0;
   double support_radius = 0.0;
   std::map<std::string, std::vector<double>> curves;
+  /// Mirror-twin diagnostic (TOSCA mode only; -1 = not computed): keypoints with a
+  /// twin, and rank-1 misses of the primary ranking (valid reference keypoints whose
+  /// true correspondent is not ranked first), summed over the test poses, and how
+  /// many of them rank the twin first.
+  int keypoints_with_mirror_twin = -1;
+  int rank1_misses = 0, rank1_misses_to_mirror_twin = 0;
 };
 
 json
@@ -630,6 +664,19 @@ classJson (const ClassResult& r, const std::string& variant)
           {"p5", at (5)},
           {"p15", at (15)},
           {"curve", c}};
+}
+
+/// classJson plus the mirror-twin diagnostic when it was computed.
+json
+classJsonWithTwins (const ClassResult& r, const std::string& variant)
+{
+  json c = classJson (r, variant);
+  if (r.keypoints_with_mirror_twin >= 0) {
+    c["keypoints_with_mirror_twin"] = r.keypoints_with_mirror_twin;
+    c["rank1_misses"] = r.rank1_misses;
+    c["rank1_misses_to_mirror_twin"] = r.rank1_misses_to_mirror_twin;
+  }
+  return c;
 }
 
 /// Per-descriptor bookkeeping of a run.
@@ -679,7 +726,8 @@ void
 accumulate (EngineRun& run,
             const std::string& key,
             const Described& test,
-            int tests_in_key)
+            int tests_in_key,
+            const std::vector<int>* twins = nullptr)
 {
   apps::Stopwatch watch;
   const auto costs = run.engine->costs (*run.ref, test);
@@ -692,6 +740,25 @@ accumulate (EngineRun& run,
     const auto curve = precisionCurve (trueRanks (cost, run.ref->valid), length);
     for (int p = 0; p < length; ++p)
       acc[p] += curve[p] / tests_in_key;
+  }
+  if (twins) {
+    // Same miss criterion as P@1 (trueRanks: ties count against the truth); the
+    // miss "lands" on the first best-cost test keypoint other than the truth.
+    const Eigen::MatrixXd& cost = costs.at (run.engine->primary());
+    const auto& valid = run.ref->valid;
+    for (Eigen::Index i = 0; i < cost.rows(); ++i) {
+      if (!valid[i])
+        continue;
+      Eigen::Index best = -1;
+      for (Eigen::Index j = 0; j < cost.cols(); ++j)
+        if (j != i && (best < 0 || cost (i, j) < cost (i, best)))
+          best = j;
+      if (best < 0 || cost (i, best) > cost (i, i))
+        continue; // rank 1
+      ++r.rank1_misses;
+      if ((*twins)[i] == best)
+        ++r.rank1_misses_to_mirror_twin;
+    }
   }
   ++r.tests;
 }
@@ -715,7 +782,7 @@ resultJson (const EngineRun& run,
   out["classes"] = json::object();
   std::map<std::string, double> mean_sum;
   for (const auto& name : run.order) {
-    const json c = classJson (run.results.at (name), primary);
+    const json c = classJsonWithTwins (run.results.at (name), primary);
     out["classes"][name] = c;
     for (const char* k : {"p1", "p5", "p15"})
       mean_sum[k] += c[k].get<double>() / run.order.size();
@@ -923,6 +990,9 @@ main (int argc, char** argv)
     std::cerr << "  " << keypoints.size() << " keypoints (" << detect_seconds
               << " s)\n";
 
+    const std::vector<int> twins =
+        noise_mode ? std::vector<int>{} : mirrorTwins (*ref_mesh, keypoints, d_k);
+
     MeshContext ref_ctx{poses[0].second, ref_mesh, d_k, detector};
     for (auto& run : runs) {
       apps::Stopwatch w;
@@ -946,7 +1016,6 @@ main (int argc, char** argv)
       for (std::size_t p = 1; p < poses.size(); ++p)
         tests.emplace_back (cls, poses[p].second);
     for (auto& run : runs) {
-          noise_mode ? std::vector<std::string>{} : std::vector<std::string>{cls};
       for (const auto& [key, what] : tests) {
         if (run.results.count (key))
           continue;
@@ -955,6 +1024,9 @@ main (int argc, char** argv)
         r.valid_reference = static_cast<int> (
             std::count (run.ref->valid.begin(), run.ref->valid.end(), 1));
         r.support_radius = d_k;
+        if (!noise_mode)
+          r.keypoints_with_mirror_twin = static_cast<int> (std::count_if (
+              twins.begin(), twins.end(), [] (int j) { return j >= 0; }));
         run.order.push_back (key);
       }
     }
@@ -987,7 +1059,11 @@ main (int argc, char** argv)
         const double s = w.seconds();
         run.describe_seconds += s;
         run.described += keypoints.size();
-        accumulate (run, key, *test, noise_mode ? 1 : static_cast<int> (tests.size()));
+        accumulate (run,
+                    key,
+                    *test,
+                    noise_mode ? 1 : static_cast<int> (tests.size()),
+                    noise_mode ? nullptr : &twins);
         const auto& c = run.results[key].curves.at (run.engine->primary());
         std::cerr << "  test " << ctx.name << " " << run.engine->name() << ": "
                   << std::count (test->valid.begin(), test->valid.end(), 1)
@@ -1039,6 +1115,14 @@ main (int argc, char** argv)
                    c["p1"].get<double>(),
                    c["p5"].get<double>(),
                    c["p15"].get<double>());
+      if (c.contains ("keypoints_with_mirror_twin"))
+        std::printf (
+            "  mirror twins: %d of %d keypoints; rank-1 misses %d, of which %d "
+            "to the twin\n",
+            c["keypoints_with_mirror_twin"].get<int>(),
+            c["keypoints"].get<int>(),
+            c["rank1_misses"].get<int>(),
+            c["rank1_misses_to_mirror_twin"].get<int>());
     }
     std::printf ("%-14s %5s %7.3f %7.3f %7.3f\n",
                  "mean",

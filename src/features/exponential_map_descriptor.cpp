@@ -36,19 +36,10 @@ ExponentialMapDescriber::setMesh (std::shared_ptr<const mesh::TriangleMesh> mesh
                                   std::string* error)
 {
   mesh_.reset();
-  if (!mesh || mesh->empty()) {
-    if (error)
-      *error = "the mesh is empty";
+  double d_k = 0.0;
+  if (!resolvePatchSupportRadius (
+          mesh.get(), settings_.support_radius, settings_.support_ratio, d_k, error))
     return false;
-  }
-  const double d_k = settings_.support_radius > 0.0
-                         ? settings_.support_radius
-                         : settings_.support_ratio * mesh->boundingBoxDiagonal();
-  if (!(d_k > 0.0) || !std::isfinite (d_k)) {
-    if (error)
-      *error = "the support radius d_K is not a positive finite length";
-    return false;
-  }
   if (settings_.orientation_bins < 4) {
     if (error)
       *error = "orientation_bins must be >= 4";
@@ -274,42 +265,28 @@ bool
 ExponentialMapDescriber::describe (const std::vector<int>& vertices,
                                    std::vector<ExponentialMapDescription>& out) const
 {
-  out.assign (vertices.size(), ExponentialMapDescription());
-  if (!mesh_)
-    return false;
-  geodesic::RingSettings rings = settings_.rings;
-  rings.support_radius = support_radius_;
-  const int n = static_cast<int> (vertices.size());
   const int min_cells =
       static_cast<int> (std::ceil (settings_.min_overlap * exponentialMapDiscCells()));
-#pragma omp parallel num_threads(std::max(1, settings_.num_threads))
-  {
-    geodesic::GeodesicRingExtractor extractor (*mesh_, rings);
-    GeodesicPatchField field;
-#pragma omp for schedule(dynamic, 1)
-    for (int i = 0; i < n; ++i) {
-      ExponentialMapDescription& e = out[i];
-      e.vertex = vertices[i];
-      if (e.vertex < 0 || e.vertex >= mesh_->numVertices()) {
-        e.reason = "vertex out of range";
-        continue;
-      }
-      if (!computeGeodesicPatchField (
-              extractor, e.vertex, mesh_->vertexNormals()[e.vertex], field, &e.reason))
-        continue;
-      describeField (field, settings_, e);
-      int valid_cells = 0;
-      for (int k = 0; k < EMD_CELLS; ++k)
-        valid_cells += std::isfinite (e.grid[3 * k]);
-      e.valid = valid_cells >= min_cells;
-      if (!e.valid) {
-        e.reason = "too few grid cells covered (" + std::to_string (valid_cells) + ")";
-        e.grid.clear();
-        e.orientations = 0;
-      }
+  const auto describe_one = [this, min_cells] (const GeodesicPatchField& field,
+                                               ExponentialMapDescription& e) {
+    describeField (field, settings_, e);
+    int valid_cells = 0;
+    for (int k = 0; k < EMD_CELLS; ++k)
+      valid_cells += std::isfinite (e.grid[3 * k]);
+    e.valid = valid_cells >= min_cells;
+    if (!e.valid) {
+      e.reason = "too few grid cells covered (" + std::to_string (valid_cells) + ")";
+      e.grid.clear();
+      e.orientations = 0;
     }
-  }
-  return true;
+  };
+  return describeKeypointPatches (mesh_.get(),
+                                  settings_.rings,
+                                  support_radius_,
+                                  settings_.num_threads,
+                                  vertices,
+                                  out,
+                                  describe_one);
 }
 
 double

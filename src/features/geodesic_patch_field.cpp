@@ -41,6 +41,28 @@ mixedVoronoiAreas (const std::vector<Eigen::Vector3d>& vertices,
 }
 
 bool
+resolvePatchSupportRadius (const mesh::TriangleMesh* mesh,
+                           double support_radius,
+                           double support_ratio,
+                           double& d_k,
+                           std::string* error)
+{
+  if (!mesh || mesh->empty()) {
+    if (error)
+      *error = "the mesh is empty";
+    return false;
+  }
+  d_k = support_radius > 0.0 ? support_radius
+                             : support_ratio * mesh->boundingBoxDiagonal();
+  if (!(d_k > 0.0) || !std::isfinite (d_k)) {
+    if (error)
+      *error = "the support radius d_K is not a positive finite length";
+    return false;
+  }
+  return true;
+}
+
+bool
 computeGeodesicPatchField (geodesic::GeodesicRingExtractor& extractor,
                            int vertex,
                            const Eigen::Vector3d& normal,

@@ -12,19 +12,10 @@ GeodesicSpinImageDescriber::setMesh (std::shared_ptr<const mesh::TriangleMesh> m
                                      std::string* error)
 {
   mesh_.reset();
-  if (!mesh || mesh->empty()) {
-    if (error)
-      *error = "the mesh is empty";
+  double d_k = 0.0;
+  if (!resolvePatchSupportRadius (
+          mesh.get(), settings_.support_radius, settings_.support_ratio, d_k, error))
     return false;
-  }
-  const double d_k = settings_.support_radius > 0.0
-                         ? settings_.support_radius
-                         : settings_.support_ratio * mesh->boundingBoxDiagonal();
-  if (!(d_k > 0.0) || !std::isfinite (d_k)) {
-    if (error)
-      *error = "the support radius d_K is not a positive finite length";
-    return false;
-  }
   support_radius_ = d_k;
   mesh_ = std::move (mesh);
   return true;
@@ -76,39 +67,25 @@ bool
 GeodesicSpinImageDescriber::describe (const std::vector<int>& vertices,
                                       std::vector<GeodesicSpinImage>& out) const
 {
-  out.assign (vertices.size(), GeodesicSpinImage());
-  if (!mesh_)
-    return false;
-  geodesic::RingSettings rings = settings_.rings;
-  rings.support_radius = support_radius_;
-  const int n = static_cast<int> (vertices.size());
-#pragma omp parallel num_threads(std::max(1, settings_.num_threads))
-  {
-    geodesic::GeodesicRingExtractor extractor (*mesh_, rings);
-    GeodesicPatchField field;
-#pragma omp for schedule(dynamic, 1)
-    for (int i = 0; i < n; ++i) {
-      GeodesicSpinImage& g = out[i];
-      g.vertex = vertices[i];
-      if (g.vertex < 0 || g.vertex >= mesh_->numVertices()) {
-        g.reason = "vertex out of range";
-        continue;
-      }
-      if (!computeGeodesicPatchField (
-              extractor, g.vertex, mesh_->vertexNormals()[g.vertex], field, &g.reason))
-        continue;
-      imageFromField (field, settings_, g.histogram);
-      double sum = 0.0;
-      for (float h : g.histogram)
-        sum += h;
-      g.valid = sum > 0.5; // normalised to 1 unless no vertex fell in the support
-      if (!g.valid) {
-        g.histogram.clear();
-        g.reason = "no vertex within the support";
-      }
+  const auto describe_one = [this] (const GeodesicPatchField& field,
+                                    GeodesicSpinImage& g) {
+    imageFromField (field, settings_, g.histogram);
+    double sum = 0.0;
+    for (float h : g.histogram)
+      sum += h;
+    g.valid = sum > 0.5; // normalised to 1 unless no vertex fell in the support
+    if (!g.valid) {
+      g.histogram.clear();
+      g.reason = "no vertex within the support";
     }
-  }
-  return true;
+  };
+  return describeKeypointPatches (mesh_.get(),
+                                  settings_.rings,
+                                  support_radius_,
+                                  settings_.num_threads,
+                                  vertices,
+                                  out,
+                                  describe_one);
 }
 
 double

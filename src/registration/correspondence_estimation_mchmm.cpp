@@ -48,6 +48,14 @@ bool
 CorrespondenceEstimationMCHMM::computeCostMatrix (Eigen::MatrixXd& cost)
 {
   std::vector<int> source_ids, target_ids;
+  return computeCostMatrix (cost, source_ids, target_ids);
+}
+
+bool
+CorrespondenceEstimationMCHMM::computeCostMatrix (Eigen::MatrixXd& cost,
+                                                  std::vector<int>& source_ids,
+                                                  std::vector<int>& target_ids)
+{
   if (!prepare (source_ids, target_ids))
     return false;
   auto unpack = [] (const pcl::PointCloud<MCHMMSignature>& cloud,
@@ -94,7 +102,7 @@ CorrespondenceEstimationMCHMM::determineCorrespondences (
   correspondences.clear();
   std::vector<int> source_ids, target_ids;
   Eigen::MatrixXd cost;
-  if (!prepare (source_ids, target_ids) || !computeCostMatrix (cost))
+  if (!computeCostMatrix (cost, source_ids, target_ids))
     return;
   for (Eigen::Index i = 0; i < cost.rows(); ++i) {
     Eigen::Index best;
@@ -112,7 +120,7 @@ CorrespondenceEstimationMCHMM::determineReciprocalCorrespondences (
   correspondences.clear();
   std::vector<int> source_ids, target_ids;
   Eigen::MatrixXd cost;
-  if (!prepare (source_ids, target_ids) || !computeCostMatrix (cost))
+  if (!computeCostMatrix (cost, source_ids, target_ids))
     return;
   for (Eigen::Index i = 0; i < cost.rows(); ++i) {
     Eigen::Index best_j, best_i;
@@ -133,7 +141,7 @@ CorrespondenceEstimationMCHMM::determineTopKCorrespondences (
   correspondences.clear();
   std::vector<int> source_ids, target_ids;
   Eigen::MatrixXd cost;
-  if (k < 1 || !prepare (source_ids, target_ids) || !computeCostMatrix (cost))
+  if (k < 1 || !computeCostMatrix (cost, source_ids, target_ids))
     return;
   std::vector<int> order (cost.cols());
   for (Eigen::Index i = 0; i < cost.rows(); ++i) {

@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -47,6 +48,61 @@ void
 mixedVoronoiAreas (const std::vector<Eigen::Vector3d>& vertices,
                    const std::vector<Eigen::Vector3i>& faces,
                    std::vector<double>& areas);
+
+/** \brief The setMesh validation shared by the patch-field describers (GSI, EMD):
+ * `d_k` = `support_radius` when > 0, else `support_ratio` x the bounding-box diagonal
+ * of `mesh`. \return false with `error` on a null or empty mesh or a d_K that is not a
+ * positive finite length (mesh units). */
+bool
+resolvePatchSupportRadius (const mesh::TriangleMesh* mesh,
+                           double support_radius,
+                           double support_ratio,
+                           double& d_k,
+                           std::string* error = nullptr);
+
+/** \brief The per-keypoint loop shared by the patch-field describers: `out` gets one
+ * `Description` (which has `int vertex` and `std::string reason`) per entry of
+ * `vertices`; for each in-range vertex with a patch field (rings `ring_settings` with
+ * d_K = `support_radius`, keypoint normal = the mesh vertex normal) calls
+ * `describe_field (field, description)`. OpenMP over keypoints with one extractor per
+ * thread; each description depends on its keypoint only, so the output does not depend
+ * on `num_threads`. \return false (all descriptions default) when `mesh` is null. */
+template <typename Description, typename DescribeField>
+bool
+describeKeypointPatches (const mesh::TriangleMesh* mesh,
+                         const geodesic::RingSettings& ring_settings,
+                         double support_radius,
+                         int num_threads,
+                         const std::vector<int>& vertices,
+                         std::vector<Description>& out,
+                         DescribeField describe_field)
+{
+  out.assign (vertices.size(), Description());
+  if (!mesh)
+    return false;
+  geodesic::RingSettings rings = ring_settings;
+  rings.support_radius = support_radius;
+  const int n = static_cast<int> (vertices.size());
+#pragma omp parallel num_threads(std::max(1, num_threads))
+  {
+    geodesic::GeodesicRingExtractor extractor (*mesh, rings);
+    GeodesicPatchField field;
+#pragma omp for schedule(dynamic, 1)
+    for (int i = 0; i < n; ++i) {
+      Description& d = out[i];
+      d.vertex = vertices[i];
+      if (d.vertex < 0 || d.vertex >= mesh->numVertices()) {
+        d.reason = "vertex out of range";
+        continue;
+      }
+      if (!computeGeodesicPatchField (
+              extractor, d.vertex, mesh->vertexNormals()[d.vertex], field, &d.reason))
+        continue;
+      describe_field (field, d);
+    }
+  }
+  return true;
+}
 
 } // namespace features
 } // namespace pcl_mchmm

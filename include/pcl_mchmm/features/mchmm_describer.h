@@ -24,21 +24,18 @@ namespace features {
  * (the paper's 5%).
  */
 struct MCHMMSettings {
-  /// Three defaults differ from the stage structs', chosen on TOSCA (4 classes, JR
-  /// score, full resolution; mchmm_eval_tosca):
-  ///  - quadric-fit radius 4 mean edge lengths instead of 2: the same on clean poses
-  ///  (mean P@1 / P@15
-  ///    0.512 / 0.960 against 0.518 / 0.971), much better under noise (david0, sigma
-  ///    0.25: P@1 0.36 against 0.20; sigma 0.5: 0.23 against 0.14), as the curvature
-  ///    noise table predicts;
-  ///  - one EM restart instead of three: cat + dog gave mean P@1 0.474 / P@15 0.978
-  ///  with 1 restart
-  ///    against 0.464 / 0.979 with 3, at a third of the training time;
-  ///  - no saliency feature: with sv the mean P@1 / P@15 is 0.443 / 0.932, without it
-  ///  0.518 / 0.971.
-  ///    sv is max- and Itti-weight-normalised per mesh, so it shifts between poses of
-  ///    one shape. The paper's full [si, bv, sv, nd] set is `observations.use_saliency
-  ///    = true`; the sv row is then 0.
+  /// Three defaults differ from the stage structs', chosen on TOSCA with
+  /// `mchmm_eval_tosca --descriptor mchmm` (4 classes, JR score, full resolution; the
+  /// README's ablation table):
+  ///  - quadric-fit radius 4 mean edge lengths instead of 2: mean P@1 / P@15 0.512 /
+  ///    0.960 against 0.542 / 0.965 on clean poses, but 0.21 / 0.66 against 0.12 / 0.58
+  ///    over the david0 noise levels;
+  ///  - one EM restart instead of three: identical rankings on cat + dog (P@1 0.516),
+  ///    for less training;
+  ///  - no saliency feature: with sv 0.446 / 0.941. sv is max- and Itti-weight-
+  ///    normalised per mesh, so it shifts between poses of one shape. The paper's full
+  ///    [si, bv, sv, nd] set is `observations.use_saliency = true`; without it the sv
+  ///    row is 0.
   MCHMMSettings()
   {
     curvature.radius_factor = 4.0;

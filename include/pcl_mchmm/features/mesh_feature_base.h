@@ -56,6 +56,16 @@ public:
     return invalid_count_;
   }
   /** \brief The mesh built from the surface and polygons in the last compute. */
+  /** \brief Supplies the TriangleMesh already built from the current search surface
+   * (same vertices, in order) and polygons, so initCompute does not build it again.
+   * Call it after setInputMesh / setSearchSurface + setPolygons; a vertex-count
+   * mismatch makes initCompute rebuild. */
+  void
+  setTriangleMesh (const std::shared_ptr<const mesh::TriangleMesh>& mesh)
+  {
+    mesh_ = mesh;
+    mesh_surface_ = surface_.get();
+  }
   std::shared_ptr<const mesh::TriangleMesh>
   getTriangleMesh () const
   {

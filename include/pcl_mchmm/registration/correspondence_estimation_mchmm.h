@@ -87,6 +87,13 @@ public:
   }
 
 private:
+  /// The cost matrix together with the source / target indices its rows / columns stand
+  /// for.
+  bool
+  computeCostMatrix (Eigen::MatrixXd& cost,
+                     std::vector<int>& source_ids,
+                     std::vector<int>& target_ids);
+
   /// Source and target indices actually used (all points when none were set).
   bool
   prepare (std::vector<int>& source_ids, std::vector<int>& target_ids);

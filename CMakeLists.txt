@@ -30,7 +30,7 @@ endif()
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenMP COMPONENTS CXX)
 find_package(PCL 1.13 REQUIRED
-             COMPONENTS common io kdtree search features registration recognition sample_consensus surface)
+             COMPONENTS common io kdtree search features registration recognition sample_consensus segmentation surface)
 
 add_subdirectory(src)
 

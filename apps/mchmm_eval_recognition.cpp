@@ -36,6 +36,10 @@ printHelp (const char* program)
          "  --grouping fitting|gc|hough  (default fitting for mchmm, gc for shot)\n"
          "  --no-baseline             skip the SHOT + GC baseline\n"
          "  --max-scenes N            first N scenes only (default all)\n"
+         "  --diagnose                per instance, where the pipeline loses it: is the\n"
+         "                            true pose accepted by verification (before/after ICP),\n"
+         "                            how many model keypoints repeat in the scene, how many\n"
+         "                            correspondences are geometrically right\n"
       << apps::recognitionHelp() << "  -h, --help\n";
 }
 
@@ -56,6 +60,84 @@ fromRowMajor (const nlohmann::json& a)
   return m;
 }
 
+/** Stage-by-stage account of one ground-truth instance, before the loop runs:
+ *  - keypoints: scene keypoints on the instance (a model keypoint, posed by the truth,
+ *    within the RANSAC inlier threshold: a correct pair exists) out of the model
+ *    keypoints visible in the scene (posed within d_K / 4 of a scene vertex);
+ *  - signatures: for each such scene keypoint, the rank of its best correct model
+ *    keypoint in its cost column (rank 0: the descriptor alone finds a correct pair;
+ *    costs outside the pre-filter's top k are +inf, so rank >= k = filtered out);
+ *  - matching: geometrically correct pairs among the correspondences given to the
+ *    grouping;
+ *  - verification: whether the true pose itself is accepted (before / after ICP). */
+nlohmann::json
+diagnoseInstance (const recognition::RecognitionByFitting& rec,
+                  const mesh::TriangleMesh& scene,
+                  int model,
+                  const Eigen::Matrix4d& T)
+{
+  const auto& m = rec.model (model);
+  const auto& skp = rec.sceneKeypoints();
+  const double dk = rec.getSettings().support_radius;
+  const double thr = rec.getSettings().ransac.inlier_threshold > 0.0
+                         ? rec.getSettings().ransac.inlier_threshold
+                         : 0.5 * dk;
+  std::vector<Eigen::Vector3d> posed;
+  for (const auto& p : m.keypoints)
+    posed.push_back (T.topLeftCorner<3, 3>() * p + T.topRightCorner<3, 1>());
+  int visible = 0;
+  for (const auto& q : posed)
+    for (const auto& v : scene.vertices())
+      if ((v - q).squaredNorm() < 0.0625 * dk * dk) {
+        ++visible;
+        break;
+      }
+  const Eigen::MatrixXd& C = rec.costMatrix (model);
+  std::vector<int> ranks;
+  for (std::size_t j = 0; j < skp.size(); ++j) {
+    double best_good = std::numeric_limits<double>::infinity();
+    bool on_instance = false;
+    for (std::size_t i = 0; i < posed.size(); ++i)
+      if ((posed[i] - skp[j]).norm() < thr) {
+        on_instance = true;
+        best_good = std::min (best_good, C (i, j));
+      }
+    if (!on_instance)
+      continue;
+    int rank = 0;
+    for (std::size_t i = 0; i < posed.size(); ++i)
+      rank += (posed[i] - skp[j]).norm() >= thr && C (i, j) < best_good;
+    ranks.push_back (rank);
+  }
+  std::sort (ranks.begin(), ranks.end());
+  const auto rankFraction = [&] (int below) {
+    if (ranks.empty())
+      return 0.0;
+    const auto n = std::lower_bound (ranks.begin(), ranks.end(), below) - ranks.begin();
+    return static_cast<double> (n) / ranks.size();
+  };
+  pcl::Correspondences corr;
+  rec.correspondences (model, corr);
+  int right = 0;
+  for (const auto& c : corr)
+    right += (posed[c.index_query] - skp[c.index_match]).norm() < thr;
+  const auto v0 = rec.verifyPose (model, T, false);
+  const auto v1 = rec.verifyPose (model, T, true);
+  return {{"model_keypoints_visible", visible},
+          {"scene_keypoints", skp.size()},
+          {"scene_keypoints_on_instance", ranks.size()},
+          {"true_rank_median", ranks.empty() ? -1 : ranks[ranks.size() / 2]},
+          {"true_rank0", rankFraction (1)},
+          {"true_rank_lt5", rankFraction (5)},
+          {"true_rank_lt20", rankFraction (20)},
+          {"correspondences", corr.size()},
+          {"correspondences_right", right},
+          {"truth_accepted", v0.accepted},
+          {"truth_visible_fraction", v0.visible_fraction},
+          {"truth_model_fraction", v0.model_fraction},
+          {"truth_icp_accepted", v1.accepted}};
+}
+
 nlohmann::json
 runMethod (const std::vector<std::string>& scenes,
            const std::string& dir,
@@ -65,6 +147,7 @@ runMethod (const std::vector<std::string>& scenes,
            const recognition::RecognitionSettings& settings,
            double model_size,
            const std::string& cache,
+           bool diagnose,
            std::vector<apps::Curve>& curves)
 {
   recognition::RecognitionByFitting rec;
@@ -102,11 +185,34 @@ runMethod (const std::vector<std::string>& scenes,
     const double load_seconds = clock.seconds();
     apps::Stopwatch run;
     std::vector<recognition::RecognitionHypothesis> found;
-    if (!rec.setScene (scene, &error) || !rec.recognize (found, &error)) {
+    if (!rec.setScene (scene, &error)) {
       std::cerr << "error: " << name << ": " << error << "\n";
       return nullptr;
     }
-    const double s = run.seconds();
+    std::vector<nlohmann::json> diagnostics;
+    double diagnose_seconds = 0.0;
+    if (diagnose) {
+      apps::Stopwatch dclock;
+      for (const auto& gt : truth["models"]) {
+        int index = -1;
+        for (int k = 0; k < rec.numModels(); ++k)
+          if (rec.model (k).name == gt["name"].get<std::string>())
+            index = k;
+        nlohmann::json d;
+        if (index >= 0)
+          d = diagnoseInstance (rec, *scene, index, fromRowMajor (gt["model_to_scene"]));
+        if (!d.is_null())
+          std::cerr << "  diagnose " << gt["name"].get<std::string>() << " (occlusion "
+                    << gt["occlusion"].get<double>() << "): " << d.dump() << "\n";
+        diagnostics.push_back (d);
+      }
+      diagnose_seconds = dclock.seconds();
+    }
+    if (!rec.recognize (found, &error)) {
+      std::cerr << "error: " << name << ": " << error << "\n";
+      return nullptr;
+    }
+    const double s = run.seconds() - diagnose_seconds;
     seconds += s;
     const auto& t = rec.timings();
     sum.scene_setup += t.scene_setup;
@@ -162,7 +268,11 @@ runMethod (const std::vector<std::string>& scenes,
                       {"occlusion", instances[i].occlusion},
                       {"correct", instances[i].correct},
                       {"rotation_error_deg", instances[i].rot_err},
-                      {"translation_error", instances[i].trans_err}});
+                      {"translation_error", instances[i].trans_err},
+                      {"diagnosis",
+                       diagnose ? diagnostics[i - (instances.size() -
+                                                   truth["models"].size())]
+                                : nlohmann::json()}});
     per_scene.push_back ({{"scene", name},
                           {"seconds", s},
                           {"scene_keypoints", rec.sceneKeypoints().size()},
@@ -252,6 +362,7 @@ main (int argc, char** argv)
   pcl::console::parse_argument (argc, argv, "--model-size", model_size);
   pcl::console::parse_argument (argc, argv, "--cache", cache);
   const bool baseline = !pcl::console::find_switch (argc, argv, "--no-baseline");
+  const bool diagnose = pcl::console::find_switch (argc, argv, "--diagnose");
   DescriptorType descriptor;
   GroupingType grouping = GroupingType::Fitting;
   if (!recognition::parseDescriptorType (desc_name, descriptor)) {
@@ -284,7 +395,7 @@ main (int argc, char** argv)
       apps::parseRecognitionSettings (argc, argv);
   std::vector<apps::Curve> curves;
   nlohmann::json result = runMethod (
-      scenes, dir, models, descriptor, grouping, settings, model_size, cache, curves);
+      scenes, dir, models, descriptor, grouping, settings, model_size, cache, diagnose, curves);
   if (result.is_null())
     return 1;
   if (baseline &&
@@ -297,6 +408,7 @@ main (int argc, char** argv)
                                   settings,
                                   model_size,
                                   cache,
+                                  diagnose,
                                   curves);
     if (b.is_null())
       return 1;

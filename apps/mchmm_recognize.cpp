@@ -263,7 +263,14 @@ main (int argc, char** argv)
 
   if (!shot.empty()) {
 #if PCL_MCHMM_HAVE_VISUALIZATION
-    pcl::visualization::PCLVisualizer viewer ("mchmm_recognize", false);
+    if (std::getenv ("DISPLAY") == nullptr) {
+      std::cerr << "error: --screenshot needs a display; run under xvfb-run -a -s "
+                   "\"-screen 0 1280x1024x24\"\n";
+      return 1;
+    }
+    // With an interactor: saveScreenshot goes through the interactor style and
+    // dereferences null without one (PCL 1.13).
+    pcl::visualization::PCLVisualizer viewer ("mchmm_recognize");
     viewer.setBackgroundColor (1.0, 1.0, 1.0);
     viewer.setSize (1280, 960);
     pcl::PolygonMesh scene_pm;

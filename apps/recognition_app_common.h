@@ -41,8 +41,22 @@ recognitionHelp ()
     << d.verification.min_visible_fraction << ")\n"
     << "  --model-fraction F     min inliers/model samples (default "
     << d.verification.min_model_fraction << ")\n"
+    << "  --model-spacing F      model keypoints on a voxel grid of F d_K (default "
+    << d.model_keypoint_spacing << "; 0 = saliency keypoints)\n"
+    << "  --scene-spacing F      scene keypoints on a voxel grid of F d_K (default "
+    << d.scene_keypoint_spacing << "; 0 = saliency keypoints)\n"
+    << "  --curvature-ratio F    quadric-fit radius, F d_K (default "
+    << d.curvature_radius_ratio << ")\n"
+    << "  --plane-distance F     drop scene keypoints within F d_K of the support plane "
+       "(default "
+    << d.support_plane_distance_ratio << "; 0 keeps them)\n"
     << "  --shot-max-distance D  SHOT baseline: squared-L2 cut of a match (default "
     << d.shot_max_distance << ")\n"
+    << "  --shot-radius R        SHOT baseline support radius (default 1.5 d_K)\n"
+    << "  --matches-per-keypoint K  MC-HMM: K best model keypoints per scene keypoint "
+       "instead\n"
+       "                         of the one-to-one assignment (default "
+    << d.matches_per_scene_keypoint << ")\n"
     << "  --hough-threshold V    Hough grouping votes (default " << d.hough_threshold
     << ")\n"
     << "  --cache DIR            model descriptor cache (default "
@@ -72,6 +86,15 @@ parseRecognitionSettings (int argc, char** argv)
   pcl::console::parse_argument (
       argc, argv, "--ransac-threshold", s.ransac.inlier_threshold);
   pcl::console::parse_argument (argc, argv, "--shot-max-distance", s.shot_max_distance);
+  pcl::console::parse_argument (argc, argv, "--shot-radius", s.shot_radius);
+  pcl::console::parse_argument (
+      argc, argv, "--matches-per-keypoint", s.matches_per_scene_keypoint);
+  pcl::console::parse_argument (argc, argv, "--model-spacing", s.model_keypoint_spacing);
+  pcl::console::parse_argument (argc, argv, "--scene-spacing", s.scene_keypoint_spacing);
+  pcl::console::parse_argument (
+      argc, argv, "--curvature-ratio", s.curvature_radius_ratio);
+  pcl::console::parse_argument (
+      argc, argv, "--plane-distance", s.support_plane_distance_ratio);
   pcl::console::parse_argument (argc, argv, "--hough-threshold", s.hough_threshold);
   s.num_threads = std::max (1, s.num_threads);
   return s;

@@ -62,6 +62,16 @@ MCHMMDescriber::setMesh (std::shared_ptr<const mesh::TriangleMesh> mesh,
     return fail (error, "MCHMMDescriber::setMesh: curvature: " + why);
   timings_.curvature += seconds (start);
 
+  saliency_ = keypoints::SaliencyResult();
+  saliency_by_mean_.assign (mesh->numVertices(), 0.0);
+  if (!settings_.compute_saliency) {
+    if (settings_.observations.use_saliency)
+      return fail (error,
+                   "MCHMMDescriber::setMesh: observations.use_saliency needs "
+                   "compute_saliency");
+    mesh_ = std::move (mesh);
+    return true;
+  }
   start = std::chrono::steady_clock::now();
   keypoints::SaliencySettings saliency_settings = settings_.saliency;
   saliency_settings.support_radius = support_radius_;

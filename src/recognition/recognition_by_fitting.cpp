@@ -1,11 +1,14 @@
 #include <pcl_mchmm/point_types.h>
 #include <pcl_mchmm/recognition/recognition_by_fitting.h>
+#include <pcl_mchmm/mesh/primitives.h>
 #include <pcl_mchmm/registration/assignment.h>
 
 #include <pcl/features/board.h>
+#include <pcl/features/normal_3d_omp.h>
 #include <pcl/features/shot_omp.h>
 #include <pcl/io/pcd_io.h>
 #include <pcl/kdtree/kdtree_flann.h>
+#include <pcl/segmentation/sac_segmentation.h>
 #include <pcl/recognition/cg/geometric_consistency.h>
 #include <pcl/recognition/cg/hough_3d.h>
 
@@ -16,6 +19,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <iomanip>
 #include <map>
 #include <numeric>
 #include <sstream>
@@ -88,6 +92,38 @@ voxelSample (const std::vector<Eigen::Vector3d>& points, double voxel)
 }
 
 /** Rigid motion (proper rotation) from paired points; false when degenerate. */
+/** Points drawn uniformly over the surface, about one per spacing^2 of area (stochastic
+ * rounding per face, fixed seed: deterministic), with their face normals. */
+void
+sampleSurface (const mesh::TriangleMesh& mesh,
+               double spacing,
+               std::vector<Eigen::Vector3d>& points,
+               std::vector<Eigen::Vector3d>& normals)
+{
+  points.clear();
+  normals.clear();
+  mesh::SplitMix64 rng (0x5eed5u);
+  const auto& F = mesh.faces();
+  const auto& A = mesh.faceAreas();
+  const auto& FN = mesh.faceNormals();
+  for (std::size_t f = 0; f < F.size(); ++f) {
+    const double expected = A[f] / (spacing * spacing);
+    int n = static_cast<int> (expected);
+    n += rng.uniform() < expected - n;
+    for (int k = 0; k < n; ++k) {
+      double u = rng.uniform(), v = rng.uniform();
+      if (u + v > 1.0) {
+        u = 1.0 - u;
+        v = 1.0 - v;
+      }
+      const Eigen::Vector3d a = mesh.vertex (F[f][0]), b = mesh.vertex (F[f][1]),
+                            c = mesh.vertex (F[f][2]);
+      points.push_back (a + u * (b - a) + v * (c - a));
+      normals.push_back (FN[f]);
+    }
+  }
+}
+
 bool
 kabsch (const std::vector<Eigen::Vector3d>& a,
         const std::vector<Eigen::Vector3d>& b,
@@ -458,6 +494,69 @@ RecognitionByFitting::inlierThreshold() const
                                                  : 0.5 * settings_.support_radius;
 }
 
+std::vector<int>
+RecognitionByFitting::offPlaneKeypoints (const mesh::TriangleMesh& scene,
+                                         const std::vector<int>& candidates) const
+{
+  std::vector<int> out;
+  const double dk = settings_.support_radius;
+  const double tol = settings_.support_plane_distance_ratio * dk;
+  Eigen::Vector4d plane = Eigen::Vector4d::Zero();
+  if (tol > 0.0) {
+    // RANSAC plane on a 0.25 d_K voxel subsample (PCL's SACSegmentation is seeded with
+    // a constant unless setRandom is called: deterministic).
+    const std::vector<int> sub = voxelSample (scene.vertices(), 0.25 * dk);
+    std::vector<Eigen::Vector3d> pts;
+    for (int v : sub)
+      pts.push_back (scene.vertex (v));
+    pcl::SACSegmentation<pcl::PointXYZ> seg;
+    seg.setModelType (pcl::SACMODEL_PLANE);
+    seg.setMethodType (pcl::SAC_RANSAC);
+    // Fitted tightly (0.1 d_K, ~6 sigma of the generated scanner noise) so that curved
+    // objects cannot pass for a plane (two sphere caps tangent to one plane hold ~25%
+    // of a scan within 0.25 d_K); the exclusion band is then tol.
+    seg.setDistanceThreshold (std::min (tol, 0.1 * dk));
+    seg.setMaxIterations (500);
+    seg.setInputCloud (toCloud (pts));
+    pcl::PointIndices inliers;
+    pcl::ModelCoefficients coefficients;
+    seg.segment (inliers, coefficients);
+    // Only a dominant plane (> 30% of the scene) is a support plane.
+    if (coefficients.values.size() == 4 && inliers.indices.size() > 0.3 * pts.size())
+      for (int k = 0; k < 4; ++k)
+        plane[k] = coefficients.values[k];
+  }
+  // A vertex on or next to a depth-jump border gets no valid rings (measured: ~70% of
+  // the grid vertices rejected by the describer on generated scenes were), so those
+  // are skipped before the costly description.
+  const auto& nbrs = scene.vertexNeighbors();
+  auto nearBorder = [&] (int v) {
+    if (scene.isBoundaryVertex (v) || nbrs.degree (v) < 3)
+      return true;
+    for (const int* u = nbrs.begin (v); u != nbrs.end (v); ++u)
+      if (scene.isBoundaryVertex (*u))
+        return true;
+    return false;
+  };
+  const double n = plane.head<3>().norm();
+  for (int v : candidates)
+    if (!nearBorder (v) &&
+        (!(n > 0.0) ||
+         std::abs (plane.head<3>().dot (scene.vertex (v)) + plane[3]) / n >= tol))
+      out.push_back (v);
+  // Over the cap: the most salient ones (candidates in saliency order), or an even
+  // subset of a grid (candidates in vertex order, i.e. image rows).
+  const std::size_t cap = std::max (0, settings_.scene_keypoints);
+  if (out.size() > cap) {
+    std::vector<int> kept;
+    const bool grid = settings_.scene_keypoint_spacing > 0.0;
+    for (std::size_t k = 0; k < cap; ++k)
+      kept.push_back (out[grid ? k * out.size() / cap : k]);
+    out.swap (kept);
+  }
+  return out;
+}
+
 bool
 RecognitionByFitting::describeMesh (const mesh::TriangleMesh::ConstPtr& mesh,
                                     bool is_scene,
@@ -481,13 +580,19 @@ RecognitionByFitting::describeMesh (const mesh::TriangleMesh::ConstPtr& mesh,
     features::MCHMMSettings s = settings_.descriptor;
     s.support_radius = dk;
     s.num_threads = settings_.num_threads;
+    // Scene: more candidates than needed, since those on the support plane are dropped.
     s.saliency.max_keypoints =
-        is_scene ? settings_.scene_keypoints : settings_.model_keypoints;
+        is_scene ? 4 * settings_.scene_keypoints : settings_.model_keypoints;
     // The detector's filter scale eps follows its size reference D; left to default,
     // D is each mesh's own box diagonal, so a scene (a metre of clutter) is filtered
     // ~4x coarser than a 275 mm model and their keypoints land on different spots.
     // One metric D for models and scene makes eps a shared length like d_K.
     s.saliency.diagonal = saliencyDiagonal();
+    if (settings_.curvature_radius_ratio > 0.0)
+      s.curvature.radius = settings_.curvature_radius_ratio * dk;
+    const bool grid = is_scene ? settings_.scene_keypoint_spacing > 0.0
+                               : settings_.model_keypoint_spacing > 0.0;
+    s.compute_saliency = !grid || s.observations.use_saliency;
     if (is_scene) {
       s.saliency.threshold = settings_.scene_saliency_threshold;
       s.saliency.nms_radius_ratio = settings_.scene_nms_radius_ratio;
@@ -500,8 +605,16 @@ RecognitionByFitting::describeMesh (const mesh::TriangleMesh::ConstPtr& mesh,
     if (is_scene)
       timings_.scene_setup += secondsSince (start);
     start = std::chrono::steady_clock::now();
+    std::vector<int> vertices =
+        grid ? voxelSample (mesh->vertices(),
+                            (is_scene ? settings_.scene_keypoint_spacing
+                                      : settings_.model_keypoint_spacing) *
+                                dk)
+             : describer.saliency().keypoints;
+    if (is_scene)
+      vertices = offPlaneKeypoints (*mesh, vertices);
     std::vector<features::KeypointDescription> all;
-    describer.describe (describer.saliency().keypoints, all);
+    describer.describe (vertices, all);
     for (auto& d : all)
       if (d.valid) {
         kv.push_back (d.vertex);
@@ -517,12 +630,41 @@ RecognitionByFitting::describeMesh (const mesh::TriangleMesh::ConstPtr& mesh,
   const double sampling =
       settings_.shot_sampling > 0.0 ? settings_.shot_sampling : 0.5 * dk;
   const double radius = settings_.shot_radius > 0.0 ? settings_.shot_radius : 1.5 * dk;
-  const auto& V = mesh->vertices();
+  // SHOT weighs every support point alike, so a model mesh's own vertex distribution
+  // (large flat triangles, dense detail) biases its histograms against the scan's
+  // near-uniform pixel grid: the model's support surface is resampled uniformly at the
+  // scene's density (shot_surface_spacing) instead.
+  std::vector<Eigen::Vector3d> V = mesh->vertices();
   std::vector<Eigen::Vector3d> N = mesh->vertexNormals();
+  if (!is_scene && settings_.shot_surface_spacing >= 0.0)
+    sampleSurface (*mesh,
+                   settings_.shot_surface_spacing > 0.0 ? settings_.shot_surface_spacing
+                                                        : 0.06 * dk,
+                   V,
+                   N);
   if (is_scene)
     for (std::size_t i = 0; i < V.size(); ++i)
       if (N[i].dot (settings_.verification.viewpoint - V[i]) < 0.0)
         N[i] = -N[i];
+  {
+    // SHOT bins the angles between the keypoint's and its neighbours' normals, so the
+    // normals must come from one metric scale on both sides: 1-ring mesh normals of a
+    // scan with 0.3 mm noise on 1.2 mm pixels tilt by ~20 degrees, while a 3 mm-edge
+    // model's are smooth. As in PCL's correspondence-grouping tutorial, normals are
+    // estimated by PCA (here over the curvature radius), then oriented like the mesh's.
+    auto cloud = toCloud (V);
+    pcl::NormalEstimationOMP<pcl::PointXYZ, pcl::Normal> ne;
+    ne.setNumberOfThreads (settings_.num_threads);
+    ne.setRadiusSearch (settings_.curvature_radius_ratio * dk);
+    ne.setInputCloud (cloud);
+    pcl::PointCloud<pcl::Normal> pca;
+    ne.compute (pca);
+    for (std::size_t i = 0; i < V.size(); ++i) {
+      const Eigen::Vector3d n = pca[i].getNormalVector3fMap().cast<double>();
+      if (n.allFinite() && n.norm() > 0.5)
+        N[i] = n.dot (N[i]) < 0.0 ? -n : n;
+    }
+  }
   kv = voxelSample (V, sampling);
   for (int v : kv) {
     kp.push_back (V[v]);
@@ -603,6 +745,21 @@ RecognitionByFitting::addModel (const std::string& name,
   return true;
 }
 
+std::vector<std::pair<std::string, double>>
+RecognitionByFitting::cacheSettings (const mesh::TriangleMesh& mesh) const
+{
+  return {{"support_radius", settings_.support_radius},
+          {"vertices", mesh.numVertices()},
+          {"diagonal", mesh.boundingBoxDiagonal()},
+          {"saliency_diagonal", saliencyDiagonal()},
+          {"curvature_radius_ratio", settings_.curvature_radius_ratio},
+          {"model_keypoint_spacing", settings_.model_keypoint_spacing},
+          {"model_keypoints", settings_.model_keypoints},
+          {"shot_sampling", settings_.shot_sampling},
+          {"shot_radius", settings_.shot_radius},
+          {"shot_surface_spacing", settings_.shot_surface_spacing}};
+}
+
 bool
 RecognitionByFitting::saveModel (int index,
                                  const std::string& path,
@@ -640,10 +797,9 @@ RecognitionByFitting::saveModel (int index,
     rc |= pcl::io::savePCDFileBinary (path, sig);
   }
   std::ofstream meta (path + ".meta");
-  meta << "descriptor " << toString (descriptor_) << "\nsupport_radius "
-       << settings_.support_radius << "\nvertices " << m.mesh->numVertices()
-       << "\ndiagonal " << m.mesh->boundingBoxDiagonal() << "\nsaliency_diagonal "
-       << saliencyDiagonal() << "\n";
+  meta << "descriptor " << toString (descriptor_) << "\n" << std::setprecision (17);
+  for (const auto& [key, value] : cacheSettings (*m.mesh))
+    meta << key << " " << value << "\n";
   if (rc != 0 || !meta)
     return fail (error, "saveModel: cannot write " + path);
   return true;
@@ -664,14 +820,11 @@ RecognitionByFitting::loadModel (const std::string& name,
   std::string key, value;
   while (meta >> key >> value)
     kv[key] = value;
-  const double radius = std::atof (kv["support_radius"].c_str());
-  const double diagonal = std::atof (kv["diagonal"].c_str());
-  const double saliency_diagonal = std::atof (kv["saliency_diagonal"].c_str());
-  if (kv["descriptor"] != toString (descriptor_) ||
-      std::abs (saliency_diagonal - saliencyDiagonal()) > 1e-6 * saliencyDiagonal() ||
-      std::abs (radius - settings_.support_radius) > 1e-6 * settings_.support_radius ||
-      std::atoi (kv["vertices"].c_str()) != mesh->numVertices() ||
-      std::abs (diagonal - mesh->boundingBoxDiagonal()) > 1e-4 * diagonal)
+  bool same = kv["descriptor"] == toString (descriptor_);
+  for (const auto& [k, v] : cacheSettings (*mesh))
+    same = same && kv.count (k) &&
+           std::abs (std::atof (kv[k].c_str()) - v) <= 1e-9 * std::max (1.0, std::abs (v));
+  if (!same)
     return fail (error,
                  "loadModel: cache " + path + " is for other settings or another mesh");
   LibraryModel m;
@@ -738,20 +891,25 @@ RecognitionByFitting::setScene (std::shared_ptr<const mesh::TriangleMesh> scene,
   start = std::chrono::steady_clock::now();
   cost_.resize (models_.size());
   if (descriptor_ == DescriptorType::MCHMM) {
-    std::vector<hmm::ScoredKeypoint> targets;
+    // Rows are the scene keypoints here, so the pre-filter keeps, per scene keypoint,
+    // its top-k model keypoints (the dense model side is the one to shortlist); JR and
+    // Smyth are symmetric, so the transpose is the model x scene matrix itself.
+    std::vector<hmm::ScoredKeypoint> scene_side;
     for (const auto& d : scene_mchmm_)
-      targets.push_back (hmm::makeScoredKeypoint (
+      scene_side.push_back (hmm::makeScoredKeypoint (
           d.model, d.observations, settings_.score.normalized));
     hmm::ScoreMatrixSettings ss = settings_.score;
     ss.num_threads = settings_.num_threads;
     for (std::size_t m = 0; m < models_.size(); ++m) {
-      std::vector<hmm::ScoredKeypoint> sources;
+      std::vector<hmm::ScoredKeypoint> model_side;
       for (const auto& d : models_[m].mchmm)
-        sources.push_back (
+        model_side.push_back (
             hmm::makeScoredKeypoint (d.model, d.observations, ss.normalized));
       std::string why;
-      if (!hmm::computeCostMatrix (sources, targets, ss, cost_[m], &why))
+      Eigen::MatrixXd scene_by_model;
+      if (!hmm::computeCostMatrix (scene_side, model_side, ss, scene_by_model, &why))
         return fail (error, "setScene: cost matrix: " + why);
+      cost_[m] = scene_by_model.transpose();
     }
   }
   else {
@@ -799,6 +957,21 @@ RecognitionByFitting::correspondences (int index, pcl::Correspondences& out) con
         out.emplace_back (static_cast<int> (i), j, static_cast<float> (d));
     }
   }
+  else if (settings_.matches_per_scene_keypoint > 0) {
+    for (int j = 0; j < C.cols(); ++j) {
+      std::vector<int> rows;
+      for (int i = 0; i < C.rows(); ++i)
+        if (std::isfinite (C (i, j)))
+          rows.push_back (i);
+      const std::size_t k =
+          std::min<std::size_t> (settings_.matches_per_scene_keypoint, rows.size());
+      std::partial_sort (rows.begin(), rows.begin() + k, rows.end(), [&] (int a, int b) {
+        return C (a, j) < C (b, j) || (C (a, j) == C (b, j) && a < b);
+      });
+      for (std::size_t r = 0; r < k; ++r)
+        out.emplace_back (rows[r], j, static_cast<float> (C (rows[r], j)));
+    }
+  }
   else {
     std::vector<int> row_to_col;
     registration::AssignmentSettings as;
@@ -842,10 +1015,24 @@ RecognitionByFitting::hypothesesFor (int index,
       pairs.emplace_back (c.index_query, c.index_match);
     registration::RigidRANSACSettings rs = settings_.ransac;
     rs.inlier_threshold = tau_in;
-    registration::RigidRANSACResult result;
-    if (registration::estimateRigidRANSAC (
-            model.keypoints, scene_keypoints_, pairs, rs, result))
+    // Sequential RANSAC: the consensus of a clutter pose can beat the true one (on
+    // generated scenes 4-16 of ~110 assignment pairs are right), so after each pose its
+    // inliers are set aside and the rest is searched again; verification decides.
+    for (int h = 0; h < settings_.max_hypotheses_per_model && pairs.size() >= 3; ++h) {
+      registration::RigidRANSACResult result;
+      if (!registration::estimateRigidRANSAC (
+              model.keypoints, scene_keypoints_, pairs, rs, result))
+        break;
       make (result.transformation, static_cast<int> (result.inliers.size()));
+      std::vector<char> used (pairs.size(), 0);
+      for (int k : result.inliers)
+        used[k] = 1;
+      std::vector<std::pair<int, int>> rest;
+      for (std::size_t k = 0; k < pairs.size(); ++k)
+        if (!used[k])
+          rest.push_back (pairs[k]);
+      pairs.swap (rest);
+    }
     return;
   }
   auto model_cloud = toCloud (model.keypoints);
@@ -920,6 +1107,23 @@ RecognitionByFitting::hypothesesFor (int index,
   }
 }
 
+VerificationResult
+RecognitionByFitting::verifyPose (int index, const Eigen::Matrix4d& pose, bool refine) const
+{
+  if (!verifier_ || index < 0 || index >= numModels())
+    return VerificationResult();
+  const LibraryModel& m = models_[index];
+  Eigen::Matrix4d T = pose;
+  if (refine)
+    T = verifier_->icp (m.samples,
+                        m.sample_normals,
+                        pose,
+                        settings_.icp_start_gate > 0.0 ? settings_.icp_start_gate
+                                                       : settings_.support_radius,
+                        settings_.icp_iterations);
+  return verifier_->verify (m.samples, m.sample_normals, T);
+}
+
 bool
 RecognitionByFitting::recognize (std::vector<RecognitionHypothesis>& out,
                                  std::string* error)
@@ -957,7 +1161,23 @@ RecognitionByFitting::recognize (std::vector<RecognitionHypothesis>& out,
       hypothesesFor (m, per_model[m]);
       t_hyp[m] = secondsSince (start);
       start = std::chrono::steady_clock::now();
+      // A later round mostly finds the poses of the earlier ones again (the scene lost
+      // only the recognised objects' keypoints); those are already refined and are
+      // re-verified below, so only new starting poses go through ICP.
+      std::vector<RecognitionHypothesis> fresh;
+      for (const auto& h : per_model[m]) {
+        bool known = false;
+        for (const auto& e : earlier[m]) {
+          double r, t;
+          poseError (h.pose, e.initial_pose, r, t);
+          known = known || (r < 5.0 && t < 0.25 * settings_.support_radius);
+        }
+        if (!known)
+          fresh.push_back (h);
+      }
+      per_model[m].swap (fresh);
       for (auto& h : per_model[m]) {
+        h.initial_pose = h.pose;
         h.pose = verifier_->icp (models_[m].samples,
                                  models_[m].sample_normals,
                                  h.pose,

@@ -1,3 +1,4 @@
+#include <pcl_mchmm/features/mchmm_describer.h>
 #include <pcl_mchmm/features/mchmm_estimation.h>
 #include <pcl_mchmm/io/mesh_io.h>
 #include <pcl_mchmm/mesh/primitives.h>
@@ -186,6 +187,44 @@ TEST (MCHMMEstimation, InvalidNeighbourhoodsGiveNaNSignaturesNotCrashes)
     EXPECT_FALSE (isValid (out[i]));
     EXPECT_TRUE (std::isnan (out[i].transition[0]));
   }
+}
+
+TEST (MCHMMDescriber, SkippingSaliencyLeavesTheDescriptionsUnchanged)
+{
+  // sv is off by default, so the saliency map only picks keypoints: a caller with its
+  // own keypoints may skip it and must get bit-identical models.
+  auto mesh = std::make_shared<mesh::TriangleMesh> (
+      mesh::makeBumpySphere (1.0, 4, 10, 0.25, 11));
+  features::MCHMMSettings s = testSettings();
+  std::vector<int> vertices;
+  for (int v = 0; v < mesh->numVertices(); v += 400)
+    vertices.push_back (v);
+  std::vector<std::vector<features::KeypointDescription>> out (2);
+  for (int k = 0; k < 2; ++k) {
+    s.compute_saliency = k == 0;
+    features::MCHMMDescriber describer (s);
+    std::string error;
+    ASSERT_TRUE (describer.setMesh (mesh, &error)) << error;
+    EXPECT_EQ (describer.saliency().keypoints.empty(), k == 1);
+    describer.describe (vertices, out[k]);
+  }
+  ASSERT_EQ (out[0].size(), vertices.size());
+  ASSERT_EQ (out[1].size(), vertices.size());
+  for (std::size_t i = 0; i < vertices.size(); ++i) {
+    ASSERT_EQ (out[0][i].valid, out[1][i].valid);
+    if (!out[0][i].valid)
+      continue;
+    EXPECT_EQ (out[0][i].model.transition(), out[1][i].model.transition());
+    EXPECT_EQ (out[0][i].model.means(), out[1][i].model.means());
+    EXPECT_EQ (out[0][i].log_likelihood, out[1][i].log_likelihood);
+  }
+  // The sv observation cannot be computed without the map: a clear error.
+  s.compute_saliency = false;
+  s.observations.use_saliency = true;
+  features::MCHMMDescriber describer (s);
+  std::string error;
+  EXPECT_FALSE (describer.setMesh (mesh, &error));
+  EXPECT_NE (error.find ("compute_saliency"), std::string::npos) << error;
 }
 
 TEST (MCHMMEstimation, BadInputGivesEmptyOutput)

@@ -94,7 +94,12 @@ testSettings ()
   // the default NMS only 5-9 model keypoints per sphere were visible and 0-5 of them
   // had a scene keypoint within d_K / 4 (too few for RANSAC's a-contrario test).
   s.support_radius = 10.0;
+  // Saliency keypoints on both sides (the benchmark defaults use dense grids, tested
+  // below): a few dozen keypoints keep this test's description fast.
+  s.model_keypoint_spacing = 0.0;
+  s.scene_keypoint_spacing = 0.0;
   s.model_keypoints = 80;
+  s.curvature_radius_ratio = 0.0; // the descriptor's 4 mean edge lengths per mesh
   s.descriptor.saliency.nms_radius_ratio = 0.25;
   s.scene_keypoints = 150;
   s.scene_saliency_threshold = 0.0;
@@ -229,6 +234,75 @@ TEST (RecognitionByFitting, CorrespondencesDrivePclGrouping)
     for (const auto& h : found)
       expectPose (h.pose, h.name == "a" ? f.pose_a : f.pose_b, 3.0, 2.0);
   }
+}
+
+TEST (RecognitionByFitting, SceneGridSkipsTheSupportPlaneAndTheBorders)
+{
+  // A bumpy sphere (radius 40 mm, bumps up to ~+-30%) held 70 mm above the centre of a
+  // 300 mm square table with an open border.
+  const mesh::TriangleMesh table = mesh::makeGridPlane (150.0, 120);
+  const mesh::TriangleMesh ball = mesh::makeBumpySphere (40.0, 4, 25, 0.15, 11);
+  std::vector<Eigen::Vector3d> v = table.vertices();
+  std::vector<Eigen::Vector3i> faces = table.faces();
+  const int offset = static_cast<int> (v.size());
+  for (const auto& p : ball.vertices())
+    v.push_back (p + Eigen::Vector3d (0, 0, 70.0));
+  for (const Eigen::Vector3i& f : ball.faces())
+    faces.push_back (f.array() + offset);
+  auto scene = std::make_shared<mesh::TriangleMesh>();
+  std::string error;
+  ASSERT_TRUE (scene->build (v, faces, mesh::MeshBuildSettings(), &error)) << error;
+  RecognitionSettings s;
+  s.support_radius = 10.0;
+  s.scene_keypoint_spacing = 1.5; // 15 mm grid: ~80 points on the ball, fast
+  s.descriptor.hmm.max_iterations = 30;
+  RecognitionByFitting rec;
+  rec.setSettings (s);
+  ASSERT_TRUE (rec.setScene (scene, &error)) << error;
+  const auto& kp = rec.sceneKeypoints();
+  ASSERT_GE (kp.size(), 20u);
+  for (const auto& p : kp) // table vertices are at z = 0 exactly, the ball's > 10 mm
+    EXPECT_GT (p.z(), 10.0);
+  // Without the plane filter the table's grid points come back (its interior is
+  // valid ground for rings), but never its border vertices or their neighbours.
+  s.support_plane_distance_ratio = 0.0;
+  rec.setSettings (s);
+  ASSERT_TRUE (rec.setScene (scene, &error)) << error;
+  int on_table = 0;
+  for (const auto& p : rec.sceneKeypoints()) {
+    on_table += std::abs (p.z()) < 1e-9;
+    EXPECT_LT (std::max (std::abs (p.x()), std::abs (p.y())), 150.0 - 2.4);
+  }
+  EXPECT_GT (on_table, 10);
+}
+
+TEST (RecognitionByFitting, ModelCacheRoundTripsAndRejectsOtherSettings)
+{
+  const Fixture& f = fixture();
+  RecognitionSettings s = testSettings();
+  RecognitionByFitting rec;
+  rec.setSettings (s);
+  std::string error;
+  ASSERT_TRUE (rec.addModel ("a", f.models[0], &error)) << error;
+  const std::string path = ::testing::TempDir() + "/mchmm_model_cache_test.pcd";
+  ASSERT_TRUE (rec.saveModel (0, path, &error)) << error;
+  RecognitionByFitting again;
+  again.setSettings (s);
+  ASSERT_TRUE (again.loadModel ("a", f.models[0], path, &error)) << error;
+  ASSERT_EQ (again.model (0).keypoints.size(), rec.model (0).keypoints.size());
+  for (std::size_t i = 0; i < rec.model (0).keypoints.size(); ++i) {
+    EXPECT_LT ((again.model (0).keypoints[i] - rec.model (0).keypoints[i]).norm(), 1e-4);
+    EXPECT_EQ (again.model (0).mchmm[i].observations.size(),
+               rec.model (0).mchmm[i].observations.size());
+  }
+  // A cache of other settings is refused, so a changed default never reuses stale
+  // descriptors.
+  s.curvature_radius_ratio = 0.3;
+  RecognitionByFitting other;
+  other.setSettings (s);
+  EXPECT_FALSE (other.loadModel ("a", f.models[0], path, &error));
+  EXPECT_NE (error.find ("other settings"), std::string::npos) << error;
+  EXPECT_EQ (other.numModels(), 0);
 }
 
 TEST (RecognitionByFitting, BadInputFailsCleanly)

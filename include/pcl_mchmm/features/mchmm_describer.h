@@ -53,6 +53,10 @@ struct MCHMMSettings {
   geodesic::RingSettings rings;
   geodesic::ObservationSettings observations;
   hmm::HMMTrainingSettings hmm;
+  /// Compute the saliency map and keypoints in setMesh (default true). false skips the
+  /// detector for callers that bring their own keypoints and do not use sv (e.g. the
+  /// recognition grids); saliency() is then empty and use_saliency is an error.
+  bool compute_saliency = true;
   /// Seed of the per-keypoint HMM initialisation; keypoint v trains with hash(seed, v)
   /// (default 0).
   std::uint64_t seed = 0;

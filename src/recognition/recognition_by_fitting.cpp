@@ -17,6 +17,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <iomanip>
@@ -91,7 +92,6 @@ voxelSample (const std::vector<Eigen::Vector3d>& points, double voxel)
   return out;
 }
 
-/** Rigid motion (proper rotation) from paired points; false when degenerate. */
 /** Points drawn uniformly over the surface, about one per spacing^2 of area (stochastic
  * rounding per face, fixed seed: deterministic), with their face normals. */
 void
@@ -124,6 +124,7 @@ sampleSurface (const mesh::TriangleMesh& mesh,
   }
 }
 
+/** Rigid motion (proper rotation) from paired points; false when degenerate. */
 bool
 kabsch (const std::vector<Eigen::Vector3d>& a,
         const std::vector<Eigen::Vector3d>& b,
@@ -651,11 +652,14 @@ RecognitionByFitting::describeMesh (const mesh::TriangleMesh::ConstPtr& mesh,
     // normals must come from one metric scale on both sides: 1-ring mesh normals of a
     // scan with 0.3 mm noise on 1.2 mm pixels tilt by ~20 degrees, while a 3 mm-edge
     // model's are smooth. As in PCL's correspondence-grouping tutorial, normals are
-    // estimated by PCA (here over the curvature radius), then oriented like the mesh's.
+    // estimated by PCA (here over the curvature radius, 0.4 d_K when that is unset),
+    // then oriented like the mesh's.
     auto cloud = toCloud (V);
     pcl::NormalEstimationOMP<pcl::PointXYZ, pcl::Normal> ne;
     ne.setNumberOfThreads (settings_.num_threads);
-    ne.setRadiusSearch (settings_.curvature_radius_ratio * dk);
+    ne.setRadiusSearch (
+        (settings_.curvature_radius_ratio > 0.0 ? settings_.curvature_radius_ratio : 0.4) *
+        dk);
     ne.setInputCloud (cloud);
     pcl::PointCloud<pcl::Normal> pca;
     ne.compute (pca);
@@ -776,7 +780,12 @@ RecognitionByFitting::saveModel (int index,
     p.intensity = static_cast<float> (m.keypoint_vertices[i]);
     kp.push_back (p);
   }
-  int rc = pcl::io::savePCDFileBinary (path + ".keypoints.pcd", kp);
+  // Atomic: every file goes to a temporary name first; the old .meta (which makes a
+  // cache loadable) is removed before and the new one renamed last, so an interrupted
+  // save leaves no cache that would load, never a mixed one.
+  std::remove ((path + ".meta").c_str());
+  const std::string tmp = ".tmp";
+  int rc = pcl::io::savePCDFileBinary (path + ".keypoints.pcd" + tmp, kp);
   if (descriptor_ == DescriptorType::MCHMM) {
     pcl::PointCloud<MCHMMSignature> sig;
     for (const auto& d : m.mchmm) {
@@ -784,7 +793,7 @@ RecognitionByFitting::saveModel (int index,
       toSignature (d.model, d.observations, s);
       sig.push_back (s);
     }
-    rc |= pcl::io::savePCDFileBinary (path, sig);
+    rc |= pcl::io::savePCDFileBinary (path + tmp, sig);
   }
   else {
     pcl::PointCloud<pcl::SHOT352> sig;
@@ -794,13 +803,18 @@ RecognitionByFitting::saveModel (int index,
       std::fill (s.rf, s.rf + 9, 0.f);
       sig.push_back (s);
     }
-    rc |= pcl::io::savePCDFileBinary (path, sig);
+    rc |= pcl::io::savePCDFileBinary (path + tmp, sig);
   }
-  std::ofstream meta (path + ".meta");
+  std::ofstream meta (path + ".meta" + tmp);
   meta << "descriptor " << toString (descriptor_) << "\n" << std::setprecision (17);
   for (const auto& [key, value] : cacheSettings (*m.mesh))
     meta << key << " " << value << "\n";
-  if (rc != 0 || !meta)
+  meta.close();
+  if (rc != 0 || !meta ||
+      std::rename ((path + ".keypoints.pcd" + tmp).c_str(),
+                   (path + ".keypoints.pcd").c_str()) != 0 ||
+      std::rename ((path + tmp).c_str(), path.c_str()) != 0 ||
+      std::rename ((path + ".meta" + tmp).c_str(), (path + ".meta").c_str()) != 0)
     return fail (error, "saveModel: cannot write " + path);
   return true;
 }

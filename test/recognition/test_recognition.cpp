@@ -15,6 +15,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
 
 using namespace pcl_mchmm;
 using namespace pcl_mchmm::recognition;
@@ -286,6 +287,8 @@ TEST (RecognitionByFitting, ModelCacheRoundTripsAndRejectsOtherSettings)
   ASSERT_TRUE (rec.addModel ("a", f.models[0], &error)) << error;
   const std::string path = ::testing::TempDir() + "/mchmm_model_cache_test.pcd";
   ASSERT_TRUE (rec.saveModel (0, path, &error)) << error;
+  for (const char* tmp : {".tmp", ".meta.tmp", ".keypoints.pcd.tmp"}) // atomic writes
+    EXPECT_FALSE (std::ifstream (path + tmp).good()) << tmp;
   RecognitionByFitting again;
   again.setSettings (s);
   ASSERT_TRUE (again.loadModel ("a", f.models[0], path, &error)) << error;

@@ -5,6 +5,7 @@
 // Run: ./build-hmm/bench/bench_hmm --benchmark_min_time=0.2
 
 #include <pcl_mchmm/hmm/circular_hmm.h>
+#include <pcl_mchmm/hmm/scores.h>
 
 #include <benchmark/benchmark.h>
 
@@ -96,6 +97,25 @@ BM_LogLikelihood (benchmark::State& state)
                           benchmark::Counter::kIs1000);
 }
 BENCHMARK (BM_LogLikelihood)->Arg (0)->Arg (1)->Unit (benchmark::kMicrosecond);
+
+/** The model-only KL pre-filter of one pair (recognition runs it for every scene x
+ * model keypoint), against one pair's exact JR, which costs two log-likelihoods. */
+void
+BM_ModelDissimilarity (benchmark::State& state)
+{
+  // A second model: the reference with permuted, perturbed states.
+  static const CircularGaussianHMM other = [] {
+    const CircularGaussianHMM& a = model();
+    Eigen::MatrixXd mu = a.means().colwise().reverse() * 1.1;
+    Eigen::MatrixXd var = a.variances() * 1.3;
+    CircularGaussianHMM m;
+    m.setParameters (a.transition().transpose().eval(), mu, var);
+    return m;
+  }();
+  for (auto _ : state)
+    benchmark::DoNotOptimize (modelDissimilarity (model(), other));
+}
+BENCHMARK (BM_ModelDissimilarity)->Unit (benchmark::kMicrosecond);
 
 void
 BM_FitDefault (benchmark::State& state)

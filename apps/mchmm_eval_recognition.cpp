@@ -1,6 +1,8 @@
 // mchmm_eval_recognition: recognition rate vs occlusion on generated scenes (GitHub
 // issue #7), MC-HMM recognition by fitting against PCL's classic SHOT +
 // GeometricConsistencyGrouping pipeline (same ICP and verification) in the same run.
+#include <pcl/kdtree/kdtree_flann.h>
+
 #include "app_common.h"
 #include "recognition_app_common.h"
 
@@ -36,9 +38,12 @@ printHelp (const char* program)
          "  --grouping fitting|gc|hough  (default fitting for mchmm, gc for shot)\n"
          "  --no-baseline             skip the SHOT + GC baseline\n"
          "  --max-scenes N            first N scenes only (default all)\n"
-         "  --diagnose                per instance, where the pipeline loses it: is the\n"
-         "                            true pose accepted by verification (before/after ICP),\n"
-         "                            how many model keypoints repeat in the scene, how many\n"
+         "  --diagnose                per instance, where the pipeline loses it: is "
+         "the\n"
+         "                            true pose accepted by verification (before/after "
+         "ICP),\n"
+         "                            how many model keypoints repeat in the scene, "
+         "how many\n"
          "                            correspondences are geometrically right\n"
       << apps::recognitionHelp() << "  -h, --help\n";
 }
@@ -72,7 +77,7 @@ fromRowMajor (const nlohmann::json& a)
  *  - verification: whether the true pose itself is accepted (before / after ICP). */
 nlohmann::json
 diagnoseInstance (const recognition::RecognitionByFitting& rec,
-                  const mesh::TriangleMesh& scene,
+                  const pcl::KdTreeFLANN<pcl::PointXYZ>& scene_tree,
                   int model,
                   const Eigen::Matrix4d& T)
 {
@@ -86,12 +91,13 @@ diagnoseInstance (const recognition::RecognitionByFitting& rec,
   for (const auto& p : m.keypoints)
     posed.push_back (T.topLeftCorner<3, 3>() * p + T.topRightCorner<3, 1>());
   int visible = 0;
-  for (const auto& q : posed)
-    for (const auto& v : scene.vertices())
-      if ((v - q).squaredNorm() < 0.0625 * dk * dk) {
-        ++visible;
-        break;
-      }
+  pcl::Indices nn (1);
+  std::vector<float> d2 (1);
+  for (const auto& q : posed) {
+    const pcl::PointXYZ p (q.x(), q.y(), q.z());
+    visible +=
+        scene_tree.nearestKSearch (p, 1, nn, d2) == 1 && d2[0] < 0.0625 * dk * dk;
+  }
   const Eigen::MatrixXd& C = rec.costMatrix (model);
   std::vector<int> ranks;
   for (std::size_t j = 0; j < skp.size(); ++j) {
@@ -193,6 +199,11 @@ runMethod (const std::vector<std::string>& scenes,
     double diagnose_seconds = 0.0;
     if (diagnose) {
       apps::Stopwatch dclock;
+      pcl::PointCloud<pcl::PointXYZ>::Ptr vertices (new pcl::PointCloud<pcl::PointXYZ>);
+      for (const auto& v : scene->vertices())
+        vertices->push_back (pcl::PointXYZ (v.x(), v.y(), v.z()));
+      pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+      tree.setInputCloud (vertices);
       for (const auto& gt : truth["models"]) {
         int index = -1;
         for (int k = 0; k < rec.numModels(); ++k)
@@ -200,7 +211,7 @@ runMethod (const std::vector<std::string>& scenes,
             index = k;
         nlohmann::json d;
         if (index >= 0)
-          d = diagnoseInstance (rec, *scene, index, fromRowMajor (gt["model_to_scene"]));
+          d = diagnoseInstance (rec, tree, index, fromRowMajor (gt["model_to_scene"]));
         if (!d.is_null())
           std::cerr << "  diagnose " << gt["name"].get<std::string>() << " (occlusion "
                     << gt["occlusion"].get<double>() << "): " << d.dump() << "\n";
@@ -264,15 +275,15 @@ runMethod (const std::vector<std::string>& scenes,
     for (std::size_t i = instances.size() - truth["models"].size();
          i < instances.size();
          ++i)
-      gts.push_back ({{"model", instances[i].name},
-                      {"occlusion", instances[i].occlusion},
-                      {"correct", instances[i].correct},
-                      {"rotation_error_deg", instances[i].rot_err},
-                      {"translation_error", instances[i].trans_err},
-                      {"diagnosis",
-                       diagnose ? diagnostics[i - (instances.size() -
-                                                   truth["models"].size())]
-                                : nlohmann::json()}});
+      gts.push_back (
+          {{"model", instances[i].name},
+           {"occlusion", instances[i].occlusion},
+           {"correct", instances[i].correct},
+           {"rotation_error_deg", instances[i].rot_err},
+           {"translation_error", instances[i].trans_err},
+           {"diagnosis",
+            diagnose ? diagnostics[i - (instances.size() - truth["models"].size())]
+                     : nlohmann::json()}});
     per_scene.push_back ({{"scene", name},
                           {"seconds", s},
                           {"scene_keypoints", rec.sceneKeypoints().size()},
@@ -394,8 +405,16 @@ main (int argc, char** argv)
   const recognition::RecognitionSettings settings =
       apps::parseRecognitionSettings (argc, argv);
   std::vector<apps::Curve> curves;
-  nlohmann::json result = runMethod (
-      scenes, dir, models, descriptor, grouping, settings, model_size, cache, diagnose, curves);
+  nlohmann::json result = runMethod (scenes,
+                                     dir,
+                                     models,
+                                     descriptor,
+                                     grouping,
+                                     settings,
+                                     model_size,
+                                     cache,
+                                     diagnose,
+                                     curves);
   if (result.is_null())
     return 1;
   if (baseline &&

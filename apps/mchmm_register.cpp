@@ -337,10 +337,7 @@ motionError (const Eigen::Matrix4d& est, const Eigen::Matrix4d& truth, double un
 Eigen::Matrix4d
 inverseRigid (const Eigen::Matrix4d& t)
 {
-  Eigen::Matrix4d inv = Eigen::Matrix4d::Identity();
-  inv.topLeftCorner<3, 3>() = t.topLeftCorner<3, 3>().transpose();
-  inv.topRightCorner<3, 1>() = -inv.topLeftCorner<3, 3>() * t.topRightCorner<3, 1>();
-  return inv;
+  return Eigen::Isometry3d (t).inverse().matrix(); // Isometry: R^T, -R^T t
 }
 
 nlohmann::json
@@ -375,7 +372,8 @@ renderScreenshot (const std::string& path,
         "1280x1024x24\" (skipped)\n");
     return false;
   }
-  pcl::visualization::PCLVisualizer viewer ("mchmm_register"); // spinOnce needs the interactor
+  pcl::visualization::PCLVisualizer viewer (
+      "mchmm_register"); // spinOnce needs the interactor
   viewer.setSize (1024, 768);
   viewer.setBackgroundColor (1.0, 1.0, 1.0);
   for (std::size_t v = 0; v < views.size(); ++v) {

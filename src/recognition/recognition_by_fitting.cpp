@@ -1,6 +1,7 @@
+#include <pcl_mchmm/mesh/primitives.h>
+#include <pcl_mchmm/mesh/stanford_conf.h>
 #include <pcl_mchmm/point_types.h>
 #include <pcl_mchmm/recognition/recognition_by_fitting.h>
-#include <pcl_mchmm/mesh/primitives.h>
 #include <pcl_mchmm/registration/assignment.h>
 
 #include <pcl/features/board.h>
@@ -8,9 +9,9 @@
 #include <pcl/features/shot_omp.h>
 #include <pcl/io/pcd_io.h>
 #include <pcl/kdtree/kdtree_flann.h>
-#include <pcl/segmentation/sac_segmentation.h>
 #include <pcl/recognition/cg/geometric_consistency.h>
 #include <pcl/recognition/cg/hough_3d.h>
+#include <pcl/segmentation/sac_segmentation.h>
 
 #include <Eigen/SVD>
 
@@ -207,10 +208,8 @@ poseError (const Eigen::Matrix4d& estimate,
            double& rotation_deg,
            double& translation)
 {
-  const Eigen::Matrix3d dR =
-      truth.topLeftCorner<3, 3>().transpose() * estimate.topLeftCorner<3, 3>();
-  const double c = std::clamp ((dR.trace() - 1.0) / 2.0, -1.0, 1.0);
-  rotation_deg = std::acos (c) * 180.0 / M_PI;
+  rotation_deg = mesh::rotationErrorDegrees (estimate.topLeftCorner<3, 3>(),
+                                             truth.topLeftCorner<3, 3>());
   translation = (estimate.topRightCorner<3, 1>() - truth.topRightCorner<3, 1>()).norm();
 }
 
@@ -489,6 +488,13 @@ RecognitionByFitting::saliencyDiagonal() const
 }
 
 double
+RecognitionByFitting::icpStartGate() const
+{
+  return settings_.icp_start_gate > 0.0 ? settings_.icp_start_gate
+                                        : settings_.support_radius;
+}
+
+double
 RecognitionByFitting::inlierThreshold() const
 {
   return settings_.ransac.inlier_threshold > 0.0 ? settings_.ransac.inlier_threshold
@@ -496,8 +502,8 @@ RecognitionByFitting::inlierThreshold() const
 }
 
 std::vector<int>
-RecognitionByFitting::offPlaneKeypoints (const mesh::TriangleMesh& scene,
-                                         const std::vector<int>& candidates) const
+RecognitionByFitting::selectSceneKeypoints (const mesh::TriangleMesh& scene,
+                                            const std::vector<int>& candidates) const
 {
   std::vector<int> out;
   const double dk = settings_.support_radius;
@@ -613,7 +619,7 @@ RecognitionByFitting::describeMesh (const mesh::TriangleMesh::ConstPtr& mesh,
                                 dk)
              : describer.saliency().keypoints;
     if (is_scene)
-      vertices = offPlaneKeypoints (*mesh, vertices);
+      vertices = selectSceneKeypoints (*mesh, vertices);
     std::vector<features::KeypointDescription> all;
     describer.describe (vertices, all);
     for (auto& d : all)
@@ -657,9 +663,10 @@ RecognitionByFitting::describeMesh (const mesh::TriangleMesh::ConstPtr& mesh,
     auto cloud = toCloud (V);
     pcl::NormalEstimationOMP<pcl::PointXYZ, pcl::Normal> ne;
     ne.setNumberOfThreads (settings_.num_threads);
-    ne.setRadiusSearch (
-        (settings_.curvature_radius_ratio > 0.0 ? settings_.curvature_radius_ratio : 0.4) *
-        dk);
+    ne.setRadiusSearch ((settings_.curvature_radius_ratio > 0.0
+                             ? settings_.curvature_radius_ratio
+                             : 0.4) *
+                        dk);
     ne.setInputCloud (cloud);
     pcl::PointCloud<pcl::Normal> pca;
     ne.compute (pca);
@@ -706,21 +713,30 @@ RecognitionByFitting::describeMesh (const mesh::TriangleMesh::ConstPtr& mesh,
   return true;
 }
 
-namespace {
 void
-sampleModel (const mesh::TriangleMesh& mesh, int target, LibraryModel& m)
+RecognitionByFitting::addPreparedModel (LibraryModel&& m)
 {
-  const double area = mesh.totalArea();
-  const double voxel = std::sqrt (area / std::max (1, target));
-  const std::vector<int> idx = voxelSample (mesh.vertices(), voxel);
+  // Verification / ICP samples: about model_samples vertices on a voxel grid.
+  const double voxel = std::sqrt (m.mesh->totalArea() /
+                                  std::max (1, settings_.verification.model_samples));
   m.samples.clear();
   m.sample_normals.clear();
-  for (int v : idx) {
-    m.samples.push_back (mesh.vertex (v));
-    m.sample_normals.push_back (mesh.vertexNormals()[v]);
+  for (int v : voxelSample (m.mesh->vertices(), voxel)) {
+    m.samples.push_back (m.mesh->vertex (v));
+    m.sample_normals.push_back (m.mesh->vertexNormals()[v]);
   }
+  // The JR self terms L̄_ii depend on the model alone: computed once here, not for
+  // every scene (~0.6 s of serial work per scene for 2,700 model keypoints).
+  m.self_terms.assign (m.mchmm.size(), 0.0);
+  m.self_terms_normalized = settings_.score.normalized;
+  const int n = static_cast<int> (m.mchmm.size());
+#pragma omp parallel for schedule(dynamic, 8)                                          \
+    num_threads(std::max(1, settings_.num_threads))
+  for (int i = 0; i < n; ++i)
+    m.self_terms[i] = hmm::meanLogLikelihood (
+        m.mchmm[i].model, m.mchmm[i].observations, m.self_terms_normalized);
+  models_.push_back (std::move (m));
 }
-} // namespace
 
 bool
 RecognitionByFitting::addModel (const std::string& name,
@@ -744,8 +760,7 @@ RecognitionByFitting::addModel (const std::string& name,
   if (m.keypoints.size() < 3)
     return fail (error,
                  "addModel: model '" + name + "' gave fewer than 3 valid keypoints");
-  sampleModel (*mesh, settings_.verification.model_samples, m);
-  models_.push_back (std::move (m));
+  addPreparedModel (std::move (m));
   return true;
 }
 
@@ -836,8 +851,9 @@ RecognitionByFitting::loadModel (const std::string& name,
     kv[key] = value;
   bool same = kv["descriptor"] == toString (descriptor_);
   for (const auto& [k, v] : cacheSettings (*mesh))
-    same = same && kv.count (k) &&
-           std::abs (std::atof (kv[k].c_str()) - v) <= 1e-9 * std::max (1.0, std::abs (v));
+    same =
+        same && kv.count (k) &&
+        std::abs (std::atof (kv[k].c_str()) - v) <= 1e-9 * std::max (1.0, std::abs (v));
   if (!same)
     return fail (error,
                  "loadModel: cache " + path + " is for other settings or another mesh");
@@ -872,8 +888,7 @@ RecognitionByFitting::loadModel (const std::string& name,
     m.keypoint_normals.push_back (p.getNormalVector3fMap().cast<double>());
     m.keypoint_vertices.push_back (static_cast<int> (p.intensity));
   }
-  sampleModel (*mesh, settings_.verification.model_samples, m);
-  models_.push_back (std::move (m));
+  addPreparedModel (std::move (m));
   return true;
 }
 
@@ -915,10 +930,19 @@ RecognitionByFitting::setScene (std::shared_ptr<const mesh::TriangleMesh> scene,
     hmm::ScoreMatrixSettings ss = settings_.score;
     ss.num_threads = settings_.num_threads;
     for (std::size_t m = 0; m < models_.size(); ++m) {
+      const LibraryModel& lm = models_[m];
       std::vector<hmm::ScoredKeypoint> model_side;
-      for (const auto& d : models_[m].mchmm)
-        model_side.push_back (
-            hmm::makeScoredKeypoint (d.model, d.observations, ss.normalized));
+      for (std::size_t i = 0; i < lm.mchmm.size(); ++i) {
+        hmm::ScoredKeypoint k;
+        k.model = &lm.mchmm[i].model;
+        k.observations = &lm.mchmm[i].observations;
+        // Cached at addModel / loadModel (computeCostMatrix recomputes them when the
+        // normalisation has changed since).
+        k.self_term = lm.self_terms[i];
+        k.self_term_normalized = lm.self_terms_normalized;
+        k.has_self_term = true;
+        model_side.push_back (k);
+      }
       std::string why;
       Eigen::MatrixXd scene_by_model;
       if (!hmm::computeCostMatrix (scene_side, model_side, ss, scene_by_model, &why))
@@ -979,9 +1003,10 @@ RecognitionByFitting::correspondences (int index, pcl::Correspondences& out) con
           rows.push_back (i);
       const std::size_t k =
           std::min<std::size_t> (settings_.matches_per_scene_keypoint, rows.size());
-      std::partial_sort (rows.begin(), rows.begin() + k, rows.end(), [&] (int a, int b) {
-        return C (a, j) < C (b, j) || (C (a, j) == C (b, j) && a < b);
-      });
+      std::partial_sort (
+          rows.begin(), rows.begin() + k, rows.end(), [&] (int a, int b) {
+            return C (a, j) < C (b, j) || (C (a, j) == C (b, j) && a < b);
+          });
       for (std::size_t r = 0; r < k; ++r)
         out.emplace_back (rows[r], j, static_cast<float> (C (rows[r], j)));
     }
@@ -1122,19 +1147,17 @@ RecognitionByFitting::hypothesesFor (int index,
 }
 
 VerificationResult
-RecognitionByFitting::verifyPose (int index, const Eigen::Matrix4d& pose, bool refine) const
+RecognitionByFitting::verifyPose (int index,
+                                  const Eigen::Matrix4d& pose,
+                                  bool refine) const
 {
   if (!verifier_ || index < 0 || index >= numModels())
     return VerificationResult();
   const LibraryModel& m = models_[index];
   Eigen::Matrix4d T = pose;
   if (refine)
-    T = verifier_->icp (m.samples,
-                        m.sample_normals,
-                        pose,
-                        settings_.icp_start_gate > 0.0 ? settings_.icp_start_gate
-                                                       : settings_.support_radius,
-                        settings_.icp_iterations);
+    T = verifier_->icp (
+        m.samples, m.sample_normals, pose, icpStartGate(), settings_.icp_iterations);
   return verifier_->verify (m.samples, m.sample_normals, T);
 }
 
@@ -1151,8 +1174,7 @@ RecognitionByFitting::recognize (std::vector<RecognitionHypothesis>& out,
   const double tau_v = verifier_->distance();
   const double seg =
       settings_.segmentation_radius > 0.0 ? settings_.segmentation_radius : 2.0 * tau_v;
-  const double gate = settings_.icp_start_gate > 0.0 ? settings_.icp_start_gate
-                                                     : settings_.support_radius;
+  const double gate = icpStartGate();
   // Hypotheses of earlier rounds stay candidates: removing a found object's keypoints
   // changes a model's assignment and its RANSAC chance level, so a pose that was
   // correct (but explained less than the winner) can be lost when only the new round's

@@ -3,6 +3,8 @@
 #include <boost/graph/adjacency_list.hpp>
 #include <boost/graph/kruskal_min_spanning_tree.hpp>
 
+#include <Eigen/Geometry>
+
 #include <algorithm>
 #include <cmath>
 #include <deque>
@@ -12,19 +14,6 @@
 
 namespace pcl_mchmm {
 namespace registration {
-
-namespace {
-
-Eigen::Matrix4d
-inverseRigid (const Eigen::Matrix4d& t)
-{
-  Eigen::Matrix4d inv = Eigen::Matrix4d::Identity();
-  inv.topLeftCorner<3, 3>() = t.topLeftCorner<3, 3>().transpose();
-  inv.topRightCorner<3, 1>() = -inv.topLeftCorner<3, 3>() * t.topRightCorner<3, 1>();
-  return inv;
-}
-
-} // namespace
 
 bool
 chainMaximumSpanningTree (int num_views,
@@ -112,9 +101,10 @@ chainMaximumSpanningTree (int num_views,
       if (solution.reached[w])
         continue;
       // poses[w] = reference_from_w = reference_from_v * v_from_w.
-      const Eigen::Matrix4d v_from_w = edge.target == v
-                                           ? edge.target_from_source
-                                           : inverseRigid (edge.target_from_source);
+      const Eigen::Matrix4d v_from_w =
+          edge.target == v
+              ? edge.target_from_source
+              : Eigen::Isometry3d (edge.target_from_source).inverse().matrix();
       solution.poses[w] = solution.poses[v] * v_from_w;
       solution.reached[w] = true;
       solution.parent[w] = v;

@@ -295,6 +295,10 @@ struct LibraryModel {
   std::vector<features::KeypointDescription> mchmm; ///< one per keypoint (MC-HMM)
   std::vector<std::vector<float>> shot; ///< one per keypoint (SHOT), 352 floats
   std::vector<Eigen::Vector3d> samples, sample_normals; ///< for ICP and verification
+  /// MC-HMM: the JR self terms L̄_ii, one per keypoint, with the tr(A^T) normalisation
+  /// flag they were computed with.
+  std::vector<double> self_terms;
+  bool self_terms_normalized = true;
 };
 
 /** \brief A recognised (or tested) model instance. */
@@ -452,11 +456,17 @@ private:
   double
   inlierThreshold () const;
   double
+  icpStartGate () const;
+  double
   saliencyDiagonal () const;
-  /// The first scene_keypoints of `candidates` not on the dominant plane.
+  /// Samples the model for ICP / verification, caches its JR self terms, adds it.
+  void
+  addPreparedModel (LibraryModel&& m);
+  /// At most scene_keypoints of `candidates`, skipping the dominant (support) plane and
+  /// the vertices on or next to a mesh border.
   std::vector<int>
-  offPlaneKeypoints (const mesh::TriangleMesh& scene,
-                     const std::vector<int>& candidates) const;
+  selectSceneKeypoints (const mesh::TriangleMesh& scene,
+                        const std::vector<int>& candidates) const;
   /// Settings a cached model description depends on (saveModel / loadModel).
   std::vector<std::pair<std::string, double>>
   cacheSettings (const mesh::TriangleMesh& mesh) const;

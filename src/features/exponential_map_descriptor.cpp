@@ -35,19 +35,13 @@ bool
 ExponentialMapDescriber::setMesh (std::shared_ptr<const mesh::TriangleMesh> mesh,
                                   std::string* error)
 {
-  mesh_.reset();
-  double d_k = 0.0;
-  if (!resolvePatchSupportRadius (
-          mesh.get(), settings_.support_radius, settings_.support_ratio, d_k, error))
-    return false;
   if (settings_.orientation_bins < 4) {
+    mesh_.reset();
     if (error)
       *error = "orientation_bins must be >= 4";
     return false;
   }
-  support_radius_ = d_k;
-  mesh_ = std::move (mesh);
-  return true;
+  return PatchFieldDescriber::setMesh (std::move (mesh), error);
 }
 
 void
@@ -280,13 +274,7 @@ ExponentialMapDescriber::describe (const std::vector<int>& vertices,
       e.orientations = 0;
     }
   };
-  return describeKeypointPatches (mesh_.get(),
-                                  settings_.rings,
-                                  support_radius_,
-                                  settings_.num_threads,
-                                  vertices,
-                                  out,
-                                  describe_one);
+  return describePatches (vertices, out, describe_one);
 }
 
 double

@@ -7,20 +7,6 @@
 namespace pcl_mchmm {
 namespace features {
 
-bool
-GeodesicSpinImageDescriber::setMesh (std::shared_ptr<const mesh::TriangleMesh> mesh,
-                                     std::string* error)
-{
-  mesh_.reset();
-  double d_k = 0.0;
-  if (!resolvePatchSupportRadius (
-          mesh.get(), settings_.support_radius, settings_.support_ratio, d_k, error))
-    return false;
-  support_radius_ = d_k;
-  mesh_ = std::move (mesh);
-  return true;
-}
-
 void
 GeodesicSpinImageDescriber::imageFromField (const GeodesicPatchField& field,
                                             const GeodesicSpinImageSettings& settings,
@@ -79,13 +65,7 @@ GeodesicSpinImageDescriber::describe (const std::vector<int>& vertices,
       g.reason = "no vertex within the support";
     }
   };
-  return describeKeypointPatches (mesh_.get(),
-                                  settings_.rings,
-                                  support_radius_,
-                                  settings_.num_threads,
-                                  vertices,
-                                  out,
-                                  describe_one);
+  return describePatches (vertices, out, describe_one);
 }
 
 double

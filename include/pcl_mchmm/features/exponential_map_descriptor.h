@@ -73,28 +73,18 @@ struct ExponentialMapDescription {
  * interpolation of n~; the nearest surface wins where the map folds); cells outside |c|
  * <= d_K or uncovered are invalid.
  */
-class ExponentialMapDescriber {
+class ExponentialMapDescriber : public PatchFieldDescriber<ExponentialMapSettings> {
 public:
   explicit ExponentialMapDescriber (
       const ExponentialMapSettings& settings = ExponentialMapSettings())
-  : settings_ (settings)
+  : PatchFieldDescriber (settings)
   {}
 
-  /** \brief \return false with `error` on an empty mesh or a non-positive d_K. */
+  /** \brief \return false with `error` on an empty mesh, a non-positive d_K or fewer
+   * than 4 orientation bins. */
   bool
   setMesh (std::shared_ptr<const mesh::TriangleMesh> mesh,
            std::string* error = nullptr);
-
-  double
-  supportRadius () const
-  {
-    return support_radius_;
-  }
-  const ExponentialMapSettings&
-  getSettings () const
-  {
-    return settings_;
-  }
 
   /** \brief One description per vertex (OpenMP over keypoints, deterministic). \return
    * false when no mesh is set. */
@@ -114,11 +104,6 @@ public:
   describeField (const GeodesicPatchField& field,
                  const ExponentialMapSettings& settings,
                  ExponentialMapDescription& out);
-
-private:
-  ExponentialMapSettings settings_;
-  std::shared_ptr<const mesh::TriangleMesh> mesh_;
-  double support_radius_ = 0.0;
 };
 
 /** \brief Normalised cross-correlation of two EMD grids (method.md §8.2 step 5), best

@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 
 #include <algorithm>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -103,6 +104,60 @@ describeKeypointPatches (const mesh::TriangleMesh* mesh,
   }
   return true;
 }
+
+/** \brief What the patch-field describers (GSI, EMD) share: their settings (which
+ * have support_radius, support_ratio, rings and num_threads), the mesh, the resolved
+ * d_K, setMesh, and the per-keypoint loop bound to them. */
+template <typename Settings>
+class PatchFieldDescriber {
+public:
+  explicit PatchFieldDescriber (const Settings& settings) : settings_ (settings) {}
+
+  /** \brief \return false with `error` on an empty mesh or a non-positive d_K. */
+  bool
+  setMesh (std::shared_ptr<const mesh::TriangleMesh> mesh, std::string* error = nullptr)
+  {
+    mesh_.reset();
+    double d_k = 0.0;
+    if (!resolvePatchSupportRadius (
+            mesh.get(), settings_.support_radius, settings_.support_ratio, d_k, error))
+      return false;
+    support_radius_ = d_k;
+    mesh_ = std::move (mesh);
+    return true;
+  }
+  double
+  supportRadius () const
+  {
+    return support_radius_;
+  }
+  const Settings&
+  getSettings () const
+  {
+    return settings_;
+  }
+
+protected:
+  /** describeKeypointPatches on this describer's mesh, rings, d_K and threads. */
+  template <typename Description, typename DescribeField>
+  bool
+  describePatches (const std::vector<int>& vertices,
+                   std::vector<Description>& out,
+                   DescribeField describe_field) const
+  {
+    return describeKeypointPatches (mesh_.get(),
+                                    settings_.rings,
+                                    support_radius_,
+                                    settings_.num_threads,
+                                    vertices,
+                                    out,
+                                    describe_field);
+  }
+
+  Settings settings_;
+  std::shared_ptr<const mesh::TriangleMesh> mesh_;
+  double support_radius_ = 0.0;
+};
 
 } // namespace features
 } // namespace pcl_mchmm

@@ -59,28 +59,13 @@ struct GeodesicSpinImage {
  * translation-invariant by construction, and independent of the sampling up to the area
  * weights.
  */
-class GeodesicSpinImageDescriber {
+class GeodesicSpinImageDescriber
+: public PatchFieldDescriber<GeodesicSpinImageSettings> {
 public:
   explicit GeodesicSpinImageDescriber (
       const GeodesicSpinImageSettings& settings = GeodesicSpinImageSettings())
-  : settings_ (settings)
+  : PatchFieldDescriber (settings)
   {}
-
-  /** \brief \return false with `error` on an empty mesh or a non-positive d_K. */
-  bool
-  setMesh (std::shared_ptr<const mesh::TriangleMesh> mesh,
-           std::string* error = nullptr);
-
-  double
-  supportRadius () const
-  {
-    return support_radius_;
-  }
-  const GeodesicSpinImageSettings&
-  getSettings () const
-  {
-    return settings_;
-  }
 
   /** \brief One image per vertex (OpenMP over keypoints, deterministic). \return false
    * when no mesh is set. */
@@ -93,11 +78,6 @@ public:
   imageFromField (const GeodesicPatchField& field,
                   const GeodesicSpinImageSettings& settings,
                   std::vector<float>& histogram);
-
-private:
-  GeodesicSpinImageSettings settings_;
-  std::shared_ptr<const mesh::TriangleMesh> mesh_;
-  double support_radius_ = 0.0;
 };
 
 /** \brief J&H similarity of two images of `size` bins: R = Pearson correlation over the

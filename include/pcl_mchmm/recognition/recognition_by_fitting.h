@@ -182,10 +182,12 @@ struct RecognitionSettings {
   double curvature_radius_ratio = 0.4;
   /// Model keypoints: every vertex of a voxel grid of this pitch, as a fraction of d_K
   /// (default 0.5). The saliency detector does not repeat between a full model and a
-  /// cluttered partial scan (measured on generated scene_000: 0-12% of the model's
-  /// keypoints had a scene keypoint within 0.5 d_K), so the model side is dense and
-  /// described offline: every salient scene keypoint then has a model keypoint within
-  /// ~0.4 pitch. <= 0 uses the saliency detector with `model_keypoints`.
+  /// cluttered partial scan: with saliency keypoints on both sides (`--model-spacing 0
+  /// --scene-spacing 0 --scene-keypoints 150 --diagnose`, generated scene_000) only 0,
+  /// 1, 4 and 8 of the 40 scene keypoints had a model keypoint of their instance within
+  /// 0.5 d_K. So the model side is dense and described offline: any scene keypoint on a
+  /// model then has a model keypoint within ~0.4 pitch. <= 0 uses the saliency
+  /// detector with `model_keypoints`.
   double model_keypoint_spacing = 0.5;
   /// Scene keypoints: a voxel grid of this pitch (fraction of d_K, default 0.6) off
   /// the support plane and away from depth-jump borders. The saliency detector left
@@ -227,8 +229,8 @@ struct RecognitionSettings {
   /// MC-HMM correspondences: > 0 takes the k best model keypoints of every scene
   /// keypoint instead of the one-to-one assignment (default 0 = assignment). First 10
   /// benchmark scenes: k = 2 recognised as many instances (33 of 39) with one false
-  /// positive more; on 4 hard scenes k = 1 / 2 / 3 gave 9 / 12 / 10 of 16 against the
-  /// assignment's 10.
+  /// positive more; on 4 hard scenes (scene_002, 003, 009, 014) k = 1 / 2 / 3 gave 9 /
+  /// 12 / 10 of 16 against the assignment's 10.
   int matches_per_scene_keypoint = 0;
   /// Dummy-cost quantile of the one-to-one assignment (default 0.5).
   double assignment_quantile = 0.5;

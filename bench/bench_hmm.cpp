@@ -99,7 +99,9 @@ BM_LogLikelihood (benchmark::State& state)
 BENCHMARK (BM_LogLikelihood)->Arg (0)->Arg (1)->Unit (benchmark::kMicrosecond);
 
 /** The model-only KL pre-filter of one pair (recognition runs it for every scene x
- * model keypoint), against one pair's exact JR, which costs two log-likelihoods. */
+ * model keypoint), against one pair's exact JR, which costs two log-likelihoods.
+ * Arg 0: from the two models (their summaries are built per call); arg 1: from
+ * precomputed ModelSummary objects, as computeCostMatrix's pre-filter runs it. */
 void
 BM_ModelDissimilarity (benchmark::State& state)
 {
@@ -112,10 +114,12 @@ BM_ModelDissimilarity (benchmark::State& state)
     m.setParameters (a.transition().transpose().eval(), mu, var);
     return m;
   }();
+  const ModelSummary sa (model()), sb (other);
   for (auto _ : state)
-    benchmark::DoNotOptimize (modelDissimilarity (model(), other));
+    benchmark::DoNotOptimize (state.range (0) == 0 ? modelDissimilarity (model(), other)
+                                                   : modelDissimilarity (sa, sb));
 }
-BENCHMARK (BM_ModelDissimilarity)->Unit (benchmark::kMicrosecond);
+BENCHMARK (BM_ModelDissimilarity)->Arg (0)->Arg (1)->Unit (benchmark::kMicrosecond);
 
 void
 BM_FitDefault (benchmark::State& state)

@@ -87,6 +87,21 @@ computeCostMatrix (const std::vector<ScoredKeypoint>& sources,
         self_target[j] = selfTerm (targets[j], normalized);
   }
 
+  // The pre-filter's model-only terms, once per keypoint instead of once per pair.
+  std::vector<ModelSummary> summary_source, summary_target;
+  if (settings.prefilter_top_k > 0) {
+    summary_source.resize (m);
+    summary_target.resize (n);
+#pragma omp parallel for schedule(static) num_threads(std::max(1, settings.num_threads))
+    for (int i = 0; i < m; ++i)
+      if (usable (sources[i]))
+        summary_source[i] = ModelSummary (*sources[i].model);
+#pragma omp parallel for schedule(static) num_threads(std::max(1, settings.num_threads))
+    for (int j = 0; j < n; ++j)
+      if (usable (targets[j]))
+        summary_target[j] = ModelSummary (*targets[j].model);
+  }
+
 #pragma omp parallel for schedule(dynamic, 1)                                          \
     num_threads(std::max(1, settings.num_threads))
   for (int i = 0; i < m; ++i) {
@@ -101,7 +116,7 @@ computeCostMatrix (const std::vector<ScoredKeypoint>& sources,
         static_cast<int> (candidates.size()) > settings.prefilter_top_k) {
       std::vector<double> cheap (n, inf);
       for (int j : candidates)
-        cheap[j] = modelDissimilarity (*sources[i].model, *targets[j].model);
+        cheap[j] = modelDissimilarity (summary_source[i], summary_target[j]);
       // Ties by index keep the selection deterministic.
       std::partial_sort (candidates.begin(),
                          candidates.begin() + settings.prefilter_top_k,

@@ -43,60 +43,6 @@ bare (const CircularGaussianHMM& model, const MultiSequence& obs)
   return k;
 }
 
-/** KL(N(μ1, diag v1) ‖ N(μ2, diag v2)). */
-double
-gaussianKL (const Eigen::MatrixXd& mu1,
-            const Eigen::MatrixXd& var1,
-            int i,
-            const Eigen::MatrixXd& mu2,
-            const Eigen::MatrixXd& var2,
-            int j)
-{
-  double s = 0.0;
-  for (Eigen::Index d = 0; d < mu1.cols(); ++d) {
-    const double diff = mu2 (j, d) - mu1 (i, d);
-    const double ratio = var1 (i, d) / var2 (j, d);
-    s += ratio + diff * diff / var2 (j, d) - 1.0 - std::log (ratio);
-  }
-  return 0.5 * s;
-}
-
-/** One direction D(a‖b) of the state-matched bound. */
-double
-directedBound (const CircularGaussianHMM& a, const CircularGaussianHMM& b)
-{
-  const int n = a.numStates();
-  const Eigen::VectorXd pi = stationaryDistribution (a.transition());
-  Eigen::MatrixXd emission_kl (n, n);
-  for (int i = 0; i < n; ++i)
-    for (int j = 0; j < n; ++j)
-      emission_kl (i, j) =
-          gaussianKL (a.means(), a.variances(), i, b.means(), b.variances(), j);
-  Eigen::MatrixXd cost = pi.asDiagonal() * emission_kl;
-  // State matching: a complete one-to-one assignment (no dummies) of a's states to b's.
-  registration::AssignmentSettings complete;
-  complete.dummy_quantile = -1.0;
-  std::vector<int> phi;
-  if (!registration::solveAssignment (cost, phi, nullptr, complete) ||
-      std::find (phi.begin(), phi.end(), -1) != phi.end())
-    return kInf;
-  double total = 0.0;
-  for (int i = 0; i < n; ++i) {
-    double row_kl = 0.0;
-    for (int k = 0; k < n; ++k) {
-      const double p = a.transition() (i, k);
-      if (p <= 0.0)
-        continue;
-      const double q = b.transition() (phi[i], phi[k]);
-      if (q <= 0.0)
-        return kInf;
-      row_kl += p * std::log (p / q);
-    }
-    total += pi (i) * (row_kl + emission_kl (i, phi[i]));
-  }
-  return total;
-}
-
 } // namespace
 
 double
@@ -213,17 +159,101 @@ stationaryDistribution (const Eigen::MatrixXd& A)
   return pi;
 }
 
-double
-modelDissimilarity (const CircularGaussianHMM& a, const CircularGaussianHMM& b)
+ModelSummary::ModelSummary (const CircularGaussianHMM& model)
 {
-  if (!a.isValid() || !b.isValid() || a.numStates() != b.numStates() ||
-      a.dimension() != b.dimension())
+  if (!model.isValid())
+    return;
+  valid_ = true;
+  pi_ = stationaryDistribution (model.transition());
+  transition_ = model.transition();
+  // log 0 = -inf marks an impossible transition (only read where the other model's
+  // matching transition is possible).
+  log_transition_ = transition_.array().log().matrix();
+  means_ = model.means();
+  variances_ = model.variances();
+  log_variances_ = variances_.array().log().matrix();
+}
+
+double
+ModelSummary::directedBound (const ModelSummary& a, const ModelSummary& b)
+{
+  constexpr int kSmall = registration::kMaxSmallAssignment;
+  const int n = static_cast<int> (a.transition_.rows());
+  const int dim = static_cast<int> (a.means_.cols());
+  // Row-major n x n work arrays on the stack for the usual state counts.
+  double small_kl[kSmall * kSmall], small_cost[kSmall * kSmall] = {};
+  int small_phi[kSmall];
+  std::vector<double> large_kl, large_cost;
+  std::vector<int> large_phi;
+  double* emission_kl = small_kl;
+  double* cost = small_cost;
+  int* phi = small_phi;
+  if (n > kSmall) {
+    large_kl.resize (static_cast<std::size_t> (n) * n);
+    large_cost.resize (static_cast<std::size_t> (n) * n);
+    emission_kl = large_kl.data();
+    cost = large_cost.data();
+  }
+  // KL of diagonal Gaussians = ½ Σ_d [v1/v2 + (μ2-μ1)²/v2 - 1 - log v1 + log v2]. The
+  // ratio is a division (not v1 · (1/v2)) so that identical models give exactly 0.
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) {
+      double s = 0.0;
+      for (int d = 0; d < dim; ++d) {
+        const double diff = b.means_ (j, d) - a.means_ (i, d);
+        s += (a.variances_ (i, d) + diff * diff) / b.variances_ (j, d) - 1.0 -
+             (a.log_variances_ (i, d) - b.log_variances_ (j, d));
+      }
+      emission_kl[i * n + j] = 0.5 * s;
+      cost[i * n + j] = a.pi_ (i) * emission_kl[i * n + j];
+    }
+  // State matching φ: a complete one-to-one assignment of a's states to b's minimising
+  // Σ_i π^a_i KL(N^a_i ‖ N^b_φ(i)).
+  if (n <= kSmall)
+    registration::solveSmallAssignment (small_cost, n, small_phi);
+  else {
+    registration::AssignmentSettings complete;
+    complete.dummy_quantile = -1.0;
+    const Eigen::MatrixXd C =
+        Eigen::Map<const Eigen::Matrix<double, -1, -1, Eigen::RowMajor>> (cost, n, n);
+    if (!registration::solveAssignment (C, large_phi, nullptr, complete))
+      return kInf;
+    phi = large_phi.data();
+  }
+  double total = 0.0;
+  for (int i = 0; i < n; ++i) {
+    double row_kl = 0.0;
+    for (int k = 0; k < n; ++k) {
+      const double p = a.transition_ (i, k);
+      if (p <= 0.0)
+        continue;
+      const double log_q = b.log_transition_ (phi[i], phi[k]);
+      if (log_q == -kInf)
+        return kInf;
+      row_kl += p * (a.log_transition_ (i, k) - log_q);
+    }
+    total += a.pi_ (i) * (row_kl + emission_kl[i * n + phi[i]]);
+  }
+  return total;
+}
+
+double
+modelDissimilarity (const ModelSummary& a, const ModelSummary& b)
+{
+  if (!a.valid_ || !b.valid_ || a.transition_.rows() != b.transition_.rows() ||
+      a.means_.cols() != b.means_.cols())
     return kInf;
-  const double ab = directedBound (a, b);
-  const double ba = directedBound (b, a);
+  const double ab = ModelSummary::directedBound (a, b);
+  const double ba = ModelSummary::directedBound (b, a);
   if (!std::isfinite (ab) || !std::isfinite (ba))
     return kInf;
   return 0.5 * (ab + ba);
+}
+
+double
+modelDissimilarity (const CircularGaussianHMM& a, const CircularGaussianHMM& b)
+{
+  return modelDissimilarity (ModelSummary (a), ModelSummary (b));
 }
 
 double

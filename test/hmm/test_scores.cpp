@@ -9,7 +9,11 @@
 
 #include "hmm/hmm_test_utils.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
+#include <numeric>
+#include <vector>
 
 using namespace pcl_mchmm::hmm;
 using namespace pcl_mchmm::hmm::test;
@@ -107,6 +111,59 @@ TEST (Scores, IdentitiesAndSymmetry)
   EXPECT_EQ (JuangRabinerDistance() (empty, empty),
              std::numeric_limits<double>::infinity());
   EXPECT_EQ (SmythScore() (empty, empty), -std::numeric_limits<double>::infinity());
+}
+
+TEST (Scores, ModelDissimilarityEqualsTheBoundWithBruteForceStateMatching)
+{
+  // D(a‖b) = Σ_i π^a_i [KL(a_i· ‖ b_φ(i)φ(·)) + KL(N^a_i ‖ N^b_φ(i))] with φ the
+  // permutation minimising the emission part, found here over all 720 permutations.
+  auto directed = [] (const CircularGaussianHMM& a, const CircularGaussianHMM& b) {
+    const int n = a.numStates();
+    const Eigen::VectorXd pi = stationaryDistribution (a.transition());
+    auto gaussian_kl = [&] (int i, int j) {
+      double s = 0.0;
+      for (int d = 0; d < a.dimension(); ++d) {
+        const double v1 = a.variances() (i, d), v2 = b.variances() (j, d);
+        const double diff = a.means() (i, d) - b.means() (j, d);
+        s += v1 / v2 + diff * diff / v2 - 1.0 - std::log (v1 / v2);
+      }
+      return 0.5 * s;
+    };
+    std::vector<int> perm (n), best_perm;
+    std::iota (perm.begin(), perm.end(), 0);
+    double best = std::numeric_limits<double>::infinity();
+    do {
+      double s = 0.0;
+      for (int i = 0; i < n; ++i)
+        s += pi (i) * gaussian_kl (i, perm[i]);
+      if (s < best) {
+        best = s;
+        best_perm = perm;
+      }
+    }
+    while (std::next_permutation (perm.begin(), perm.end()));
+    double total = 0.0;
+    for (int i = 0; i < n; ++i) {
+      double row = 0.0;
+      for (int k = 0; k < n; ++k) {
+        const double p = a.transition() (i, k);
+        row += p * std::log (p / b.transition() (best_perm[i], best_perm[k]));
+      }
+      total += pi (i) * (row + gaussian_kl (i, best_perm[i]));
+    }
+    return total;
+  };
+  for (int seed = 0; seed < 4; ++seed) {
+    const CircularGaussianHMM a = randomModel (6, 4, 10 + seed);
+    const CircularGaussianHMM b = randomModel (6, 4, 20 + seed);
+    const double expected = 0.5 * (directed (a, b) + directed (b, a));
+    EXPECT_NEAR (modelDissimilarity (a, b), expected, 1e-12 * expected);
+    EXPECT_EQ (modelDissimilarity (ModelSummary (a), ModelSummary (b)),
+               modelDissimilarity (a, b));
+  }
+  EXPECT_FALSE (ModelSummary (CircularGaussianHMM()).isValid());
+  EXPECT_EQ (modelDissimilarity (ModelSummary(), ModelSummary (randomModel (6, 4, 1))),
+             std::numeric_limits<double>::infinity());
 }
 
 TEST (Scores, ModelDissimilarity)

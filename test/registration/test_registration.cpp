@@ -313,6 +313,74 @@ TEST (Assignment, LargerRandomIsConsistentWithPermutationBruteForce)
   EXPECT_NEAR (total, best, 1e-12);
 }
 
+TEST (Assignment, SparseDummySolverMatchesADenseReformulation)
+{
+  // Larger sparse matrices (the recognition case: a few finite candidates per column)
+  // against an independent route: each row gets a private zero-cost "unmatched" column
+  // and real entries become cost - c_0 (forbidden when >= c_0); the dense solver
+  // without dummies then matches every row, and its cost is the dummy objective minus
+  // the constant c_0 (M + N) / 2.
+  mesh::SplitMix64 rng (21);
+  for (int rep = 0; rep < 12; ++rep) {
+    const int M = 20 + 7 * rep, N = 15 + 5 * (rep % 5);
+    const Eigen::MatrixXd C = randomCost (rng, M, N, 0.6 + 0.03 * rep, rep % 2 == 1);
+    const double q = 0.2 + 0.05 * rep;
+    AssignmentSettings settings;
+    settings.dummy_quantile = q;
+    std::vector<int> r2c;
+    double total = 0.0;
+    ASSERT_TRUE (solveAssignment (C, r2c, &total, settings));
+    checkMatching (C, r2c);
+    const double c0 = assignmentDummyCost (C, q);
+    Eigen::MatrixXd augmented = Eigen::MatrixXd::Constant (M, N + M, kInf);
+    for (int i = 0; i < M; ++i) {
+      for (int j = 0; j < N; ++j)
+        if (C (i, j) < c0)
+          augmented (i, j) = C (i, j) - c0;
+      augmented (i, N + i) = 0.0;
+    }
+    AssignmentSettings none;
+    none.dummy_quantile = -1.0;
+    std::vector<int> ref;
+    double ref_total = 0.0;
+    ASSERT_TRUE (solveAssignment (augmented, ref, &ref_total, none));
+    EXPECT_NEAR (total, ref_total + 0.5 * c0 * (M + N), 1e-9) << M << "x" << N;
+  }
+}
+
+TEST (Assignment, SmallSquareMatchesPermutationBruteForce)
+{
+  mesh::SplitMix64 rng (22);
+  for (int K = 1; K <= 7; ++K)
+    for (int rep = 0; rep < 10; ++rep) {
+      const Eigen::Matrix<double, -1, -1, Eigen::RowMajor> C =
+          randomCost (rng, K, K, 0.0, rep % 2 == 1);
+      std::vector<int> perm (K), phi (K, -1);
+      std::iota (perm.begin(), perm.end(), 0);
+      double best = kInf;
+      do {
+        double s = 0.0;
+        for (int i = 0; i < K; ++i)
+          s += C (i, perm[i]);
+        best = std::min (best, s);
+      }
+      while (std::next_permutation (perm.begin(), perm.end()));
+      ASSERT_TRUE (solveSmallAssignment (C.data(), K, phi.data()));
+      std::vector<int> sorted = phi;
+      std::sort (sorted.begin(), sorted.end());
+      std::iota (perm.begin(), perm.end(), 0);
+      EXPECT_EQ (sorted, perm); // a permutation
+      double s = 0.0;
+      for (int i = 0; i < K; ++i)
+        s += C (i, phi[i]);
+      EXPECT_NEAR (s, best, 1e-12) << "K = " << K;
+    }
+  int phi[1] = {7};
+  EXPECT_FALSE (solveSmallAssignment (nullptr, 0, phi));
+  EXPECT_FALSE (solveSmallAssignment (nullptr, kMaxSmallAssignment + 1, phi));
+  EXPECT_EQ (phi[0], 7);
+}
+
 // === One-to-one assignment rejector
 // ==================================================================
 

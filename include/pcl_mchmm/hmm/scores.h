@@ -120,6 +120,39 @@ struct JuangRabinerDistance {
 double
 modelDissimilarity (const CircularGaussianHMM& a, const CircularGaussianHMM& b);
 
+/** \brief What modelDissimilarity needs of one model, computed once: its stationary
+ * distribution, log-variances and log-transitions. A pre-filter over M x N keypoint
+ * pairs then does no linear solve, no logarithm and no allocation per pair (for N <=
+ * registration::kMaxSmallAssignment states). */
+class ModelSummary {
+public:
+  ModelSummary() = default;
+  explicit ModelSummary (const CircularGaussianHMM& model);
+
+  /** False for a summary of an invalid model (its dissimilarity to anything is +inf).
+   */
+  bool
+  isValid () const
+  {
+    return valid_;
+  }
+
+private:
+  friend double
+  modelDissimilarity (const ModelSummary& a, const ModelSummary& b);
+  /** One direction D(a‖b) of the state-matched bound. */
+  static double
+  directedBound (const ModelSummary& a, const ModelSummary& b);
+
+  bool valid_ = false;
+  Eigen::VectorXd pi_;
+  Eigen::MatrixXd transition_, log_transition_, means_, variances_, log_variances_;
+};
+
+/** \brief modelDissimilarity on precomputed summaries (same value up to round-off). */
+double
+modelDissimilarity (const ModelSummary& a, const ModelSummary& b);
+
 /** \brief DISTANCE functor wrapper of modelDissimilarity on the keypoints' models. */
 struct ModelDissimilarity {
   static constexpr bool kHigherIsMoreAlike = false;

@@ -54,8 +54,10 @@ assignmentDummyCost (const Eigen::MatrixXd& cost, double quantile);
  * dummy cost. \param[out] error       optional: why it failed. \return false
  * (row_to_col all -1, total NaN) on NaN / -inf entries or an invalid quantile.
  *
- * Complexity O(K^3) time, O(K^2) memory with K = max(M, N): the dummies do not enlarge
- * the problem (see assignment.cpp for why a K x K matrix suffices).
+ * Complexity: with dummies, successive shortest paths on the pairs cheaper than c_0
+ * only (a sparse graph: +inf entries cost nothing), O(M E log E) worst case for E such
+ * pairs, typically far less; without dummies, O(K^3) time and O(K^2) memory with K =
+ * max(M, N).
  */
 bool
 solveAssignment (const Eigen::MatrixXd& cost,
@@ -63,6 +65,17 @@ solveAssignment (const Eigen::MatrixXd& cost,
                  double* total = nullptr,
                  const AssignmentSettings& settings = AssignmentSettings(),
                  std::string* error = nullptr);
+
+/// Largest K accepted by solveSmallAssignment.
+constexpr int kMaxSmallAssignment = 8;
+
+/** \brief Minimum-cost perfect matching of a small dense K x K row-major matrix of
+ * finite costs, 1 <= K <= kMaxSmallAssignment, without heap allocation (the Hungarian
+ * method of solveAssignment without dummies). The HMM state matching of the model-only
+ * pre-filter (hmm::modelDissimilarity) runs it twice per keypoint pair, millions of
+ * times per scene. \return false (col_of_row untouched) when K is out of range. */
+bool
+solveSmallAssignment (const double* cost, int K, int* col_of_row);
 
 } // namespace registration
 } // namespace pcl_mchmm

@@ -34,6 +34,10 @@ add_test(NAME install_and_consume
                  -DWORK_DIR=${PROJECT_BINARY_DIR}/consumer_test -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
 set_tests_properties(install_and_consume PROPERTIES TIMEOUT 600)
 pcl_mchmm_add_test(test_hmm SOURCES hmm/test_forward_backward.cpp hmm/test_sampler_viterbi.cpp hmm/test_fit.cpp hmm/test_scores.cpp LIBS pcl_mchmm_core)
+# test_forward_backward.cpp also checks the private forward-backward kernel (src/hmm/forward_backward.h) directly.
+if(TARGET test_hmm)
+  target_include_directories(test_hmm PRIVATE ${PROJECT_SOURCE_DIR}/src)
+endif()
 pcl_mchmm_add_test(test_registration SOURCES registration/test_registration.cpp LIBS pcl_mchmm)
 pcl_mchmm_add_test(test_geodesic SOURCES geodesic/test_fast_marching.cpp geodesic/test_rings.cpp geodesic/test_observations.cpp LIBS pcl_mchmm_core)
 

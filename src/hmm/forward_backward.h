@@ -17,8 +17,16 @@
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
+#if defined(__x86_64__) && defined(__GNUC__)
+// The AVX2 + FMA forward pass is compiled for that target function by function (GCC's
+// target attribute) and chosen at run time, so the library still runs on any x86-64.
+#define PCL_MCHMM_AVX2_DISPATCH 1
+#include <immintrin.h>
+#endif
 
+#include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <cstring>
 #include <limits>
@@ -85,11 +93,54 @@ expNonPositive (double x)
   return x >= kMin ? result : 0.0;
 }
 
+inline bool
+cpuHasAvx2Fma ();
+
+#ifdef PCL_MCHMM_AVX2_DISPATCH
+/** expNonPositiveArray four lanes at a time (AVX2, no FMA: the same multiplies and adds
+ * in the same order as the SSE2 and scalar paths, hence bit-identical results). Returns
+ * the number of entries done (a multiple of 4). */
+__attribute__ ((target ("avx2"))) inline Eigen::Index
+expNonPositiveArrayAvx2 (double* b, Eigen::Index count)
+{
+  using namespace exp_constants;
+  const __m256d min = _mm256_set1_pd (kMin), log2e = _mm256_set1_pd (kLog2e),
+                shift = _mm256_set1_pd (kShift);
+  const __m256d ln2_hi = _mm256_set1_pd (kLn2Hi), ln2_lo = _mm256_set1_pd (kLn2Lo);
+  const __m256i shift_bits = _mm256_set1_epi64x (static_cast<long long> (kShiftBits));
+  const __m256i bias = _mm256_set1_epi64x (1023);
+  Eigen::Index i = 0;
+  for (; i + 4 <= count; i += 4) {
+    const __m256d x = _mm256_loadu_pd (b + i);
+    const __m256d xc = _mm256_max_pd (x, min);
+    const __m256d kf = _mm256_add_pd (_mm256_mul_pd (xc, log2e), shift);
+    const __m256d n = _mm256_sub_pd (kf, shift);
+    const __m256d r = _mm256_sub_pd (_mm256_sub_pd (xc, _mm256_mul_pd (n, ln2_hi)),
+                                     _mm256_mul_pd (n, ln2_lo));
+    __m256d p = _mm256_set1_pd (kCoefficients[0]);
+    for (int c = 1; c < 14; ++c)
+      p = _mm256_add_pd (_mm256_mul_pd (p, r), _mm256_set1_pd (kCoefficients[c]));
+    const __m256i e = _mm256_slli_epi64 (
+        _mm256_add_epi64 (_mm256_sub_epi64 (_mm256_castpd_si256 (kf), shift_bits),
+                          bias),
+        52);
+    const __m256d result = _mm256_mul_pd (p, _mm256_castsi256_pd (e));
+    _mm256_storeu_pd (b + i,
+                      _mm256_and_pd (result, _mm256_cmp_pd (x, min, _CMP_GE_OQ)));
+  }
+  return i;
+}
+#endif
+
 /** In place b[i] = expNonPositive(b[i]), i < count. */
 inline void
 expNonPositiveArray (double* b, Eigen::Index count)
 {
   Eigen::Index i = 0;
+#ifdef PCL_MCHMM_AVX2_DISPATCH
+  if (cpuHasAvx2Fma())
+    i = expNonPositiveArrayAvx2 (b, count);
+#endif
 #if defined(__SSE2__)
   using namespace exp_constants;
   const __m128d min = _mm_set1_pd (kMin), log2e = _mm_set1_pd (kLog2e),
@@ -146,6 +197,103 @@ private:
   double log_sum_ = 0.0;
 };
 
+/** True when the CPU executes AVX2 and FMA (checked once). */
+inline bool
+cpuHasAvx2Fma ()
+{
+#ifdef PCL_MCHMM_AVX2_DISPATCH
+  static const bool has =
+      __builtin_cpu_supports ("avx2") && __builtin_cpu_supports ("fma");
+  return has;
+#else
+  return false;
+#endif
+}
+
+#ifdef PCL_MCHMM_AVX2_DISPATCH
+/** The scaled forward recursion of ForwardBackwardKernel::forward for N = 6 states with
+ * AVX2 + FMA: each 6-state column of F̃ is held padded to 8 rows (two 4-lane registers,
+ * rows 6-7 stay 0), and F̃_t = F̃_{t-1} A diag(b̃_t / c_{t-1}) is 36 broadcasts and 72
+ * fused multiply-adds per step instead of ~220 SSE2 operations. Same recursion and
+ * scaling as the portable path; the sums are fused and ordered differently, so the two
+ * agree to round-off (tested to 1e-12 relative), not bit for bit. Either way a run
+ * does not depend on the thread count.
+ *
+ * A: 6 x 6 column-major; b: 6 x T column-major scaled emissions. F_store (36 T
+ * doubles, column-major 6 x 6 blocks) receives every F̃_t when not null. On success
+ * F_last (36 doubles) holds F̃_T and c_last its sum; false on an impossible ring. */
+__attribute__ ((target ("avx2,fma"))) inline bool
+forwardSixStatesAvx2 (const double* A,
+                      const double* b,
+                      int T,
+                      double* F_store,
+                      LogProductAccumulator& log_c,
+                      double* F_last,
+                      double& c_last)
+{
+  alignas (32) double F[2][48];
+  auto unpad = [] (const double* padded, double* out) {
+    for (int j = 0; j < 6; ++j)
+      for (int i = 0; i < 6; ++i)
+        out[6 * j + i] = padded[8 * j + i];
+  };
+  std::fill (F[0], F[0] + 48, 0.0);
+  double c = 0.0;
+  for (int j = 0; j < 6; ++j) {
+    F[0][8 * j + j] = b[j];
+    c += b[j];
+  }
+  if (!(c > 0.0))
+    return false;
+  log_c.add (c);
+  if (F_store)
+    unpad (F[0], F_store);
+  int cur = 0;
+  for (int t = 1; t < T; ++t) {
+    const double* Fc = F[cur];
+    __m256d lo[6], hi[6];
+#pragma GCC unroll 6
+    for (int j = 0; j < 6; ++j)
+      lo[j] = hi[j] = _mm256_setzero_pd();
+#pragma GCC unroll 6
+    for (int k = 0; k < 6; ++k) {
+      const __m256d f_lo = _mm256_load_pd (Fc + 8 * k);
+      const __m256d f_hi = _mm256_load_pd (Fc + 8 * k + 4);
+#pragma GCC unroll 6
+      for (int j = 0; j < 6; ++j) {
+        const __m256d a = _mm256_broadcast_sd (A + 6 * j + k);
+        lo[j] = _mm256_fmadd_pd (f_lo, a, lo[j]);
+        hi[j] = _mm256_fmadd_pd (f_hi, a, hi[j]);
+      }
+    }
+    const double inv_c = 1.0 / c;
+    const double* bt = b + 6 * t;
+    double* Fn = F[1 - cur];
+    __m256d sum = _mm256_setzero_pd();
+#pragma GCC unroll 6
+    for (int j = 0; j < 6; ++j) {
+      const __m256d w = _mm256_set1_pd (bt[j] * inv_c);
+      const __m256d l = _mm256_mul_pd (lo[j], w), h = _mm256_mul_pd (hi[j], w);
+      _mm256_store_pd (Fn + 8 * j, l);
+      _mm256_store_pd (Fn + 8 * j + 4, h);
+      sum = _mm256_add_pd (sum, _mm256_add_pd (l, h));
+    }
+    const __m128d s2 =
+        _mm_add_pd (_mm256_castpd256_pd128 (sum), _mm256_extractf128_pd (sum, 1));
+    c = _mm_cvtsd_f64 (_mm_add_sd (s2, _mm_unpackhi_pd (s2, s2)));
+    if (!(c > 0.0) || !std::isfinite (c))
+      return false;
+    log_c.add (c);
+    cur = 1 - cur;
+    if (F_store)
+      unpad (F[cur], F_store + 36 * static_cast<std::ptrdiff_t> (t));
+  }
+  unpad (F[cur], F_last);
+  c_last = c;
+  return true;
+}
+#endif
+
 template <int N, int D>
 class ForwardBackwardKernel {
 public:
@@ -191,6 +339,14 @@ public:
     return n_;
   }
 
+  /** Use the AVX2 + FMA forward pass for 6 states when the CPU has it (default: yes).
+   * Off, every size runs the portable Eigen code. */
+  void
+  setUseAvx2 (bool on)
+  {
+    use_avx2_ = on && cpuHasAvx2Fma();
+  }
+
   /** Scaled emissions of one ring: b̃_t(j) = exp(ℓ_t(j) - m_t) in column t of b_, m_t in
    * m_. */
   void
@@ -233,6 +389,22 @@ public:
       return -std::numeric_limits<double>::infinity();
     LogProductAccumulator log_c;
     double sum_m = 0.0;
+#ifdef PCL_MCHMM_AVX2_DISPATCH
+    if (N == 6 && use_avx2_) {
+      double c_last = 0.0;
+      if (!forwardSixStatesAvx2 (A_.data(),
+                                 b_.data(),
+                                 T,
+                                 store ? F_store_.data() : nullptr,
+                                 log_c,
+                                 F_cur_.data(),
+                                 c_last))
+        return -std::numeric_limits<double>::infinity();
+      for (int t = 0; t < T; ++t)
+        sum_m += m_ (t);
+      return finishForward (sum_m, log_c, c_last);
+    }
+#endif
     F_cur_.setZero();
     F_cur_.diagonal() = b_.col (0);
     double c = F_cur_.sum();
@@ -255,11 +427,7 @@ public:
       if (store)
         storedF (t) = F_cur_;
     }
-    // z = tr(F̂_T A) = Σ_{i,j} F̃_T[i,j] a_ji / c_T
-    const double z = (F_cur_.array() * A_.transpose().array()).sum() / c;
-    if (!(z > 0.0))
-      return -std::numeric_limits<double>::infinity();
-    return sum_m + log_c.value() + std::log (z);
+    return finishForward (sum_m, log_c, c);
   }
 
   /** Backward pass after forward(T, true). Writes the normalised γ_t into gamma (N x T
@@ -328,6 +496,17 @@ public:
   }
 
 private:
+  /** log P_circ from F̃_T (in F_cur_) and its sum c_T: z = tr(F̂_T A) = Σ_{i,j}
+   * F̃_T[i,j] a_ji / c_T. */
+  double
+  finishForward (double sum_m, const LogProductAccumulator& log_c, double c) const
+  {
+    const double z = (F_cur_.array() * A_.transpose().array()).sum() / c;
+    if (!(z > 0.0))
+      return -std::numeric_limits<double>::infinity();
+    return sum_m + log_c.value() + std::log (z);
+  }
+
   void
   reserve (int T)
   {
@@ -349,6 +528,7 @@ private:
   int n_ = 0;
   int d_ = 0;
   int capacity_ = 0;
+  bool use_avx2_ = cpuHasAvx2Fma();
   bool emissions_ok_ = true;
   MatNN A_;
   MatND mu_;

@@ -167,6 +167,10 @@ sparseAssignmentWithDummies (const Eigen::MatrixXd& cost, double c0)
     auto relax = [&] (int row, double base) {
       for (int e = first[row]; e < first[row + 1]; ++e) {
         const int k = column[e];
+        // A finished column keeps its label: round-off can make a reduced cost
+        // slightly negative, and relabelling it would break the predecessor tree.
+        if (done[k])
+          continue;
         const double d = base + weight[e] - v[k];
         if (d < dist[k]) {
           if (dist[k] == inf)

@@ -8,6 +8,7 @@
 
 #include <Eigen/Core>
 
+#include "hmm/forward_backward.h" // the private kernel (src/hmm)
 #include "hmm/hmm_test_utils.h"
 
 #include <algorithm>
@@ -107,6 +108,42 @@ TEST (CircularForwardBackward, LogDomainOracleOnLongRings)
   EXPECT_NEAR (m.logLikelihood (ring),
                oracle.log_likelihood,
                1e-12 * std::abs (oracle.log_likelihood));
+}
+
+TEST (CircularForwardBackward, Avx2ForwardAgreesWithThePortableKernel)
+{
+  if (!detail::cpuHasAvx2Fma())
+    GTEST_SKIP() << "this CPU has no AVX2 + FMA";
+  int compared = 0;
+  for (int seed = 0; seed < 6; ++seed)
+    for (int T : {1, 2, 37, 150, 2000}) {
+      const CircularGaussianHMM m = randomModel (6, 4, 300 + seed);
+      // Sampled rings, and far-out observations (strong emission underflow).
+      const Ring ring = seed % 2 == 0 ? m.sample (1, T, 7 + seed).front()
+                                      : randomRing (4, T, seed, 8.0);
+      detail::ForwardBackwardKernel<6, 4> portable, avx2;
+      portable.setUseAvx2 (false);
+      portable.setModel (m);
+      avx2.setModel (m);
+      portable.computeEmissions (ring);
+      avx2.computeEmissions (ring);
+      const double l_portable = portable.forward (T, true);
+      const double l_avx2 = avx2.forward (T, true);
+      ASSERT_TRUE (std::isfinite (l_portable));
+      EXPECT_NEAR (l_avx2, l_portable, 1e-12 * std::abs (l_portable))
+          << "seed " << seed << " T " << T;
+      // The stored F̃_t feed the backward pass: the posteriors agree as well.
+      Eigen::MatrixXd g_portable (6, T), g_avx2 (6, T);
+      Eigen::Matrix<double, 6, 6> xi_portable = Eigen::Matrix<double, 6, 6>::Zero(),
+                                  xi_avx2 = Eigen::Matrix<double, 6, 6>::Zero();
+      portable.backward (T, g_portable, xi_portable, nullptr);
+      avx2.backward (T, g_avx2, xi_avx2, nullptr);
+      EXPECT_LT ((g_avx2 - g_portable).cwiseAbs().maxCoeff(), 1e-12);
+      EXPECT_LT ((xi_avx2 - xi_portable).cwiseAbs().maxCoeff(),
+                 1e-12 * xi_portable.cwiseAbs().maxCoeff());
+      ++compared;
+    }
+  EXPECT_EQ (compared, 30);
 }
 
 TEST (CircularForwardBackward, SufficientStatisticsMatchPosteriors)

@@ -39,7 +39,10 @@ logLikelihoodImpl (const CircularGaussianHMM& model,
   for (const Ring* ring = begin; ring != end; ++ring) {
     if (ring->cols() == 0)
       continue;
-    if (!ringUsable (*ring, model.dimension()))
+    // Shape only: a non-finite observation makes every state's log-density NaN or
+    // -inf at that step, which computeEmissions flags (forward then returns -inf), so
+    // the scoring loop skips a separate finiteness pass over every ring of every pair.
+    if (ring->rows() != model.dimension())
       return kNegInf;
     const int T = static_cast<int> (ring->cols());
     kernel.computeEmissions (*ring);

@@ -776,7 +776,16 @@ RecognitionByFitting::cacheSettings (const mesh::TriangleMesh& mesh) const
           {"model_keypoints", settings_.model_keypoints},
           {"shot_sampling", settings_.shot_sampling},
           {"shot_radius", settings_.shot_radius},
-          {"shot_surface_spacing", settings_.shot_surface_spacing}};
+          {"shot_surface_spacing", settings_.shot_surface_spacing},
+          {"hmm_states", settings_.descriptor.hmm.num_states},
+          {"hmm_tolerance", settings_.descriptor.hmm.tolerance},
+          {"hmm_max_iterations", settings_.descriptor.hmm.max_iterations},
+          {"hmm_restarts", settings_.descriptor.hmm.restarts},
+          {"hmm_kmeans_restarts", settings_.descriptor.hmm.kmeans_restarts},
+          {"rings", settings_.descriptor.rings.num_rings},
+          {"ring_samples", settings_.descriptor.rings.samples_per_ring},
+          {"use_saliency", settings_.descriptor.observations.use_saliency ? 1.0 : 0.0},
+          {"seed", static_cast<double> (settings_.descriptor.seed)}};
 }
 
 bool

@@ -282,6 +282,16 @@ TEST (CircularLikelihood, InvalidInputGivesMinusInfinityNotNaN)
   EXPECT_FALSE (computePosteriors (m, bad, p));
   SufficientStatistics s;
   EXPECT_FALSE (computeSufficientStatistics (m, MultiSequence{bad}, s));
+  // The fixed-size (6, 4) kernel, one bad value among valid rings: NaN and ±inf.
+  const CircularGaussianHMM m6 = randomModel (6, 4, 2);
+  for (double v : {std::numeric_limits<double>::quiet_NaN(),
+                   std::numeric_limits<double>::infinity(),
+                   -std::numeric_limits<double>::infinity()}) {
+    MultiSequence rings = m6.sample (3, 40, 5);
+    rings[1](2, 17) = v;
+    EXPECT_EQ (m6.logLikelihood (rings), ninf) << v;
+    EXPECT_EQ (m6.logLikelihood (rings[1], true), ninf) << v;
+  }
   // Far-out observations underflow every emission: still finite (scaled), no NaN.
   const Ring far = Ring::Constant (2, 20, 1e3);
   EXPECT_TRUE (std::isfinite (m.logLikelihood (far)));

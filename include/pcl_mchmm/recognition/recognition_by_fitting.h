@@ -173,7 +173,7 @@ struct RecognitionSettings {
   /// detector's size reference descriptor.saliency.diagonal (<= 0, the default, means
   /// 20 d_K, i.e. d_K = 5% of it as in the paper) is used for the models and the scene
   /// alike, so the saliency filter scales are the same metric lengths on both.
-  features::MCHMMSettings descriptor = defaultDescriptor();
+  features::MCHMMSettings descriptor;
   /// Quadric-fit radius of the curvature (shape index, saliency) as a fraction of d_K
   /// (default 0.4). It must be one metric length for models and scene: the descriptor
   /// default (4 mean edge lengths) gave 13.6 mm on the coarse dino model (3.4 mm edges)
@@ -276,17 +276,6 @@ struct RecognitionSettings {
   {
     registration::RigidRANSACSettings s;
     s.max_false_alarms = std::numeric_limits<double>::infinity();
-    return s;
-  }
-  /// The descriptor's defaults, with a shorter HMM training (EM tolerance 1e-5 nats per
-  /// observation instead of 1e-6, 3 k-means restarts instead of 10): training is most
-  /// of the scene's description time.
-  static features::MCHMMSettings
-  defaultDescriptor ()
-  {
-    features::MCHMMSettings s;
-    s.hmm.tolerance = 1e-5;
-    s.hmm.kmeans_restarts = 3;
     return s;
   }
   static hmm::ScoreMatrixSettings

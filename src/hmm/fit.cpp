@@ -8,6 +8,7 @@
 #include <Eigen/Core>
 
 #include "forward_backward.h"
+#include "nearest_centers.h"
 
 #include <algorithm>
 #include <cmath>
@@ -206,18 +207,38 @@ kmeansOnce (const Eigen::MatrixXd& z, int k, int max_iterations, std::mt19937_64
   result.labels.assign (n, -1);
   std::vector<double> sums (centers.size());
   std::vector<Eigen::Index> counts (k);
+  std::vector<int> nearest_label;
+  std::vector<double> nearest_d;
+  const bool vectorised = kDim == 4 && detail::cpuHasAvx2Fma();
+  if (vectorised) {
+    nearest_label.resize (n);
+    nearest_d.resize (n);
+  }
   for (int it = 0; it < max_iterations; ++it) {
     bool changed = false;
     double inertia = 0.0;
+    Eigen::Index done = 0;
+#ifdef PCL_MCHMM_AVX2_DISPATCH
+    if (vectorised)
+      done = detail::nearestCentersAvx2 (
+          pts, n, centers.data(), k, nearest_label.data(), nearest_d.data());
+#endif
     for (Eigen::Index i = 0; i < n; ++i) {
       int best = 0;
-      double best_d = squaredDistance<kDim> (pts + i * dim, centers.data(), dim);
-      for (int c = 1; c < k; ++c) {
-        const double d =
-            squaredDistance<kDim> (pts + i * dim, centers.data() + c * dim, dim);
-        if (d < best_d) {
-          best_d = d;
-          best = c;
+      double best_d = 0.0;
+      if (i < done) {
+        best = nearest_label[i];
+        best_d = nearest_d[i];
+      }
+      else {
+        best_d = squaredDistance<kDim> (pts + i * dim, centers.data(), dim);
+        for (int c = 1; c < k; ++c) {
+          const double d =
+              squaredDistance<kDim> (pts + i * dim, centers.data() + c * dim, dim);
+          if (d < best_d) {
+            best_d = d;
+            best = c;
+          }
         }
       }
       inertia += best_d;

@@ -211,6 +211,17 @@ cpuHasAvx2Fma ()
 }
 
 #ifdef PCL_MCHMM_AVX2_DISPATCH
+/** Sum of the four lanes. */
+__attribute__ ((target ("avx2,fma"))) inline double
+horizontalSumAvx2 (__m256d v)
+{
+  const __m128d s2 =
+      _mm_add_pd (_mm256_castpd256_pd128 (v), _mm256_extractf128_pd (v, 1));
+  return _mm_cvtsd_f64 (_mm_add_sd (s2, _mm_unpackhi_pd (s2, s2)));
+}
+#endif
+
+#ifdef PCL_MCHMM_AVX2_DISPATCH
 /** The scaled forward recursion of ForwardBackwardKernel::forward for N = 6 states with
  * AVX2 + FMA: each 6-state column of F̃ is held padded to 8 rows (two 4-lane registers,
  * rows 6-7 stay 0), and F̃_t = F̃_{t-1} A diag(b̃_t / c_{t-1}) is 36 broadcasts and 72
@@ -266,21 +277,26 @@ forwardSixStatesAvx2 (const double* A,
         hi[j] = _mm256_fmadd_pd (f_hi, a, hi[j]);
       }
     }
-    const double inv_c = 1.0 / c;
+    // Latency, not throughput, bounds this loop (each step needs the last one's F̃
+    // and c): the emissions multiply first and 1/c_{t-1} last, so the division runs
+    // beside the multiply-adds, and c_t is summed as a tree.
+    const __m256d inv_c = _mm256_set1_pd (1.0 / c);
     const double* bt = b + 6 * t;
     double* Fn = F[1 - cur];
-    __m256d sum = _mm256_setzero_pd();
+    __m256d pair[6];
 #pragma GCC unroll 6
     for (int j = 0; j < 6; ++j) {
-      const __m256d w = _mm256_set1_pd (bt[j] * inv_c);
-      const __m256d l = _mm256_mul_pd (lo[j], w), h = _mm256_mul_pd (hi[j], w);
+      const __m256d bj = _mm256_set1_pd (bt[j]);
+      const __m256d l = _mm256_mul_pd (_mm256_mul_pd (lo[j], bj), inv_c);
+      const __m256d h = _mm256_mul_pd (_mm256_mul_pd (hi[j], bj), inv_c);
       _mm256_store_pd (Fn + 8 * j, l);
       _mm256_store_pd (Fn + 8 * j + 4, h);
-      sum = _mm256_add_pd (sum, _mm256_add_pd (l, h));
+      pair[j] = _mm256_add_pd (l, h);
     }
-    const __m128d s2 =
-        _mm_add_pd (_mm256_castpd256_pd128 (sum), _mm256_extractf128_pd (sum, 1));
-    c = _mm_cvtsd_f64 (_mm_add_sd (s2, _mm_unpackhi_pd (s2, s2)));
+    const __m256d sum = _mm256_add_pd (_mm256_add_pd (_mm256_add_pd (pair[0], pair[1]),
+                                                      _mm256_add_pd (pair[2], pair[3])),
+                                       _mm256_add_pd (pair[4], pair[5]));
+    c = horizontalSumAvx2 (sum);
     if (!(c > 0.0) || !std::isfinite (c))
       return false;
     log_c.add (c);
@@ -291,6 +307,125 @@ forwardSixStatesAvx2 (const double* A,
   unpad (F[cur], F_last);
   c_last = c;
   return true;
+}
+#endif
+
+#ifdef PCL_MCHMM_AVX2_DISPATCH
+/** The backward pass of ForwardBackwardKernel::backward for N = 6 with AVX2 + FMA, on
+ * the F̃_t stored by the forward pass (F_store: 36 T doubles, column-major 6 x 6
+ * blocks), the scaled emissions b (6 x T) and A (6 x 6 column-major). Same recursion
+ * as the portable code (see there); columns are padded to 8 rows as in the forward
+ * pass. Writes the normalised γ_t into gamma (6 x T column-major) and adds Σ_t ξ-terms
+ * into xi_accum (6 x 6 column-major, the portable code's transposed convention). */
+__attribute__ ((target ("avx2,fma"))) inline void
+backwardSixStatesAvx2 (const double* A,
+                       const double* b,
+                       const double* F_store,
+                       int T,
+                       double* gamma,
+                       double* xi_accum)
+{
+  alignas (32) double Ap[48], G[2][48], FT[48], X[48];
+  std::fill (Ap, Ap + 48, 0.0);
+  std::fill (FT, FT + 48, 0.0);
+  std::fill (X, X + 48, 0.0);
+  for (int j = 0; j < 6; ++j)
+    for (int i = 0; i < 6; ++i)
+      Ap[8 * j + i] = A[6 * j + i];
+  // t = T-1: γ(j) ∝ Σ_k a_jk F(k, j); xi += F / s.
+  {
+    const double* F = F_store + 36 * static_cast<std::ptrdiff_t> (T - 1);
+    double g6[6], s = 0.0;
+    for (int j = 0; j < 6; ++j) {
+      double v = 0.0;
+      for (int k = 0; k < 6; ++k)
+        v += A[6 * k + j] * F[6 * j + k];
+      g6[j] = v;
+      s += v;
+    }
+    for (int j = 0; j < 6; ++j)
+      gamma[6 * (T - 1) + j] = g6[j] / s;
+    for (int j = 0; j < 6; ++j)
+      for (int i = 0; i < 6; ++i)
+        X[8 * j + i] += F[6 * j + i] / s;
+  }
+  std::copy (Ap, Ap + 48, G[0]);
+  int cur = 0;
+  double g = 0.0;
+  for (int j = 0; j < 6; ++j)
+    for (int i = 0; i < 6; ++i)
+      g += A[6 * j + i];
+  for (int t = T - 2; t >= 0; --t) {
+    const double* F = F_store + 36 * static_cast<std::ptrdiff_t> (t);
+    const double* Gc = G[cur];
+    double* Gn = G[1 - cur];
+    // w = b̃_{t+1} / g, padded.
+    alignas (32) double w[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+    const double inv_g = 1.0 / g;
+    for (int k = 0; k < 6; ++k)
+      w[k] = b[6 * (t + 1) + k] * inv_g;
+    // H = G F (column j: Σ_k G(:,k) F(k,j)), G_next = A diag(w) G.
+    __m256d h_lo[6], h_hi[6], n_lo[6], n_hi[6];
+#pragma GCC unroll 6
+    for (int j = 0; j < 6; ++j)
+      h_lo[j] = h_hi[j] = n_lo[j] = n_hi[j] = _mm256_setzero_pd();
+#pragma GCC unroll 6
+    for (int k = 0; k < 6; ++k) {
+      const __m256d g_lo = _mm256_load_pd (Gc + 8 * k),
+                    g_hi = _mm256_load_pd (Gc + 8 * k + 4);
+      const __m256d wk = _mm256_set1_pd (w[k]);
+      const __m256d ab_lo = _mm256_mul_pd (_mm256_load_pd (Ap + 8 * k), wk);
+      const __m256d ab_hi = _mm256_mul_pd (_mm256_load_pd (Ap + 8 * k + 4), wk);
+#pragma GCC unroll 6
+      for (int j = 0; j < 6; ++j) {
+        const __m256d f = _mm256_broadcast_sd (F + 6 * j + k);
+        h_lo[j] = _mm256_fmadd_pd (g_lo, f, h_lo[j]);
+        h_hi[j] = _mm256_fmadd_pd (g_hi, f, h_hi[j]);
+        const __m256d gkj = _mm256_broadcast_sd (Gc + 8 * j + k);
+        n_lo[j] = _mm256_fmadd_pd (ab_lo, gkj, n_lo[j]);
+        n_hi[j] = _mm256_fmadd_pd (ab_hi, gkj, n_hi[j]);
+      }
+    }
+    // γ(j) ∝ Σ_k G_next(j, k) F(k, j): F's rows as padded columns.
+    for (int k = 0; k < 6; ++k)
+      for (int j = 0; j < 6; ++j)
+        FT[8 * k + j] = F[6 * j + k];
+    __m256d gam_lo = _mm256_setzero_pd(), gam_hi = _mm256_setzero_pd();
+    __m256d gsum_lo = _mm256_setzero_pd(), gsum_hi = _mm256_setzero_pd();
+#pragma GCC unroll 6
+    for (int k = 0; k < 6; ++k) {
+      gam_lo = _mm256_fmadd_pd (n_lo[k], _mm256_load_pd (FT + 8 * k), gam_lo);
+      gam_hi = _mm256_fmadd_pd (n_hi[k], _mm256_load_pd (FT + 8 * k + 4), gam_hi);
+      _mm256_store_pd (Gn + 8 * k, n_lo[k]);
+      _mm256_store_pd (Gn + 8 * k + 4, n_hi[k]);
+      gsum_lo = _mm256_add_pd (gsum_lo, n_lo[k]);
+      gsum_hi = _mm256_add_pd (gsum_hi, n_hi[k]);
+    }
+    const double s = horizontalSumAvx2 (_mm256_add_pd (gam_lo, gam_hi));
+    const double inv_s = 1.0 / s;
+    alignas (32) double gam[8];
+    _mm256_store_pd (gam, gam_lo);
+    _mm256_store_pd (gam + 4, gam_hi);
+    for (int j = 0; j < 6; ++j)
+      gamma[6 * t + j] = gam[j] * inv_s;
+    // xi(:, j) += (w / s) ∘ H(:, j).
+    const __m256d ws_lo = _mm256_mul_pd (_mm256_load_pd (w), _mm256_set1_pd (inv_s));
+    const __m256d ws_hi =
+        _mm256_mul_pd (_mm256_load_pd (w + 4), _mm256_set1_pd (inv_s));
+#pragma GCC unroll 6
+    for (int j = 0; j < 6; ++j) {
+      _mm256_store_pd (X + 8 * j,
+                       _mm256_fmadd_pd (ws_lo, h_lo[j], _mm256_load_pd (X + 8 * j)));
+      _mm256_store_pd (
+          X + 8 * j + 4,
+          _mm256_fmadd_pd (ws_hi, h_hi[j], _mm256_load_pd (X + 8 * j + 4)));
+    }
+    g = horizontalSumAvx2 (_mm256_add_pd (gsum_lo, gsum_hi));
+    cur = 1 - cur;
+  }
+  for (int j = 0; j < 6; ++j)
+    for (int i = 0; i < 6; ++i)
+      xi_accum[6 * j + i] += X[8 * j + i];
 }
 #endif
 
@@ -446,6 +581,15 @@ public:
             MatNN& xi_accum,
             std::vector<Eigen::MatrixXd>* xi_out)
   {
+#ifdef PCL_MCHMM_AVX2_DISPATCH
+    if (N == 6 && use_avx2_ && xi_out == nullptr) {
+      gamma_tmp_.resize (6, T);
+      backwardSixStatesAvx2 (
+          A_.data(), b_.data(), F_store_.data(), T, gamma_tmp_.data(), xi_accum.data());
+      gamma = gamma_tmp_;
+      return;
+    }
+#endif
     if (xi_out)
       xi_out->assign (T, Eigen::MatrixXd());
     // t = T (index T-1): G̃_T = A, the wrap-around term.
@@ -538,6 +682,8 @@ private:
   Eigen::VectorXd m_;
   MatNX F_store_;
   MatNN AB_, F_cur_, F_next_, G_, G_next_, H_;
+  Eigen::MatrixXd gamma_tmp_; ///< γ of the AVX2 backward pass
+
   VecN w_, gamma_t_, ell_t_;
 };
 

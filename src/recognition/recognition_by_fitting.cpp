@@ -1233,8 +1233,12 @@ RecognitionByFitting::recognize (std::vector<RecognitionHypothesis>& out,
         h.round = round;
       }
       for (auto h : earlier[m]) {
-        h.verification =
-            verifier_->verify (models_[m].samples, models_[m].sample_normals, h.pose);
+        // Removing a found object's region only turns inliers into "occluded" points
+        // (conflicts depend on depth alone), so both fractions can only fall: a pose
+        // rejected in an earlier round stays rejected and is not verified again.
+        if (h.verification.accepted)
+          h.verification =
+              verifier_->verify (models_[m].samples, models_[m].sample_normals, h.pose);
         per_model[m].push_back (h);
       }
       earlier[m] = per_model[m];

@@ -18,7 +18,7 @@
 #include <emmintrin.h>
 #endif
 #if defined(__x86_64__) && defined(__GNUC__)
-// The AVX2 + FMA forward pass is compiled for that target function by function (GCC's
+// The AVX2 (+ FMA) kernels are compiled for that target function by function (GCC's
 // target attribute) and chosen at run time, so the library still runs on any x86-64.
 #define PCL_MCHMM_AVX2_DISPATCH 1
 #include <immintrin.h>

@@ -13,6 +13,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <limits>
+#include <random>
+#include <vector>
 
 using namespace pcl_mchmm::hmm;
 using namespace pcl_mchmm::hmm::test;
@@ -144,6 +148,33 @@ TEST (CircularForwardBackward, Avx2ForwardAgreesWithThePortableKernel)
       ++compared;
     }
   EXPECT_EQ (compared, 30);
+}
+
+TEST (CircularForwardBackward, VectorisedExpIsBitIdenticalToTheScalarOne)
+{
+  // The array version (AVX2 when the CPU has it, else SSE2) against expNonPositive,
+  // bit for bit, over [-800, 0] with the clamp boundary, 0 and -inf; an odd count
+  // exercises every tail.
+  std::vector<double> x;
+  std::mt19937_64 rng (3);
+  std::uniform_real_distribution<double> u (-800.0, 0.0);
+  for (int i = 0; i < 10001; ++i)
+    x.push_back (u (rng));
+  for (double v : {0.0,
+                   -0.0,
+                   -1e-300,
+                   -708.0,
+                   -708.0000001,
+                   -707.9999999,
+                   -745.2,
+                   -std::numeric_limits<double>::infinity()})
+    x.push_back (v);
+  std::vector<double> y = x;
+  detail::expNonPositiveArray (y.data(), static_cast<Eigen::Index> (y.size()));
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    const double e = detail::expNonPositive (x[i]);
+    EXPECT_EQ (std::memcmp (&e, &y[i], sizeof (double)), 0) << "x = " << x[i];
+  }
 }
 
 TEST (CircularForwardBackward, SufficientStatisticsMatchPosteriors)

@@ -180,6 +180,34 @@ BM_Assignment (benchmark::State& state)
   state.counters["matched"] = matched;
 }
 
+/** The recognition's shape: 732 model x 400 scene keypoints, 20 finite costs per scene
+ * keypoint (the KL pre-filter's shortlist), the rest +inf. Arg 0: with dummies, as
+ * RecognitionByFitting calls it (the sparse solver); arg 1: without dummies, i.e. the
+ * dense K^3 Hungarian on the 732 x 732 padded matrix, what a dense method pays here. */
+void
+BM_AssignmentRecognitionShape (benchmark::State& state)
+{
+  const int rows = 732, cols = 400, per_col = 20;
+  mesh::SplitMix64 rng (2);
+  Eigen::MatrixXd C =
+      Eigen::MatrixXd::Constant (rows, cols, std::numeric_limits<double>::infinity());
+  for (int j = 0; j < cols; ++j)
+    for (int k = 0; k < per_col; ++k)
+      C (static_cast<int> (rng.uniform() * rows) % rows, j) = rng.uniform();
+  AssignmentSettings settings;
+  if (state.range (0) == 1)
+    settings.dummy_quantile = -1.0;
+  std::vector<int> r2c;
+  for (auto _ : state) {
+    solveAssignment (C, r2c, nullptr, settings);
+    benchmark::DoNotOptimize (r2c.data());
+  }
+  int matched = 0;
+  for (const int j : r2c)
+    matched += j >= 0;
+  state.counters["matched"] = matched;
+}
+
 } // namespace
 
 BENCHMARK_CAPTURE (BM_RigidRANSAC, overlap, true)
@@ -198,5 +226,9 @@ BENCHMARK_CAPTURE (BM_PclSampleConsensus, no_overlap, false)
     ->Args ({75, 10000})
     ->Unit (benchmark::kMillisecond);
 BENCHMARK (BM_Assignment)->Arg (75)->Arg (300)->Unit (benchmark::kMillisecond);
+BENCHMARK (BM_AssignmentRecognitionShape)
+    ->Arg (0)
+    ->Arg (1)
+    ->Unit (benchmark::kMillisecond);
 
 BENCHMARK_MAIN();

@@ -304,21 +304,39 @@ solveAssignment (const Eigen::MatrixXd& cost,
     return true;
   }
 
-  std::vector<int> col_of_row;
+  // The pairs that can be part of a solution with dummies: those cheaper than c_0.
+  const int K = std::max (M, N);
+  Eigen::Index useful = 0;
   if (use_dummies)
+    useful = (cost.array() < c0).count();
+  std::vector<int> col_of_row;
+  if (use_dummies && 8 * useful < static_cast<Eigen::Index> (K) * K) {
+    // Few useful pairs (e.g. a pre-filtered shortlist): the sparse solver never looks
+    // at the rest (`bench_registration BM_AssignmentRecognitionShape`: 732 x 400 with
+    // 20 finite costs per column, 3.4 ms against 251 ms for the dense method).
     col_of_row = sparseAssignmentWithDummies (cost, c0);
+  }
   else {
-    /* One K x K perfect matching, K = max(M, N): padding entries cost 0, forbidden
-     * entries BIG > K * (hi - lo), so one more forbidden pair always costs more than
-     * any saving on the finite ones: the number of finite pairs is maximised first. */
-    const int K = std::max (M, N);
+    /* One K x K perfect matching, K = max(M, N), instead of the textbook (M+N)^2
+     * padding:
+     *  - with dummies, the objective equals c_0 (M + N) / 2 + sum_{matched} (cost -
+     * c_0), i.e. only pairs with cost < c_0 can help. Entry (i, j) becomes min(cost,
+     * c_0) and padding entries c_0; any perfect matching of that matrix, after dropping
+     * pairs with cost > c_0, is a partial matching with the same value of sum
+     * (min(cost, c_0) - c_0), and any partial matching completes to a perfect one that
+     * is no worse, so the optima coincide (pairs with cost == c_0 change nothing);
+     *  - without dummies, forbidden entries cost BIG > K * (hi - lo), so one more
+     * forbidden pair always costs more than any saving on the finite ones: the number
+     * of finite pairs is maximised first. */
     std::vector<double> a (static_cast<std::size_t> (K) * K);
     const double big = (hi - lo + 1.0) * (K + 1.0);
     for (int i = 0; i < K; ++i)
       for (int j = 0; j < K; ++j) {
         double& e = a[static_cast<std::size_t> (i) * K + j];
         if (i >= M || j >= N)
-          e = 0.0;
+          e = use_dummies ? c0 : 0.0;
+        else if (use_dummies)
+          e = std::min (cost (i, j), c0);
         else
           e = std::isfinite (cost (i, j)) ? cost (i, j) - lo : big;
       }

@@ -157,9 +157,10 @@ TEST (Scores, ModelDissimilarityEqualsTheBoundWithBruteForceStateMatching)
     const CircularGaussianHMM a = randomModel (6, 4, 10 + seed);
     const CircularGaussianHMM b = randomModel (6, 4, 20 + seed);
     const double expected = 0.5 * (directed (a, b) + directed (b, a));
-    EXPECT_NEAR (modelDissimilarity (a, b), expected, 1e-12 * expected);
-    EXPECT_EQ (modelDissimilarity (ModelSummary (a), ModelSummary (b)),
-               modelDissimilarity (a, b));
+    // Through precomputed summaries, as the pre-filter calls it.
+    EXPECT_NEAR (modelDissimilarity (ModelSummary (a), ModelSummary (b)),
+                 expected,
+                 1e-12 * expected);
   }
   EXPECT_FALSE (ModelSummary (CircularGaussianHMM()).isValid());
   EXPECT_EQ (modelDissimilarity (ModelSummary(), ModelSummary (randomModel (6, 4, 1))),

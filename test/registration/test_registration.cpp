@@ -332,6 +332,9 @@ TEST (Assignment, SparseDummySolverMatchesADenseReformulation)
     ASSERT_TRUE (solveAssignment (C, r2c, &total, settings));
     checkMatching (C, r2c);
     const double c0 = assignmentDummyCost (C, q);
+    // Sparse enough for solveAssignment's sparse solver (< K^2 / 8 pairs below c_0).
+    const int K = std::max (M, N);
+    ASSERT_LT (8 * (C.array() < c0).count(), K * K) << "rep " << rep;
     Eigen::MatrixXd augmented = Eigen::MatrixXd::Constant (M, N + M, kInf);
     for (int i = 0; i < M; ++i) {
       for (int j = 0; j < N; ++j)

@@ -54,10 +54,10 @@ assignmentDummyCost (const Eigen::MatrixXd& cost, double quantile);
  * dummy cost. \param[out] error       optional: why it failed. \return false
  * (row_to_col all -1, total NaN) on NaN / -inf entries or an invalid quantile.
  *
- * Complexity: with dummies, successive shortest paths on the pairs cheaper than c_0
- * only (a sparse graph: +inf entries cost nothing), O(M E log E) worst case for E such
- * pairs, typically far less; without dummies, O(K^3) time and O(K^2) memory with K =
- * max(M, N).
+ * Complexity, K = max(M, N): with dummies and fewer than K^2 / 8 pairs cheaper than
+ * c_0 (e.g. a pre-filtered shortlist), successive shortest paths on those pairs only,
+ * O(M E log E) worst case for E such pairs and typically far less; otherwise O(K^3)
+ * time and O(K^2) memory (a dense Hungarian).
  */
 bool
 solveAssignment (const Eigen::MatrixXd& cost,

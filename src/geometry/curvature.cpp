@@ -71,7 +71,8 @@ struct QuadricResult {
       0.0; ///< |(d, e)|: tilt of the fitted normal against the frame normal
 };
 
-/// Solves the leading M x M block of the normal equations (upper triangle filled).
+/// Solves the leading M x M block of the normal equations (the solver reads the upper
+/// triangle).
 template <int M>
 bool
 solveNormalEquations (const Eigen::Matrix<double, 6, 6>& ata,
@@ -88,46 +89,121 @@ solveNormalEquations (const Eigen::Matrix<double, 6, 6>& ata,
   return s.allFinite();
 }
 
+/// The quadratic monomials ψ(q) = (a², b², c², ab, ac, bc, a, b, c, 1) of a point
+/// q = (a, b, c), as exponent triples.
+constexpr int kPsiExponents[10][3] = {{2, 0, 0},
+                                      {0, 2, 0},
+                                      {0, 0, 2},
+                                      {1, 1, 0},
+                                      {1, 0, 1},
+                                      {0, 1, 1},
+                                      {1, 0, 0},
+                                      {0, 1, 0},
+                                      {0, 0, 1},
+                                      {0, 0, 0}};
+
+/// Σ_k w_k ψ(q_k) ψ(q_k)^T over a vertex's ball, q_k = (x_k - seed) / scale (the ball
+/// radius, so the normal matrix is well conditioned whatever the mesh units).
+///
+/// Every fit frame (e1, e2, n) gives x, y, z as linear and x², xy, y² as quadratic
+/// forms of q, i.e. φ = (x², xy, y², x, y, 1) = P ψ and z = c^T ψ, so the fit's normal
+/// equations are P G P^T and P G c. Both fits of a vertex (method.md §3.3 and its
+/// re-fit in the fitted frame) then cost one pass over the ball instead of two, and the
+/// pass accumulates the 35 distinct moments of degree <= 4 rather than a 6 x 6 outer
+/// product per point and frame.
+struct BallMoments {
+  Eigen::Matrix<double, 10, 10> gram;
+  double scale = 1.0;
+
+  /// points: offsets x_k - seed; weights aligned with them.
+  void
+  compute (const std::vector<Eigen::Vector3d>& points,
+           const std::vector<double>& weights,
+           double ball_scale)
+  {
+    scale = ball_scale;
+    const double inv_scale = 1.0 / ball_scale;
+    // moment[p][q][r] = Σ w a^p b^q c^r, p + q + r <= 4 (the rest stay 0).
+    double moment[5][5][5] = {};
+    for (std::size_t k = 0; k < points.size(); ++k) {
+      const Eigen::Vector3d q = points[k] * inv_scale;
+      double pa[5], pb[5], pc[5];
+      pa[0] = pb[0] = pc[0] = 1.0;
+#pragma GCC unroll 4
+      for (int e = 1; e < 5; ++e) {
+        pa[e] = pa[e - 1] * q.x();
+        pb[e] = pb[e - 1] * q.y();
+        pc[e] = pc[e - 1] * q.z();
+      }
+#pragma GCC unroll 5
+      for (int i = 0; i < 5; ++i) {
+        const double wa = weights[k] * pa[i];
+#pragma GCC unroll 5
+        for (int j = 0; i + j < 5; ++j) {
+          const double wab = wa * pb[j];
+#pragma GCC unroll 5
+          for (int l = 0; i + j + l < 5; ++l)
+            moment[i][j][l] += wab * pc[l];
+        }
+      }
+    }
+    for (int i = 0; i < 10; ++i)
+      for (int j = 0; j < 10; ++j)
+        gram (i, j) = moment[kPsiExponents[i][0] + kPsiExponents[j][0]]
+                            [kPsiExponents[i][1] + kPsiExponents[j][1]]
+                            [kPsiExponents[i][2] + kPsiExponents[j][2]];
+  }
+};
+
+/// Coefficients of the quadratic form (u·q)(v·q) on ψ's quadratic part (entries 0-5).
+void
+quadraticRow (const Eigen::Vector3d& u,
+              const Eigen::Vector3d& v,
+              Eigen::Matrix<double, 1, 10>& row)
+{
+  row.setZero();
+  row[0] = u.x() * v.x();
+  row[1] = u.y() * v.y();
+  row[2] = u.z() * v.z();
+  row[3] = u.x() * v.y() + u.y() * v.x();
+  row[4] = u.x() * v.z() + u.z() * v.x();
+  row[5] = u.y() * v.z() + u.z() * v.y();
+}
+
 /// Weighted least-squares fit of z = a x^2 + b x y + c y^2 + d x + e y (+ f) in the
-/// frame (e1, e2, n) at `origin`. Coordinates are divided by `scale` (the ball radius)
-/// so the normal matrix is well conditioned whatever the mesh units. Returns false when
-/// the normal matrix is (numerically) singular.
+/// frame (e1, e2, n) at the ball's seed. Returns false when the normal matrix is
+/// (numerically) singular.
 bool
-fitQuadric (const mesh::TriangleMesh& mesh,
-            const Eigen::Vector3d& origin,
+fitQuadric (const BallMoments& ball,
             const Eigen::Vector3d& n,
-            const std::vector<int>& ball,
-            const std::vector<double>& weights,
-            double scale,
             bool fit_offset,
             QuadricResult& result)
 {
   Eigen::Vector3d e1, e2;
   tangentFrame (n, e1, e2);
-  const int m = fit_offset ? 6 : 5;
-  Eigen::Matrix<double, 6, 6> ata = Eigen::Matrix<double, 6, 6>::Zero();
-  Eigen::Matrix<double, 6, 1> atb = Eigen::Matrix<double, 6, 1>::Zero();
-  const double inv_scale = 1.0 / scale;
-  for (std::size_t k = 0; k < ball.size(); ++k) {
-    const Eigen::Vector3d q = (mesh.vertex (ball[k]) - origin) * inv_scale;
-    const double x = q.dot (e1), y = q.dot (e2), z = q.dot (n);
-    Eigen::Matrix<double, 6, 1> phi;
-    phi << x * x, x * y, y * y, x, y, 1.0;
-    const double w = weights[k];
-    // Upper triangle only; the solver reads it as self-adjoint.
-    for (int i = 0; i < m; ++i) {
-      const double wi = w * phi[i];
-      for (int j = i; j < m; ++j)
-        ata (i, j) += wi * phi[j];
-      atb[i] += wi * z;
-    }
-  }
+  Eigen::Matrix<double, 6, 10> to_design;
+  Eigen::Matrix<double, 1, 10> row;
+  quadraticRow (e1, e1, row);
+  to_design.row (0) = row;
+  quadraticRow (e1, e2, row);
+  to_design.row (1) = row;
+  quadraticRow (e2, e2, row);
+  to_design.row (2) = row;
+  to_design.bottomRows<3>().setZero();
+  to_design.block<2, 3> (3, 6) << e1.transpose(), e2.transpose();
+  to_design (5, 9) = 1.0;
+  Eigen::Matrix<double, 10, 1> height = Eigen::Matrix<double, 10, 1>::Zero();
+  height.segment<3> (6) = n;
+  const Eigen::Matrix<double, 6, 10> pg = to_design.lazyProduct (ball.gram);
+  const Eigen::Matrix<double, 6, 6> ata = pg.lazyProduct (to_design.transpose());
+  const Eigen::Matrix<double, 6, 1> atb = pg * height;
   Eigen::Matrix<double, 6, 1> s = Eigen::Matrix<double, 6, 1>::Zero();
   if (!(fit_offset ? solveNormalEquations<6> (ata, atb, s)
                    : solveNormalEquations<5> (ata, atb, s)))
     return false;
   // Back to mesh units: second-order coefficients scale by 1/scale, slopes are
   // unitless.
+  const double inv_scale = 1.0 / ball.scale;
   const double qa = s[0] * inv_scale, qb = s[1] * inv_scale, qc = s[2] * inv_scale;
   const double qd = s[3], qe = s[4];
   // First (E, F, G) and second (L, M, N) fundamental forms of the height function at x
@@ -181,10 +257,15 @@ public:
     }
     // Gaussian weights with sigma = r / 2 (method.md §3.3), on the radius actually
     // used.
+    const Eigen::Vector3d& p = mesh_.vertex (v);
+    offsets_.resize (ball_.size());
     weights_.resize (ball_.size());
     const double inv_two_sigma2 = 1.0 / (2.0 * 0.25 * r * r);
-    for (std::size_t k = 0; k < ball_.size(); ++k)
+    for (std::size_t k = 0; k < ball_.size(); ++k) {
+      offsets_[k] = mesh_.vertex (ball_[k]) - p;
       weights_[k] = std::exp (-d2_[k] * inv_two_sigma2);
+    }
+    moments_.compute (offsets_, weights_, r);
 
     // Initial frame. With noise of a fraction of the edge length single vertex normals
     // can be off by more than 60 degrees (even flipped, where triangles fold over), and
@@ -199,9 +280,8 @@ public:
       if (sum.norm() > 1e-6 * weights_[0])
         n_init = sum.normalized();
     }
-    const Eigen::Vector3d& p = mesh_.vertex (v);
     QuadricResult fit;
-    if (!fitQuadric (mesh_, p, n_init, ball_, weights_, r, settings_.fit_offset, fit))
+    if (!fitQuadric (moments_, n_init, settings_.fit_offset, fit))
       return out;
     if (settings_.refine_normals) {
       // Step 4: the mesh normal is tilted against the fitted surface: re-fit in the
@@ -209,8 +289,7 @@ public:
       // conditioned curvature).
       if (fit.gradient > 0.05) {
         QuadricResult refit;
-        if (fitQuadric (
-                mesh_, p, fit.normal, ball_, weights_, r, settings_.fit_offset, refit))
+        if (fitQuadric (moments_, fit.normal, settings_.fit_offset, refit))
           fit = refit;
       }
       out.normal = fit.normal;
@@ -232,6 +311,8 @@ private:
   mesh::EuclideanBallCollector collector_;
   std::vector<int> ball_;
   std::vector<double> d2_, weights_;
+  std::vector<Eigen::Vector3d> offsets_;
+  BallMoments moments_;
 };
 
 // === Corner angles / areas shared by the 1-ring methods
@@ -432,6 +513,49 @@ meyerVertex (const mesh::TriangleMesh& mesh,
   return out;
 }
 
+/// Spreads the low 10 bits of v to every third bit (Morton code helper).
+std::uint32_t
+spreadBits3 (std::uint32_t v)
+{
+  v &= 0x3ffu;
+  v = (v | (v << 16)) & 0x030000ffu;
+  v = (v | (v << 8)) & 0x0300f00fu;
+  v = (v | (v << 4)) & 0x030c30c3u;
+  v = (v | (v << 2)) & 0x09249249u;
+  return v;
+}
+
+/// The vertices sorted along a Morton (Z-order) curve of their positions. Visiting
+/// seeds in this order makes consecutive balls overlap, so their vertices are still in
+/// cache; a file's vertex order can be far from spatial (the ball walk was
+/// memory-bound). Ties by index keep the order deterministic; it only changes which
+/// vertex is computed when, never a result.
+std::vector<int>
+spatialOrder (const mesh::TriangleMesh& mesh)
+{
+  const int nv = mesh.numVertices();
+  Eigen::Vector3d lo = mesh.vertex (0), hi = lo;
+  for (int v = 1; v < nv; ++v) {
+    lo = lo.cwiseMin (mesh.vertex (v));
+    hi = hi.cwiseMax (mesh.vertex (v));
+  }
+  const double extent = (hi - lo).maxCoeff();
+  const double to_cell = extent > 0.0 ? 1023.0 / extent : 0.0;
+  std::vector<std::pair<std::uint32_t, int>> keyed (nv);
+  for (int v = 0; v < nv; ++v) {
+    const Eigen::Vector3d c = (mesh.vertex (v) - lo) * to_cell;
+    keyed[v] = {spreadBits3 (static_cast<std::uint32_t> (c.x())) |
+                    (spreadBits3 (static_cast<std::uint32_t> (c.y())) << 1) |
+                    (spreadBits3 (static_cast<std::uint32_t> (c.z())) << 2),
+                v};
+  }
+  std::sort (keyed.begin(), keyed.end());
+  std::vector<int> order (nv);
+  for (int k = 0; k < nv; ++k)
+    order[k] = keyed[k].second;
+  return order;
+}
+
 bool
 fail (std::string* error, const std::string& message)
 {
@@ -482,6 +606,7 @@ computeCurvature (const mesh::TriangleMesh& mesh,
   std::vector<VertexEstimate> est (nv);
 
   if (settings.method == CurvatureMethod::Quadric) {
+    const std::vector<int> order = spatialOrder (mesh);
 #ifdef _OPENMP
 #pragma omp parallel num_threads(threads)
 #endif
@@ -492,8 +617,8 @@ computeCurvature (const mesh::TriangleMesh& mesh,
 #ifdef _OPENMP
 #pragma omp for schedule(dynamic, 256)
 #endif
-      for (int v = 0; v < nv; ++v)
-        est[v] = estimator.estimate (v);
+      for (int k = 0; k < nv; ++k)
+        est[order[k]] = estimator.estimate (order[k]);
     }
   }
   else {

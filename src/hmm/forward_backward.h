@@ -429,6 +429,86 @@ backwardSixStatesAvx2 (const double* A,
 }
 #endif
 
+#ifdef PCL_MCHMM_AVX2_DISPATCH
+/** Rows of the 4 x 4 block (r0 r1 r2 r3) become its columns. */
+__attribute__ ((target ("avx2,fma"))) inline void
+transpose4x4Avx2 (__m256d& r0, __m256d& r1, __m256d& r2, __m256d& r3)
+{
+  const __m256d t0 = _mm256_unpacklo_pd (r0, r1), t1 = _mm256_unpackhi_pd (r0, r1);
+  const __m256d t2 = _mm256_unpacklo_pd (r2, r3), t3 = _mm256_unpackhi_pd (r2, r3);
+  r0 = _mm256_permute2f128_pd (t0, t2, 0x20);
+  r1 = _mm256_permute2f128_pd (t1, t3, 0x20);
+  r2 = _mm256_permute2f128_pd (t0, t2, 0x31);
+  r3 = _mm256_permute2f128_pd (t1, t3, 0x31);
+}
+
+/** The log-emissions of ForwardBackwardKernel::computeEmissions for N = 6, D = 4 with
+ * AVX2 + FMA, four time steps per iteration: ℓ_t(j) = log_norm_j + Σ_d (o_td - μ_jd)²
+ * h_jd, m_t = max_j ℓ_t(j), b(j, t) = ℓ_t(j) - m_t (before the exp). The four
+ * observations are transposed so that each lane is one time step (no horizontal sums);
+ * the scalar loop of the portable path did 24 dependent updates per step. mu, h: 6 x 4
+ * column-major; obs: 4 x T column-major; b: 6 x T column-major. Time steps past the
+ * last multiple of 4 are left to the caller. Returns false if some m_t is not finite
+ * (an impossible ring; the values are then meaningless). */
+__attribute__ ((target ("avx2,fma"))) inline bool
+logEmissionsSixByFourAvx2 (const double* mu,
+                           const double* h,
+                           const double* log_norm,
+                           const double* obs,
+                           int T,
+                           double* b,
+                           double* m)
+{
+  bool ok = true;
+  for (int t = 0; t + 4 <= T; t += 4) {
+    __m256d x[4];
+    for (int i = 0; i < 4; ++i)
+      x[i] = _mm256_loadu_pd (obs + 4 * (t + i));
+    transpose4x4Avx2 (x[0], x[1], x[2], x[3]); // x[d]: feature d at t..t+3
+    __m256d ell[6];
+#pragma GCC unroll 6
+    for (int j = 0; j < 6; ++j) {
+      __m256d acc = _mm256_set1_pd (log_norm[j]);
+#pragma GCC unroll 4
+      for (int d = 0; d < 4; ++d) {
+        const __m256d diff = _mm256_sub_pd (x[d], _mm256_set1_pd (mu[6 * d + j]));
+        acc = _mm256_fmadd_pd (
+            _mm256_mul_pd (diff, diff), _mm256_set1_pd (h[6 * d + j]), acc);
+      }
+      ell[j] = acc;
+    }
+    const __m256d mx =
+        _mm256_max_pd (_mm256_max_pd (_mm256_max_pd (ell[0], ell[1]), ell[2]),
+                       _mm256_max_pd (_mm256_max_pd (ell[3], ell[4]), ell[5]));
+    // The maximum is finite iff mx - mx == 0. max_pd drops a NaN operand, so NaNs
+    // are caught on the sum of the six (ℓ is never +inf: h < 0).
+    const __m256d zero = _mm256_sub_pd (mx, mx);
+    const __m256d sum =
+        _mm256_add_pd (_mm256_add_pd (_mm256_add_pd (ell[0], ell[1]), ell[2]),
+                       _mm256_add_pd (_mm256_add_pd (ell[3], ell[4]), ell[5]));
+    ok = ok && _mm256_movemask_pd (_mm256_cmp_pd (zero, zero, _CMP_EQ_OQ)) == 0xf &&
+         _mm256_movemask_pd (_mm256_cmp_pd (sum, sum, _CMP_ORD_Q)) == 0xf;
+    _mm256_storeu_pd (m + t, mx);
+    for (int j = 0; j < 6; ++j)
+      ell[j] = _mm256_sub_pd (ell[j], mx);
+    // Back to one 6-state column per time step: states 0-3 by a 4 x 4 transpose,
+    // states 4-5 as 2-wide halves.
+    transpose4x4Avx2 (ell[0], ell[1], ell[2], ell[3]);
+    const __m256d lo45 = _mm256_unpacklo_pd (ell[4], ell[5]);
+    const __m256d hi45 = _mm256_unpackhi_pd (ell[4], ell[5]);
+    const __m128d tail[4] = {_mm256_castpd256_pd128 (lo45),
+                             _mm256_castpd256_pd128 (hi45),
+                             _mm256_extractf128_pd (lo45, 1),
+                             _mm256_extractf128_pd (hi45, 1)};
+    for (int i = 0; i < 4; ++i) {
+      _mm256_storeu_pd (b + 6 * (t + i), ell[i]);
+      _mm_storeu_pd (b + 6 * (t + i) + 4, tail[i]);
+    }
+  }
+  return ok;
+}
+#endif
+
 template <int N, int D>
 class ForwardBackwardKernel {
 public:
@@ -474,8 +554,9 @@ public:
     return n_;
   }
 
-  /** Use the AVX2 + FMA forward pass for 6 states when the CPU has it (default: yes).
-   * Off, every size runs the portable Eigen code. */
+  /** Use the AVX2 + FMA kernels (emissions, forward, backward) for 6 states and 4
+   * features when the CPU has it (default: yes). Off, every size runs the portable
+   * Eigen code. */
   void
   setUseAvx2 (bool on)
   {
@@ -490,7 +571,20 @@ public:
     const int T = static_cast<int> (ring.cols());
     reserve (T);
     emissions_ok_ = true;
-    for (int t = 0; t < T; ++t) {
+    int t_begin = 0;
+#ifdef PCL_MCHMM_AVX2_DISPATCH
+    if (N == 6 && D == 4 && use_avx2_) {
+      emissions_ok_ = logEmissionsSixByFourAvx2 (mu_.data(),
+                                                 half_inv_var_.data(),
+                                                 log_norm_.data(),
+                                                 ring.data(),
+                                                 T,
+                                                 b_.data(),
+                                                 m_.data());
+      t_begin = T - T % 4;
+    }
+#endif
+    for (int t = t_begin; t < T; ++t) {
       // ℓ_t(j) = log_norm_j - ½ Σ_d (o_td - μ_jd)² / σ²_jd, d outermost so each step is
       // a column op.
       ell_t_ = log_norm_;

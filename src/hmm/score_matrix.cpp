@@ -114,18 +114,43 @@ computeCostMatrix (const std::vector<ScoredKeypoint>& sources,
         candidates.push_back (j);
     if (settings.prefilter_top_k > 0 &&
         static_cast<int> (candidates.size()) > settings.prefilter_top_k) {
-      std::vector<double> cheap (n, inf);
+      // The k lowest modelDissimilarity values (ties by index, so the selection is
+      // deterministic), visiting targets by increasing lower bound: once the bound
+      // exceeds the k-th best value found, no later target can enter. Most of the ~600
+      // targets per model are skipped after the bound alone.
+      const std::size_t k = static_cast<std::size_t> (settings.prefilter_top_k);
+      std::vector<std::pair<double, int>> bound;
+      bound.reserve (candidates.size());
       for (int j : candidates)
-        cheap[j] = modelDissimilarity (summary_source[i], summary_target[j]);
-      // Ties by index keep the selection deterministic.
-      std::partial_sort (candidates.begin(),
-                         candidates.begin() + settings.prefilter_top_k,
-                         candidates.end(),
-                         [&] (int a, int b) {
-                           return cheap[a] < cheap[b] ||
-                                  (cheap[a] == cheap[b] && a < b);
-                         });
-      candidates.resize (settings.prefilter_top_k);
+        bound.emplace_back (
+            modelDissimilarityLowerBound (summary_source[i], summary_target[j]), j);
+      std::sort (bound.begin(), bound.end());
+      std::vector<std::pair<double, int>> best; // max-heap of (value, index)
+      best.reserve (k + 1);
+      for (const auto& [lower, j] : bound) {
+        if (best.size() == k) {
+          // The margin covers round-off between the bound and the value (both sum the
+          // same KL terms in different orders).
+          const double worst = best.front().first;
+          if (lower > worst + 1e-9 * (1.0 + std::abs (worst)))
+            break;
+        }
+        const std::pair<double, int> entry (
+            modelDissimilarity (summary_source[i], summary_target[j]), j);
+        if (best.size() < k) {
+          best.push_back (entry);
+          std::push_heap (best.begin(), best.end());
+        }
+        else if (entry < best.front()) {
+          std::pop_heap (best.begin(), best.end());
+          best.back() = entry;
+          std::push_heap (best.begin(), best.end());
+        }
+      }
+      candidates.clear();
+      for (const auto& entry : best)
+        candidates.push_back (entry.second);
+      std::sort (candidates.begin(), candidates.end());
     }
     for (int j : candidates) {
       const double l_ij =

@@ -174,12 +174,30 @@ ModelSummary::ModelSummary (const CircularGaussianHMM& model)
   log_variances_ = variances_.array().log().matrix();
 }
 
+void
+ModelSummary::emissionKL (const ModelSummary& a, const ModelSummary& b, double* kl)
+{
+  const int n = static_cast<int> (a.transition_.rows());
+  const int dim = static_cast<int> (a.means_.cols());
+  // KL of diagonal Gaussians = ½ Σ_d [v1/v2 + (μ2-μ1)²/v2 - 1 - log v1 + log v2]. The
+  // ratio is a division (not v1 · (1/v2)) so that identical models give exactly 0.
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) {
+      double s = 0.0;
+      for (int d = 0; d < dim; ++d) {
+        const double diff = b.means_ (j, d) - a.means_ (i, d);
+        s += (a.variances_ (i, d) + diff * diff) / b.variances_ (j, d) - 1.0 -
+             (a.log_variances_ (i, d) - b.log_variances_ (j, d));
+      }
+      kl[i * n + j] = 0.5 * s;
+    }
+}
+
 double
 ModelSummary::directedBound (const ModelSummary& a, const ModelSummary& b)
 {
   constexpr int kSmall = registration::kMaxSmallAssignment;
   const int n = static_cast<int> (a.transition_.rows());
-  const int dim = static_cast<int> (a.means_.cols());
   // Row-major n x n work arrays on the stack for the usual state counts.
   double small_kl[kSmall * kSmall], small_cost[kSmall * kSmall] = {};
   int small_phi[kSmall];
@@ -194,19 +212,10 @@ ModelSummary::directedBound (const ModelSummary& a, const ModelSummary& b)
     emission_kl = large_kl.data();
     cost = large_cost.data();
   }
-  // KL of diagonal Gaussians = ½ Σ_d [v1/v2 + (μ2-μ1)²/v2 - 1 - log v1 + log v2]. The
-  // ratio is a division (not v1 · (1/v2)) so that identical models give exactly 0.
+  emissionKL (a, b, emission_kl);
   for (int i = 0; i < n; ++i)
-    for (int j = 0; j < n; ++j) {
-      double s = 0.0;
-      for (int d = 0; d < dim; ++d) {
-        const double diff = b.means_ (j, d) - a.means_ (i, d);
-        s += (a.variances_ (i, d) + diff * diff) / b.variances_ (j, d) - 1.0 -
-             (a.log_variances_ (i, d) - b.log_variances_ (j, d));
-      }
-      emission_kl[i * n + j] = 0.5 * s;
+    for (int j = 0; j < n; ++j)
       cost[i * n + j] = a.pi_ (i) * emission_kl[i * n + j];
-    }
   // State matching φ: a complete one-to-one assignment of a's states to b's minimising
   // Σ_i π^a_i KL(N^a_i ‖ N^b_φ(i)).
   if (n <= kSmall)
@@ -235,6 +244,35 @@ ModelSummary::directedBound (const ModelSummary& a, const ModelSummary& b)
     total += a.pi_ (i) * (row_kl + emission_kl[i * n + phi[i]]);
   }
   return total;
+}
+
+double
+ModelSummary::directedLowerBound (const ModelSummary& a, const ModelSummary& b)
+{
+  constexpr int kSmall = registration::kMaxSmallAssignment;
+  const int n = static_cast<int> (a.transition_.rows());
+  double small_kl[kSmall * kSmall];
+  std::vector<double> large_kl;
+  double* kl = small_kl;
+  if (n > kSmall) {
+    large_kl.resize (static_cast<std::size_t> (n) * n);
+    kl = large_kl.data();
+  }
+  emissionKL (a, b, kl);
+  double total = 0.0;
+  for (int i = 0; i < n; ++i)
+    total += a.pi_ (i) * *std::min_element (kl + i * n, kl + (i + 1) * n);
+  return total;
+}
+
+double
+modelDissimilarityLowerBound (const ModelSummary& a, const ModelSummary& b)
+{
+  if (!a.valid_ || !b.valid_ || a.transition_.rows() != b.transition_.rows() ||
+      a.means_.cols() != b.means_.cols())
+    return kInf;
+  return 0.5 * (ModelSummary::directedLowerBound (a, b) +
+                ModelSummary::directedLowerBound (b, a));
 }
 
 double

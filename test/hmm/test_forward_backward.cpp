@@ -114,7 +114,7 @@ TEST (CircularForwardBackward, LogDomainOracleOnLongRings)
                1e-12 * std::abs (oracle.log_likelihood));
 }
 
-TEST (CircularForwardBackward, Avx2ForwardAgreesWithThePortableKernel)
+TEST (CircularForwardBackward, Avx2KernelsAgreeWithThePortableOnes)
 {
   if (!detail::cpuHasAvx2Fma())
     GTEST_SKIP() << "this CPU has no AVX2 + FMA";
@@ -122,7 +122,9 @@ TEST (CircularForwardBackward, Avx2ForwardAgreesWithThePortableKernel)
   for (int seed = 0; seed < 6; ++seed)
     for (int T : {1, 2, 37, 150, 2000}) {
       const CircularGaussianHMM m = randomModel (6, 4, 300 + seed);
-      // Sampled rings, and far-out observations (strong emission underflow).
+      // Emissions, forward and backward. Sampled rings, and far-out observations
+      // (strong emission underflow); T = 1, 2, 37, 150 also run the scalar emission
+      // tail.
       const Ring ring = seed % 2 == 0 ? m.sample (1, T, 7 + seed).front()
                                       : randomRing (4, T, seed, 8.0);
       detail::ForwardBackwardKernel<6, 4> portable, avx2;

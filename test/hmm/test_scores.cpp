@@ -1,6 +1,7 @@
 // Correspondence scores (method.md §7.1): identities, symmetry, caching, the model-only
 // pre-filter.
 
+#include <pcl_mchmm/hmm/score_matrix.h>
 #include <pcl_mchmm/hmm/scores.h>
 
 #include <gtest/gtest.h>
@@ -200,4 +201,67 @@ TEST (Scores, ModelDissimilarity)
   EXPECT_LT ((pi.transpose() * a.transition() - pi.transpose()).cwiseAbs().maxCoeff(),
              1e-14);
   EXPECT_NEAR (pi.sum(), 1.0, 1e-14);
+}
+
+TEST (Scores, LowerBoundNeverExceedsTheDissimilarity)
+{
+  for (int seed = 0; seed < 200; ++seed) {
+    const ModelSummary a (randomModel (6, 4, 1000 + seed));
+    const ModelSummary b (randomModel (6, 4, 2000 + seed, 1.0 + 0.02 * seed));
+    const double bound = modelDissimilarityLowerBound (a, b);
+    const double value = modelDissimilarity (a, b);
+    ASSERT_TRUE (std::isfinite (bound));
+    EXPECT_GE (bound, 0.0);
+    EXPECT_LE (bound, value + 1e-12 * value);
+  }
+  const ModelSummary a (randomModel (6, 4, 5));
+  EXPECT_EQ (modelDissimilarityLowerBound (a, a), 0.0);
+  EXPECT_EQ (modelDissimilarityLowerBound (a, ModelSummary()),
+             std::numeric_limits<double>::infinity());
+}
+
+TEST (Scores, PrefilterKeepsTheBruteForceTopK)
+{
+  // 6 sources x 60 targets; targets 10, 11 and 12 repeat target 3's model so that the
+  // selection has exact ties (broken by index).
+  std::vector<CircularGaussianHMM> models;
+  std::vector<MultiSequence> rings;
+  for (int k = 0; k < 66; ++k) {
+    const int target = k - 6;
+    const bool repeat = target == 10 || target == 11 || target == 12;
+    models.push_back (repeat ? models[6 + 3] : randomModel (6, 4, 300 + k));
+    rings.push_back (models.back().sample (3, 40, 700 + k));
+  }
+  std::vector<ScoredKeypoint> sources, targets;
+  for (int k = 0; k < 66; ++k)
+    (k < 6 ? sources : targets)
+        .push_back (makeScoredKeypoint (models[k], rings[k], true));
+  ScoreMatrixSettings exact, filtered;
+  filtered.prefilter_top_k = 7;
+  Eigen::MatrixXd full, cost;
+  ASSERT_TRUE (computeCostMatrix (sources, targets, exact, full));
+  ASSERT_TRUE (computeCostMatrix (sources, targets, filtered, cost));
+  for (int i = 0; i < 6; ++i) {
+    std::vector<std::pair<double, int>> ranked;
+    for (int j = 0; j < 60; ++j)
+      ranked.emplace_back (
+          modelDissimilarity (ModelSummary (models[i]), ModelSummary (models[6 + j])),
+          j);
+    std::sort (ranked.begin(), ranked.end());
+    std::vector<char> kept (60, 0);
+    for (int r = 0; r < 7; ++r)
+      kept[ranked[r].second] = 1;
+    for (int j = 0; j < 60; ++j) {
+      if (kept[j])
+        EXPECT_EQ (cost (i, j), full (i, j)) << i << ", " << j;
+      else
+        EXPECT_EQ (cost (i, j), std::numeric_limits<double>::infinity())
+            << i << ", " << j;
+    }
+  }
+  // Target 3's twins are ranked together, lowest index first.
+  ModelSummary twin (models[6 + 3]);
+  EXPECT_EQ (
+      modelDissimilarity (ModelSummary (models[0]), twin),
+      modelDissimilarity (ModelSummary (models[0]), ModelSummary (models[6 + 12])));
 }

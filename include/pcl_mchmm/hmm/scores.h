@@ -140,9 +140,18 @@ public:
 private:
   friend double
   modelDissimilarity (const ModelSummary& a, const ModelSummary& b);
+  friend double
+  modelDissimilarityLowerBound (const ModelSummary& a, const ModelSummary& b);
   /** One direction D(a‖b) of the state-matched bound. */
   static double
   directedBound (const ModelSummary& a, const ModelSummary& b);
+  /** Σ_i π^a_i min_j KL(N^a_i ‖ N^b_j) <= D(a‖b): the state matching relaxed to
+   * row minima and the transition term (a KL, >= 0) dropped. */
+  static double
+  directedLowerBound (const ModelSummary& a, const ModelSummary& b);
+  /** KL(N^a_i ‖ N^b_j) into kl[i n + j] (row-major n x n). */
+  static void
+  emissionKL (const ModelSummary& a, const ModelSummary& b, double* kl);
 
   bool valid_ = false;
   Eigen::VectorXd pi_;
@@ -152,6 +161,13 @@ private:
 /** \brief modelDissimilarity on precomputed summaries (same value up to round-off). */
 double
 modelDissimilarity (const ModelSummary& a, const ModelSummary& b);
+
+/** \brief A lower bound of modelDissimilarity(a, b) at about half its cost (no state
+ * matching, no transition term), so that a top-k selection by modelDissimilarity can
+ * skip the pairs whose bound already exceeds the k-th best value. +inf when either
+ * summary is invalid. */
+double
+modelDissimilarityLowerBound (const ModelSummary& a, const ModelSummary& b);
 
 /** \brief DISTANCE functor wrapper of modelDissimilarity on the keypoints' models. */
 struct ModelDissimilarity {

@@ -31,11 +31,27 @@ logLikelihoodImpl (const CircularGaussianHMM& model,
                    const Ring* end,
                    bool normalized)
 {
-  detail::ForwardBackwardKernel<N, D> kernel;
+  detail::ForwardBackwardKernel<N, D> kernel, second;
   kernel.setModel (model);
+  second.setModel (model);
   double total = 0.0;
   int cached_length = -1;
   double cached_log_trace = 0.0;
+  auto add = [&] (double l, int T) {
+    if (!std::isfinite (l))
+      return false;
+    if (normalized) {
+      if (T != cached_length) {
+        cached_length = T;
+        cached_log_trace = model.logTraceTransitionPower (T);
+      }
+      if (!std::isfinite (cached_log_trace))
+        return false;
+      l -= cached_log_trace;
+    }
+    total += l;
+    return true;
+  };
   for (const Ring* ring = begin; ring != end; ++ring) {
     if (ring->cols() == 0)
       continue;
@@ -46,19 +62,20 @@ logLikelihoodImpl (const CircularGaussianHMM& model,
       return kNegInf;
     const int T = static_cast<int> (ring->cols());
     kernel.computeEmissions (*ring);
-    double l = kernel.forward (T, false);
-    if (!std::isfinite (l))
-      return kNegInf;
-    if (normalized) {
-      if (T != cached_length) {
-        cached_length = T;
-        cached_log_trace = model.logTraceTransitionPower (T);
-      }
-      if (!std::isfinite (cached_log_trace))
+    // Rings of equal length (the usual case: all are resampled to the same count) go
+    // through the forward pass two at a time; the sum keeps the ring order.
+    const Ring* next = ring + 1;
+    if (next != end && next->cols() == T && next->rows() == model.dimension()) {
+      second.computeEmissions (*next);
+      double l = 0.0, l_next = 0.0;
+      kernel.forwardPair (second, T, l, l_next);
+      if (!add (l, T) || !add (l_next, T))
         return kNegInf;
-      l -= cached_log_trace;
+      ring = next;
+      continue;
     }
-    total += l;
+    if (!add (kernel.forward (T, false), T))
+      return kNegInf;
   }
   return total;
 }

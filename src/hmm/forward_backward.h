@@ -311,6 +311,121 @@ forwardSixStatesAvx2 (const double* A,
 #endif
 
 #ifdef PCL_MCHMM_AVX2_DISPATCH
+/** Σ of the lanes of p[0..5], in forwardSixStatesAvx2's order (tree over p, then the
+ * four lanes). */
+__attribute__ ((target ("avx2,fma"))) inline double
+sumOfSixAvx2 (const __m256d* p)
+{
+  return horizontalSumAvx2 (_mm256_add_pd (
+      _mm256_add_pd (_mm256_add_pd (p[0], p[1]), _mm256_add_pd (p[2], p[3])),
+      _mm256_add_pd (p[4], p[5])));
+}
+#endif
+
+#ifdef PCL_MCHMM_AVX2_DISPATCH
+/** forwardSixStatesAvx2 (without storage) on two rings of the same model and length at
+ * once. A 6-row column padded to 8 rows leaves a quarter of each multiply-add idle; two
+ * rings fill three registers per column exactly (ring 1 rows 0-3 | ring 1 rows 4-5,
+ * ring 2 rows 0-1 | ring 2 rows 2-5) and share the broadcasts of A, so a step of both
+ * rings costs 108 instead of 144 multiply-adds. Every F̃ entry and every sum c_t is
+ * computed with the same operations in the same order as forwardSixStatesAvx2 (the sums
+ * are regrouped into its lo + hi lanes first), so both rings give bit-identical results
+ * to two single calls. False when either ring is impossible. */
+__attribute__ ((target ("avx2,fma"))) inline bool
+forwardSixStatesPairAvx2 (const double* A,
+                          const double* b1,
+                          const double* b2,
+                          int T,
+                          LogProductAccumulator& log_c1,
+                          LogProductAccumulator& log_c2,
+                          double* F1_last,
+                          double* F2_last,
+                          double& c1_last,
+                          double& c2_last)
+{
+  // Column k of both F̃ at F[.][12 k]: rows 0-5 ring 1, rows 6-11 ring 2.
+  alignas (32) double F[2][72];
+  std::fill (F[0], F[0] + 72, 0.0);
+  double c1 = 0.0, c2 = 0.0;
+  for (int j = 0; j < 6; ++j) {
+    F[0][12 * j + j] = b1[j];
+    F[0][12 * j + 6 + j] = b2[j];
+    c1 += b1[j];
+    c2 += b2[j];
+  }
+  if (!(c1 > 0.0) || !(c2 > 0.0))
+    return false;
+  log_c1.add (c1);
+  log_c2.add (c2);
+  const __m256d zero = _mm256_setzero_pd();
+  int cur = 0;
+  for (int t = 1; t < T; ++t) {
+    const double* Fc = F[cur];
+    double* Fn = F[1 - cur];
+    const __m256d ic1 = _mm256_set1_pd (1.0 / c1), ic2 = _mm256_set1_pd (1.0 / c2);
+    const __m256d ic_mixed = _mm256_blend_pd (ic1, ic2, 0xc);
+    const double* bt1 = b1 + 6 * t;
+    const double* bt2 = b2 + 6 * t;
+    __m256d pair1[6], pair2[6];
+    // Three output columns at a time: 9 accumulators + 3 loads + 1 broadcast in
+    // registers.
+    for (int g = 0; g < 6; g += 3) {
+      __m256d acc[3][3];
+#pragma GCC unroll 3
+      for (int jj = 0; jj < 3; ++jj)
+        acc[jj][0] = acc[jj][1] = acc[jj][2] = _mm256_setzero_pd();
+#pragma GCC unroll 6
+      for (int k = 0; k < 6; ++k) {
+        const __m256d f0 = _mm256_load_pd (Fc + 12 * k);
+        const __m256d f1 = _mm256_load_pd (Fc + 12 * k + 4);
+        const __m256d f2 = _mm256_load_pd (Fc + 12 * k + 8);
+#pragma GCC unroll 3
+        for (int jj = 0; jj < 3; ++jj) {
+          const __m256d a = _mm256_broadcast_sd (A + 6 * (g + jj) + k);
+          acc[jj][0] = _mm256_fmadd_pd (f0, a, acc[jj][0]);
+          acc[jj][1] = _mm256_fmadd_pd (f1, a, acc[jj][1]);
+          acc[jj][2] = _mm256_fmadd_pd (f2, a, acc[jj][2]);
+        }
+      }
+#pragma GCC unroll 3
+      for (int jj = 0; jj < 3; ++jj) {
+        const int j = g + jj;
+        const __m256d w1 = _mm256_set1_pd (bt1[j]), w2 = _mm256_set1_pd (bt2[j]);
+        const __m256d w_mixed = _mm256_blend_pd (w1, w2, 0xc);
+        const __m256d r0 = _mm256_mul_pd (_mm256_mul_pd (acc[jj][0], w1), ic1);
+        const __m256d r1 =
+            _mm256_mul_pd (_mm256_mul_pd (acc[jj][1], w_mixed), ic_mixed);
+        const __m256d r2 = _mm256_mul_pd (_mm256_mul_pd (acc[jj][2], w2), ic2);
+        _mm256_store_pd (Fn + 12 * j, r0);
+        _mm256_store_pd (Fn + 12 * j + 4, r1);
+        _mm256_store_pd (Fn + 12 * j + 8, r2);
+        // The single-ring kernel's lo + hi lane sums: ring 1 (rows 0-3) + (4, 5, 0, 0),
+        // ring 2 (rows 0-3) + (4, 5, 0, 0).
+        pair1[j] = _mm256_add_pd (r0, _mm256_blend_pd (r1, zero, 0xc));
+        pair2[j] = _mm256_add_pd (_mm256_permute2f128_pd (r1, r2, 0x21),
+                                  _mm256_permute2f128_pd (r2, r2, 0x81));
+      }
+    }
+    c1 = sumOfSixAvx2 (pair1);
+    c2 = sumOfSixAvx2 (pair2);
+    if (!(c1 > 0.0) || !std::isfinite (c1) || !(c2 > 0.0) || !std::isfinite (c2))
+      return false;
+    log_c1.add (c1);
+    log_c2.add (c2);
+    cur = 1 - cur;
+  }
+  for (int j = 0; j < 6; ++j)
+    for (int i = 0; i < 6; ++i) {
+      F1_last[6 * j + i] = F[cur][12 * j + i];
+      F2_last[6 * j + i] = F[cur][12 * j + 6 + i];
+    }
+  c1_last = c1;
+  c2_last = c2;
+  return true;
+}
+#endif
+
+#ifdef PCL_MCHMM_AVX2_DISPATCH
 /** The backward pass of ForwardBackwardKernel::backward for N = 6 with AVX2 + FMA, on
  * the F̃_t stored by the forward pass (F_store: 36 T doubles, column-major 6 x 6
  * blocks), the scaled emissions b (6 x T) and A (6 x 6 column-major). Same recursion
@@ -657,6 +772,46 @@ public:
         storedF (t) = F_cur_;
     }
     return finishForward (sum_m, log_c, c);
+  }
+
+  /** forward (T, false) of this kernel's and `other`'s last emissions, which must come
+   * from the same model and have the same length T: one interleaved loop with the AVX2
+   * kernel (same results as two calls, bit for bit), two calls otherwise. */
+  void
+  forwardPair (ForwardBackwardKernel& other, int T, double& l_this, double& l_other)
+  {
+#ifdef PCL_MCHMM_AVX2_DISPATCH
+    if (N == 6 && use_avx2_ && other.use_avx2_ && emissions_ok_ &&
+        other.emissions_ok_) {
+      LogProductAccumulator log_c, other_log_c;
+      double c_last = 0.0, other_c_last = 0.0;
+      if (!forwardSixStatesPairAvx2 (A_.data(),
+                                     b_.data(),
+                                     other.b_.data(),
+                                     T,
+                                     log_c,
+                                     other_log_c,
+                                     F_cur_.data(),
+                                     other.F_cur_.data(),
+                                     c_last,
+                                     other_c_last)) {
+        // One of the two is impossible; which one does not matter to the callers
+        // (a sum over rings), so both are reported so.
+        l_this = l_other = -std::numeric_limits<double>::infinity();
+        return;
+      }
+      double sum_m = 0.0, other_sum_m = 0.0;
+      for (int t = 0; t < T; ++t) {
+        sum_m += m_ (t);
+        other_sum_m += other.m_ (t);
+      }
+      l_this = finishForward (sum_m, log_c, c_last);
+      l_other = other.finishForward (other_sum_m, other_log_c, other_c_last);
+      return;
+    }
+#endif
+    l_this = forward (T, false);
+    l_other = other.forward (T, false);
   }
 
   /** Backward pass after forward(T, true). Writes the normalised γ_t into gamma (N x T

@@ -152,6 +152,42 @@ TEST (CircularForwardBackward, Avx2KernelsAgreeWithThePortableOnes)
   EXPECT_EQ (compared, 30);
 }
 
+TEST (CircularForwardBackward, PairedForwardIsBitIdenticalToTwoSingleOnes)
+{
+  if (!detail::cpuHasAvx2Fma())
+    GTEST_SKIP() << "this CPU has no AVX2 + FMA";
+  int compared = 0;
+  for (int seed = 0; seed < 4; ++seed)
+    for (int T : {1, 2, 37, 150, 2000}) {
+      const CircularGaussianHMM m = randomModel (6, 4, 500 + seed);
+      const Ring r1 = m.sample (1, T, 11 + seed).front();
+      const Ring r2 = seed % 2 == 0 ? m.sample (1, T, 31 + seed).front()
+                                    : randomRing (4, T, seed, 8.0);
+      detail::ForwardBackwardKernel<6, 4> a, b;
+      a.setModel (m);
+      b.setModel (m);
+      a.computeEmissions (r1);
+      const double single1 = a.forward (T, false);
+      b.computeEmissions (r2);
+      const double single2 = b.forward (T, false);
+      double paired1 = 0.0, paired2 = 0.0;
+      a.forwardPair (b, T, paired1, paired2);
+      ASSERT_TRUE (std::isfinite (single1) && std::isfinite (single2));
+      EXPECT_EQ (paired1, single1) << "seed " << seed << " T " << T;
+      EXPECT_EQ (paired2, single2) << "seed " << seed << " T " << T;
+      ++compared;
+    }
+  EXPECT_EQ (compared, 20);
+  // Whole multi-ring likelihoods (paired internally) against ring-by-ring sums.
+  const CircularGaussianHMM m = randomModel (6, 4, 9);
+  MultiSequence rings = m.sample (5, 150, 3);
+  rings.push_back (m.sample (1, 90, 4).front()); // an odd length at the end
+  double by_ring = 0.0;
+  for (const Ring& r : rings)
+    by_ring += m.logLikelihood (r, true);
+  EXPECT_NEAR (m.logLikelihood (rings, true), by_ring, 1e-12 * std::abs (by_ring));
+}
+
 TEST (CircularForwardBackward, VectorisedExpIsBitIdenticalToTheScalarOne)
 {
   // The array version (AVX2 when the CPU has it, else SSE2) against expNonPositive,

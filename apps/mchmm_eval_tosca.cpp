@@ -650,6 +650,8 @@ struct ClassResult {
   /// many of them rank the twin first.
   int keypoints_with_mirror_twin = -1;
   int rank1_misses = 0, rank1_misses_to_mirror_twin = 0;
+  /// Wall time of the cost matrices (all score variants) of this class's test poses.
+  double match_seconds = 0.0;
 };
 
 json
@@ -663,6 +665,7 @@ classJson (const ClassResult& r, const std::string& variant)
           {"p1", at (1)},
           {"p5", at (5)},
           {"p15", at (15)},
+          {"match_seconds", r.match_seconds},
           {"curve", c}};
 }
 
@@ -731,8 +734,10 @@ accumulate (EngineRun& run,
 {
   apps::Stopwatch watch;
   const auto costs = run.engine->costs (*run.ref, test);
-  run.match_seconds += watch.seconds();
+  const double seconds = watch.seconds();
+  run.match_seconds += seconds;
   ClassResult& r = run.results[key];
+  r.match_seconds += seconds;
   const int length = std::max (1, r.keypoints);
   for (const auto& [variant, cost] : costs) {
     auto& acc = r.curves[variant];
@@ -1099,22 +1104,24 @@ main (int argc, char** argv)
   // Report: one JSON per descriptor (the MC-HMM shape), the table, the plots.
   for (const auto& run : runs) {
     const json out = resultJson (run, settings, noise_mode);
-    std::printf ("\n== %s (%s)\n%-14s %5s %7s %7s %7s\n",
+    std::printf ("\n== %s (%s)\n%-14s %5s %7s %7s %7s %9s\n",
                  run.engine->name().c_str(),
                  run.engine->primary().c_str(),
                  "class",
                  "kp",
                  "P@1",
                  "P@5",
-                 "P@15");
+                 "P@15",
+                 "match s");
     for (const auto& name : run.order) {
       const json& c = out["classes"][name];
-      std::printf ("%-14s %5d %7.3f %7.3f %7.3f\n",
+      std::printf ("%-14s %5d %7.3f %7.3f %7.3f %9.2f\n",
                    name.c_str(),
                    c["keypoints"].get<int>(),
                    c["p1"].get<double>(),
                    c["p5"].get<double>(),
-                   c["p15"].get<double>());
+                   c["p15"].get<double>(),
+                   c["match_seconds"].get<double>());
       if (c.contains ("keypoints_with_mirror_twin"))
         std::printf (
             "  mirror twins: %d of %d keypoints; rank-1 misses %d, of which %d "

@@ -80,7 +80,7 @@ printHelp (const char* program)
       << "  --saliency-threshold T keypoint saliency threshold tau (default 0.02 here; "
          "the detector's own 0.15)\n"
       << "  --nms-ratio R          keypoint NMS radius as a fraction of d_K (default "
-         "0.35)\n"
+         "0.2; --max-keypoints defaults to 200 here)\n"
       << "  --grid-stride S        keep every S-th row/column of range scans before "
          "meshing (default 1)\n"
       << "  --voxel-mm V           ICP / merged-cloud voxel in mm of the data unit "
@@ -493,12 +493,16 @@ main (int argc, char** argv)
   features::MCHMMSettings dsettings = apps::parseDescriptorSettings (argc, argv);
   // Partial views need more keypoints than the detector's TOSCA calibration gives (a
   // pair shares only the keypoints of its overlap): a lower saliency threshold by
-  // default. Measured on the 10 bunny scans (grid stride 2): tau 0.15 / r_nms 0.5 d_K
-  // gives 24-56 keypoints and 12 of the 20 pairs overlapping >= 30% register; tau 0.02
-  // / 0.35 d_K gives 35-75 and 18 of 20. Three k-means runs and 40 EM iterations per
-  // keypoint cost less and changed no pair's outcome.
+  // default, a smaller NMS radius and a higher cap. Measured on the 10 bunny scans
+  // (grid stride 2, --icp): tau 0.15 / r_nms 0.5 d_K gives 24-56 keypoints and 12 of
+  // the 20 pairs overlapping >= 30% register; tau 0.02 / 0.35 d_K / cap 75 gives 35-75
+  // and 18 of 20; tau 0.02 / 0.2 d_K / cap 200 gives 19 of 20 at 1.6x the time (29 s).
+  // Three k-means runs and 40 EM iterations per keypoint cost less and changed no
+  // pair's outcome.
   dsettings.saliency.threshold = 0.02;
-  dsettings.saliency.nms_radius_ratio = 0.35;
+  dsettings.saliency.nms_radius_ratio = 0.2;
+  if (!pcl::console::find_switch (argc, argv, "--max-keypoints"))
+    dsettings.saliency.max_keypoints = 200;
   if (!pcl::console::find_switch (argc, argv, "--kmeans-restarts"))
     dsettings.hmm.kmeans_restarts = 3;
   if (!pcl::console::find_switch (argc, argv, "--hmm-iterations"))

@@ -207,62 +207,55 @@ kmeansOnce (const Eigen::MatrixXd& z, int k, int max_iterations, std::mt19937_64
   result.labels.assign (n, -1);
   std::vector<double> sums (centers.size());
   std::vector<Eigen::Index> counts (k);
-  std::vector<int> nearest_label;
-  std::vector<double> nearest_d;
+  std::vector<int> nearest_label (n);
+  std::vector<double> nearest_d (n);
   const bool vectorised = kDim == 4 && detail::cpuHasAvx2Fma();
-  if (vectorised) {
-    nearest_label.resize (n);
-    nearest_d.resize (n);
-  }
   for (int it = 0; it < max_iterations; ++it) {
-    bool changed = false;
-    double inertia = 0.0;
     Eigen::Index done = 0;
 #ifdef PCL_MCHMM_AVX2_DISPATCH
     if (vectorised)
       done = detail::nearestCentersAvx2 (
           pts, n, centers.data(), k, nearest_label.data(), nearest_d.data());
 #endif
-    for (Eigen::Index i = 0; i < n; ++i) {
+    for (Eigen::Index i = done; i < n; ++i) {
       int best = 0;
-      double best_d = 0.0;
-      if (i < done) {
-        best = nearest_label[i];
-        best_d = nearest_d[i];
-      }
-      else {
-        best_d = squaredDistance<kDim> (pts + i * dim, centers.data(), dim);
-        for (int c = 1; c < k; ++c) {
-          const double d =
-              squaredDistance<kDim> (pts + i * dim, centers.data() + c * dim, dim);
-          if (d < best_d) {
-            best_d = d;
-            best = c;
-          }
+      double best_d = squaredDistance<kDim> (pts + i * dim, centers.data(), dim);
+      for (int c = 1; c < k; ++c) {
+        const double d =
+            squaredDistance<kDim> (pts + i * dim, centers.data() + c * dim, dim);
+        if (d < best_d) {
+          best_d = d;
+          best = c;
         }
       }
-      inertia += best_d;
-      if (result.labels[i] != best) {
-        result.labels[i] = best;
-        changed = true;
-      }
+      nearest_label[i] = best;
+      nearest_d[i] = best_d;
     }
-    result.inertia = inertia;
+    const bool changed = nearest_label != result.labels;
+    result.labels.swap (nearest_label);
     if (!changed)
       break;
+    // (The last pass's labels stay in result.labels; nearest_label holds the previous
+    // ones and is overwritten by the next pass.)
     std::fill (sums.begin(), sums.end(), 0.0);
-    std::fill (counts.begin(), counts.end(), 0);
     for (Eigen::Index i = 0; i < n; ++i) {
       const int c = result.labels[i];
-      ++counts[c];
       for (int d = 0; d < dim; ++d)
         sums[c * dim + d] += pts[i * dim + d];
     }
+    std::fill (counts.begin(), counts.end(), 0);
+    for (Eigen::Index i = 0; i < n; ++i)
+      ++counts[result.labels[i]];
     for (int c = 0; c < k; ++c)
       if (counts[c] > 0) // an empty cluster keeps its center
         for (int d = 0; d < dim; ++d)
           centers[c * dim + d] = sums[c * dim + d] / static_cast<double> (counts[c]);
   }
+  // Inertia of the last pass, summed in point order: only the last pass's is used, so
+  // the sequential sum (a chain of dependent additions) runs once, not every pass.
+  result.inertia = 0.0;
+  for (Eigen::Index i = 0; i < n; ++i)
+    result.inertia += nearest_d[i];
   return result;
 }
 

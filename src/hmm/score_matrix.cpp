@@ -116,8 +116,8 @@ computeCostMatrix (const std::vector<ScoredKeypoint>& sources,
         static_cast<int> (candidates.size()) > settings.prefilter_top_k) {
       // The k lowest modelDissimilarity values (ties by index, so the selection is
       // deterministic), visiting targets by increasing lower bound: once the bound
-      // exceeds the k-th best value found, no later target can enter. Most of the ~600
-      // targets per model are skipped after the bound alone.
+      // exceeds the k-th best value found, no later target can enter, so the state
+      // matching runs only for the targets whose bound is competitive.
       const std::size_t k = static_cast<std::size_t> (settings.prefilter_top_k);
       std::vector<std::pair<double, int>> bound;
       bound.reserve (candidates.size());

@@ -1193,24 +1193,24 @@ RecognitionByFitting::recognize (std::vector<RecognitionHypothesis>& out,
   for (int round = 0;; ++round) {
     RecognitionHypothesis best;
     bool found = false;
-    // Per model: hypotheses, ICP, verification. Models run in parallel; the choice
-    // below is made in model order, so the result does not depend on the thread count.
+    // Per model: hypotheses (in parallel over the models), then ICP + verification of
+    // every model's new poses and the re-verification of its earlier ones (in parallel
+    // over those poses: with 5 models on 2 threads a model-level loop left one thread
+    // idle for a fifth of the ICP work). The choice below is made in model order, so
+    // the result does not depend on the thread count.
+    const int threads = std::max (1, settings_.num_threads);
     std::vector<std::vector<RecognitionHypothesis>> per_model (nm);
-    std::vector<double> t_hyp (nm, 0.0), t_icp (nm, 0.0);
-#pragma omp parallel for schedule(dynamic, 1)                                          \
-    num_threads(std::max(1, settings_.num_threads))
+    auto start = std::chrono::steady_clock::now();
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
     for (int m = 0; m < nm; ++m) {
       if (!remaining[m])
         continue;
-      auto start = std::chrono::steady_clock::now();
-      hypothesesFor (m, per_model[m]);
-      t_hyp[m] = secondsSince (start);
-      start = std::chrono::steady_clock::now();
+      std::vector<RecognitionHypothesis> all;
+      hypothesesFor (m, all);
       // A later round mostly finds the poses of the earlier ones again (the scene lost
       // only the recognised objects' keypoints); those are already refined and are
       // re-verified below, so only new starting poses go through ICP.
-      std::vector<RecognitionHypothesis> fresh;
-      for (const auto& h : per_model[m]) {
+      for (const auto& h : all) {
         bool known = false;
         for (const auto& e : earlier[m]) {
           double r, t;
@@ -1218,36 +1218,55 @@ RecognitionByFitting::recognize (std::vector<RecognitionHypothesis>& out,
           known = known || (r < 5.0 && t < 0.25 * settings_.support_radius);
         }
         if (!known)
-          fresh.push_back (h);
+          per_model[m].push_back (h);
       }
-      per_model[m].swap (fresh);
-      for (auto& h : per_model[m]) {
+    }
+    timings_.hypotheses += secondsSince (start);
+    start = std::chrono::steady_clock::now();
+    // Jobs: (model, index in per_model[m]) for the new poses, (model, -1 - index in
+    // earlier[m]) for the earlier ones.
+    std::vector<std::pair<int, int>> jobs;
+    for (int m = 0; m < nm; ++m) {
+      if (!remaining[m])
+        continue;
+      for (int k = 0; k < static_cast<int> (per_model[m].size()); ++k)
+        jobs.emplace_back (m, k);
+      for (int k = 0; k < static_cast<int> (earlier[m].size()); ++k)
+        jobs.emplace_back (m, -1 - k);
+    }
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+    for (int j = 0; j < static_cast<int> (jobs.size()); ++j) {
+      const int m = jobs[j].first;
+      const LibraryModel& model = models_[m];
+      if (jobs[j].second >= 0) {
+        RecognitionHypothesis& h = per_model[m][jobs[j].second];
         h.initial_pose = h.pose;
-        h.pose = verifier_->icp (models_[m].samples,
-                                 models_[m].sample_normals,
+        h.pose = verifier_->icp (model.samples,
+                                 model.sample_normals,
                                  h.pose,
                                  gate,
                                  settings_.icp_iterations);
         h.verification =
-            verifier_->verify (models_[m].samples, models_[m].sample_normals, h.pose);
+            verifier_->verify (model.samples, model.sample_normals, h.pose);
         h.round = round;
       }
-      for (auto h : earlier[m]) {
+      else {
         // Removing a found object's region only turns inliers into "occluded" points
         // (conflicts depend on depth alone), so both fractions can only fall: a pose
         // rejected in an earlier round stays rejected and is not verified again.
+        RecognitionHypothesis& h = earlier[m][-1 - jobs[j].second];
         if (h.verification.accepted)
           h.verification =
-              verifier_->verify (models_[m].samples, models_[m].sample_normals, h.pose);
-        per_model[m].push_back (h);
+              verifier_->verify (model.samples, model.sample_normals, h.pose);
       }
-      earlier[m] = per_model[m];
-      t_icp[m] = secondsSince (start);
     }
-    // Wall time of the parallel loop is approximated by the per-thread sums / threads.
-    const double threads = std::max (1, std::min (settings_.num_threads, nm));
-    timings_.hypotheses += std::accumulate (t_hyp.begin(), t_hyp.end(), 0.0) / threads;
-    timings_.icp_verify += std::accumulate (t_icp.begin(), t_icp.end(), 0.0) / threads;
+    for (int m = 0; m < nm; ++m) {
+      if (!remaining[m])
+        continue;
+      per_model[m].insert (per_model[m].end(), earlier[m].begin(), earlier[m].end());
+      earlier[m] = per_model[m];
+    }
+    timings_.icp_verify += secondsSince (start);
     for (int m = 0; m < nm; ++m)
       for (const auto& h : per_model[m])
         if (h.verification.accepted &&

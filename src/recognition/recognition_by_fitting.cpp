@@ -1194,10 +1194,10 @@ RecognitionByFitting::recognize (std::vector<RecognitionHypothesis>& out,
     RecognitionHypothesis best;
     bool found = false;
     // Per model: hypotheses (in parallel over the models), then ICP + verification of
-    // every model's new poses and the re-verification of its earlier ones (in parallel
-    // over those poses: with 5 models on 2 threads a model-level loop left one thread
-    // idle for a fifth of the ICP work). The choice below is made in model order, so
-    // the result does not depend on the thread count.
+    // every model's new poses and the re-verification of its earlier ones, in parallel
+    // over those poses (a loop over 5 models on 2 threads can leave one thread idle).
+    // The choice below is made in model order, so the result does not depend on the
+    // thread count.
     const int threads = std::max (1, settings_.num_threads);
     std::vector<std::vector<RecognitionHypothesis>> per_model (nm);
     auto start = std::chrono::steady_clock::now();

@@ -98,14 +98,10 @@ BM_LogLikelihood (benchmark::State& state)
 }
 BENCHMARK (BM_LogLikelihood)->Arg (0)->Arg (1)->Unit (benchmark::kMicrosecond);
 
-/** The model-only KL pre-filter of one pair (recognition runs it for every scene x
- * model keypoint), against one pair's exact JR, which costs two log-likelihoods.
- * Arg 0: from the two models (their summaries are built per call); arg 1: from
- * precomputed ModelSummary objects, as computeCostMatrix's pre-filter runs it. */
-void
-BM_ModelDissimilarity (benchmark::State& state)
+/** A second model: the reference with permuted, perturbed states. */
+const CircularGaussianHMM&
+otherModel ()
 {
-  // A second model: the reference with permuted, perturbed states.
   static const CircularGaussianHMM other = [] {
     const CircularGaussianHMM& a = model();
     Eigen::MatrixXd mu = a.means().colwise().reverse() * 1.1;
@@ -114,12 +110,34 @@ BM_ModelDissimilarity (benchmark::State& state)
     m.setParameters (a.transition().transpose().eval(), mu, var);
     return m;
   }();
-  const ModelSummary sa (model()), sb (other);
+  return other;
+}
+
+/** The model-only KL pre-filter of one pair (recognition runs it for every scene x
+ * model keypoint), against one pair's exact JR, which costs two log-likelihoods.
+ * Arg 0: from the two models (their summaries are built per call); arg 1: from
+ * precomputed ModelSummary objects, as computeCostMatrix's pre-filter runs it. */
+void
+BM_ModelDissimilarity (benchmark::State& state)
+{
+  const ModelSummary sa (model()), sb (otherModel());
   for (auto _ : state)
-    benchmark::DoNotOptimize (state.range (0) == 0 ? modelDissimilarity (model(), other)
-                                                   : modelDissimilarity (sa, sb));
+    benchmark::DoNotOptimize (state.range (0) == 0
+                                  ? modelDissimilarity (model(), otherModel())
+                                  : modelDissimilarity (sa, sb));
 }
 BENCHMARK (BM_ModelDissimilarity)->Arg (0)->Arg (1)->Unit (benchmark::kMicrosecond);
+
+/** The pre-filter's lower bound on the same pair (summaries precomputed): the top-k
+ * scan pays this for every target and the full value only for competitive ones. */
+void
+BM_ModelDissimilarityLowerBound (benchmark::State& state)
+{
+  const ModelSummary sa (model()), sb (otherModel());
+  for (auto _ : state)
+    benchmark::DoNotOptimize (modelDissimilarityLowerBound (sa, sb));
+}
+BENCHMARK (BM_ModelDissimilarityLowerBound)->Unit (benchmark::kMicrosecond);
 
 void
 BM_FitDefault (benchmark::State& state)

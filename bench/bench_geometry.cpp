@@ -5,11 +5,13 @@
 
 #include <pcl_mchmm/common/data_directory.h>
 #include <pcl_mchmm/geometry/curvature.h>
+#include <pcl_mchmm/mesh/neighborhood.h>
 #include <pcl_mchmm/mesh/off_io.h>
 
 #include <benchmark/benchmark.h>
 
 #include <string>
+#include <vector>
 
 namespace {
 
@@ -41,8 +43,12 @@ david (std::string& error)
   return mesh;
 }
 
+/** radius_factor: the quadric fit radius in mean edge lengths (the CurvatureSettings
+ * default is 2, the descriptor's 4). The quadric cases count the mean ball size
+ * (vertices per fit, untimed): david0's triangles are very uneven, so a radius of a few
+ * mean edges holds far more vertices in its dense parts. */
 void
-curvature (benchmark::State& state, CurvatureMethod method)
+curvature (benchmark::State& state, CurvatureMethod method, double radius_factor = 2.0)
 {
   std::string error;
   const pcl_mchmm::mesh::TriangleMesh* mesh = david (error);
@@ -52,6 +58,7 @@ curvature (benchmark::State& state, CurvatureMethod method)
   }
   pcl_mchmm::geometry::CurvatureSettings settings;
   settings.method = method;
+  settings.radius_factor = radius_factor;
   settings.num_threads = static_cast<int> (state.range (0));
   pcl_mchmm::geometry::CurvatureField field;
   for (auto _ : state) {
@@ -64,12 +71,25 @@ curvature (benchmark::State& state, CurvatureMethod method)
   state.counters["vertices"] = mesh->numVertices();
   state.counters["failed"] = field.failed_vertices;
   state.SetItemsProcessed (state.iterations() * mesh->numVertices());
+  if (method == CurvatureMethod::Quadric) {
+    pcl_mchmm::mesh::EuclideanBallCollector collector (*mesh);
+    std::vector<int> ball;
+    double total = 0.0;
+    for (int v = 0; v < mesh->numVertices(); ++v)
+      total += collector.collect (v, field.radius, ball);
+    state.counters["mean_ball"] = total / mesh->numVertices();
+  }
 }
 
 void
 BM_CurvatureQuadric (benchmark::State& state)
 {
   curvature (state, CurvatureMethod::Quadric);
+}
+void
+BM_CurvatureQuadric4mr (benchmark::State& state)
+{
+  curvature (state, CurvatureMethod::Quadric, 4.0);
 }
 void
 BM_CurvatureRusinkiewicz (benchmark::State& state)
@@ -84,6 +104,11 @@ BM_CurvatureMeyer (benchmark::State& state)
 
 // Argument = OpenMP threads.
 BENCHMARK (BM_CurvatureQuadric)
+    ->Arg (1)
+    ->Arg (2)
+    ->Unit (benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK (BM_CurvatureQuadric4mr)
     ->Arg (1)
     ->Arg (2)
     ->Unit (benchmark::kMillisecond)

@@ -238,14 +238,13 @@ kmeansOnce (const Eigen::MatrixXd& z, int k, int max_iterations, std::mt19937_64
     // (The last pass's labels stay in result.labels; nearest_label holds the previous
     // ones and is overwritten by the next pass.)
     std::fill (sums.begin(), sums.end(), 0.0);
+    std::fill (counts.begin(), counts.end(), 0);
     for (Eigen::Index i = 0; i < n; ++i) {
       const int c = result.labels[i];
+      ++counts[c];
       for (int d = 0; d < dim; ++d)
         sums[c * dim + d] += pts[i * dim + d];
     }
-    std::fill (counts.begin(), counts.end(), 0);
-    for (Eigen::Index i = 0; i < n; ++i)
-      ++counts[result.labels[i]];
     for (int c = 0; c < k; ++c)
       if (counts[c] > 0) // an empty cluster keeps its center
         for (int d = 0; d < dim; ++d)

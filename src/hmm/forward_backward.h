@@ -222,6 +222,18 @@ horizontalSumAvx2 (__m256d v)
 #endif
 
 #ifdef PCL_MCHMM_AVX2_DISPATCH
+/** Σ of the lanes of p[0..5], as a tree over p, then the four lanes (one order for
+ * the single- and the two-ring forward pass, which keeps them bit-identical). */
+__attribute__ ((target ("avx2,fma"))) inline double
+sumOfSixAvx2 (const __m256d* p)
+{
+  return horizontalSumAvx2 (_mm256_add_pd (
+      _mm256_add_pd (_mm256_add_pd (p[0], p[1]), _mm256_add_pd (p[2], p[3])),
+      _mm256_add_pd (p[4], p[5])));
+}
+#endif
+
+#ifdef PCL_MCHMM_AVX2_DISPATCH
 /** The scaled forward recursion of ForwardBackwardKernel::forward for N = 6 states with
  * AVX2 + FMA: each 6-state column of F̃ is held padded to 8 rows (two 4-lane registers,
  * rows 6-7 stay 0), and F̃_t = F̃_{t-1} A diag(b̃_t / c_{t-1}) is 36 broadcasts and 72
@@ -293,10 +305,7 @@ forwardSixStatesAvx2 (const double* A,
       _mm256_store_pd (Fn + 8 * j + 4, h);
       pair[j] = _mm256_add_pd (l, h);
     }
-    const __m256d sum = _mm256_add_pd (_mm256_add_pd (_mm256_add_pd (pair[0], pair[1]),
-                                                      _mm256_add_pd (pair[2], pair[3])),
-                                       _mm256_add_pd (pair[4], pair[5]));
-    c = horizontalSumAvx2 (sum);
+    c = sumOfSixAvx2 (pair);
     if (!(c > 0.0) || !std::isfinite (c))
       return false;
     log_c.add (c);
@@ -307,18 +316,6 @@ forwardSixStatesAvx2 (const double* A,
   unpad (F[cur], F_last);
   c_last = c;
   return true;
-}
-#endif
-
-#ifdef PCL_MCHMM_AVX2_DISPATCH
-/** Σ of the lanes of p[0..5], in forwardSixStatesAvx2's order (tree over p, then the
- * four lanes). */
-__attribute__ ((target ("avx2,fma"))) inline double
-sumOfSixAvx2 (const __m256d* p)
-{
-  return horizontalSumAvx2 (_mm256_add_pd (
-      _mm256_add_pd (_mm256_add_pd (p[0], p[1]), _mm256_add_pd (p[2], p[3])),
-      _mm256_add_pd (p[4], p[5])));
 }
 #endif
 
@@ -638,7 +635,7 @@ public:
   setModel (const CircularGaussianHMM& model)
   {
     if (model.numStates() != n_)
-      capacity_ = 0; // the F storage is N x N*T: re-size it on the next ring
+      capacity_ = store_capacity_ = 0; // buffers are N x T and N x N*T: re-size them
     n_ = model.numStates();
     d_ = model.dimension();
     A_ = model.transition();
@@ -731,6 +728,8 @@ public:
   {
     if (!emissions_ok_)
       return -std::numeric_limits<double>::infinity();
+    if (store)
+      reserveStore (T);
     LogProductAccumulator log_c;
     double sum_m = 0.0;
 #ifdef PCL_MCHMM_AVX2_DISPATCH
@@ -907,6 +906,16 @@ private:
       capacity_ = T;
       b_.resize (n_, T);
       m_.resize (T);
+    }
+  }
+
+  /** The F̃_t storage of the backward pass, sized only when a pass stores (the
+   * log-likelihood never does). */
+  void
+  reserveStore (int T)
+  {
+    if (T > store_capacity_) {
+      store_capacity_ = T;
       F_store_.resize (n_, static_cast<Eigen::Index> (n_) * T);
     }
   }
@@ -920,7 +929,7 @@ private:
 
   int n_ = 0;
   int d_ = 0;
-  int capacity_ = 0;
+  int capacity_ = 0, store_capacity_ = 0;
   bool use_avx2_ = cpuHasAvx2Fma();
   bool emissions_ok_ = true;
   MatNN A_;

@@ -1223,42 +1223,40 @@ RecognitionByFitting::recognize (std::vector<RecognitionHypothesis>& out,
     }
     timings_.hypotheses += secondsSince (start);
     start = std::chrono::steady_clock::now();
-    // Jobs: (model, index in per_model[m]) for the new poses, (model, -1 - index in
-    // earlier[m]) for the earlier ones.
-    std::vector<std::pair<int, int>> jobs;
+    // One job per new pose (ICP + verification) and per earlier pose still accepted
+    // (re-verification). Removing a found object's region only turns inliers into
+    // "occluded" points (conflicts depend on depth alone), so both fractions can only
+    // fall: a pose rejected in an earlier round stays rejected and is not verified
+    // again.
+    struct Job {
+      int model;
+      RecognitionHypothesis* pose;
+      bool fresh;
+    };
+    std::vector<Job> jobs;
     for (int m = 0; m < nm; ++m) {
       if (!remaining[m])
         continue;
-      for (int k = 0; k < static_cast<int> (per_model[m].size()); ++k)
-        jobs.emplace_back (m, k);
-      for (int k = 0; k < static_cast<int> (earlier[m].size()); ++k)
-        jobs.emplace_back (m, -1 - k);
+      for (auto& h : per_model[m])
+        jobs.push_back ({m, &h, true});
+      for (auto& h : earlier[m])
+        if (h.verification.accepted)
+          jobs.push_back ({m, &h, false});
     }
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
     for (int j = 0; j < static_cast<int> (jobs.size()); ++j) {
-      const int m = jobs[j].first;
-      const LibraryModel& model = models_[m];
-      if (jobs[j].second >= 0) {
-        RecognitionHypothesis& h = per_model[m][jobs[j].second];
+      const LibraryModel& model = models_[jobs[j].model];
+      RecognitionHypothesis& h = *jobs[j].pose;
+      if (jobs[j].fresh) {
         h.initial_pose = h.pose;
         h.pose = verifier_->icp (model.samples,
                                  model.sample_normals,
                                  h.pose,
                                  gate,
                                  settings_.icp_iterations);
-        h.verification =
-            verifier_->verify (model.samples, model.sample_normals, h.pose);
         h.round = round;
       }
-      else {
-        // Removing a found object's region only turns inliers into "occluded" points
-        // (conflicts depend on depth alone), so both fractions can only fall: a pose
-        // rejected in an earlier round stays rejected and is not verified again.
-        RecognitionHypothesis& h = earlier[m][-1 - jobs[j].second];
-        if (h.verification.accepted)
-          h.verification =
-              verifier_->verify (model.samples, model.sample_normals, h.pose);
-      }
+      h.verification = verifier_->verify (model.samples, model.sample_normals, h.pose);
     }
     for (int m = 0; m < nm; ++m) {
       if (!remaining[m])

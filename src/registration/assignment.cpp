@@ -313,7 +313,7 @@ solveAssignment (const Eigen::MatrixXd& cost,
   if (use_dummies && 8 * useful < static_cast<Eigen::Index> (K) * K) {
     // Few useful pairs (e.g. a pre-filtered shortlist): the sparse solver never looks
     // at the rest (`bench_registration BM_AssignmentRecognitionShape`: 732 x 400 with
-    // 20 finite costs per column, 3.4 ms against 251 ms for the dense method).
+    // 20 finite costs per column, ~3.5 ms against ~250 ms for the dense method).
     col_of_row = sparseAssignmentWithDummies (cost, c0);
   }
   else {

@@ -222,8 +222,8 @@ TEST (Scores, LowerBoundNeverExceedsTheDissimilarity)
 
 TEST (Scores, PrefilterKeepsTheBruteForceTopK)
 {
-  // 6 sources x 60 targets; targets 10, 11 and 12 repeat target 3's model so that the
-  // selection has exact ties (broken by index).
+  // 6 sources x 60 targets; targets 10, 11 and 12 repeat target 3's model, and so does
+  // source 0, so that its four best targets tie at exactly 0 (broken by index).
   std::vector<CircularGaussianHMM> models;
   std::vector<MultiSequence> rings;
   for (int k = 0; k < 66; ++k) {
@@ -232,6 +232,8 @@ TEST (Scores, PrefilterKeepsTheBruteForceTopK)
     models.push_back (repeat ? models[6 + 3] : randomModel (6, 4, 300 + k));
     rings.push_back (models.back().sample (3, 40, 700 + k));
   }
+  models[0] = models[6 + 3];
+  rings[0] = models[0].sample (3, 40, 699);
   std::vector<ScoredKeypoint> sources, targets;
   for (int k = 0; k < 66; ++k)
     (k < 6 ? sources : targets)
@@ -259,9 +261,10 @@ TEST (Scores, PrefilterKeepsTheBruteForceTopK)
             << i << ", " << j;
     }
   }
-  // Target 3's twins are ranked together, lowest index first.
-  ModelSummary twin (models[6 + 3]);
-  EXPECT_EQ (
-      modelDissimilarity (ModelSummary (models[0]), twin),
-      modelDissimilarity (ModelSummary (models[0]), ModelSummary (models[6 + 12])));
+  // A cut inside the four-way tie of source 0 keeps the lowest indices: 3 and 10.
+  ScoreMatrixSettings two;
+  two.prefilter_top_k = 2;
+  ASSERT_TRUE (computeCostMatrix (sources, targets, two, cost));
+  for (int j = 0; j < 60; ++j)
+    EXPECT_EQ (std::isfinite (cost (0, j)), j == 3 || j == 10) << j;
 }

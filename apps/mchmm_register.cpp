@@ -8,6 +8,7 @@
 // file loads, describes, evaluates and writes.
 #include <pcl_mchmm/common/atomic_write.h>
 #include <pcl_mchmm/io/mesh_io.h>
+#include <pcl_mchmm/mesh/neighborhood.h>
 #include <pcl_mchmm/mesh/stanford_conf.h>
 #include <pcl_mchmm/registration/multiview_icp.h>
 #include <pcl_mchmm/registration/pairwise_registration.h>
@@ -74,6 +75,9 @@ printHelp (const char* program)
          "jointly by ICP\n"
       << "  --inlier-ratio F       RANSAC inlier threshold tau_in as a fraction of d_K "
          "(default 0.25)\n"
+      << "  --normal-lever F       keypoint normals join the RANSAC least-squares refit, each "
+         "weighing\n                         like a point pair F d_K from the centroid "
+         "(default 1; 0 = points only)\n"
       << "  --top-k K              also propose each keypoint's K best targets after "
          "the assignment (default 0)\n"
       << "  --dummy-quantile Q     assignment dummy cost quantile (default 0.5)\n"
@@ -112,6 +116,7 @@ struct View {
   Cloud::Ptr sparse;   ///< 2x voxel cloud (ICP source)
   std::vector<int> keypoint_vertices;
   std::vector<Eigen::Vector3d> keypoints;
+  std::vector<Eigen::Vector3d> keypoint_normals;
   bool has_gt = false;
   Eigen::Matrix4d gt = Eigen::Matrix4d::Identity(); ///< world_from_view
 };
@@ -184,13 +189,16 @@ loadView (const std::string& path, int stride, View& view)
   return true;
 }
 
-std::vector<Eigen::Vector3d>
-positions (const View& view)
+/// Keypoint positions and their normals, averaged over `normal_radius` (the RANSAC
+/// orientation test compares them across views).
+void
+setKeypointGeometry (View& view, double normal_radius)
 {
-  std::vector<Eigen::Vector3d> out;
+  view.keypoints.clear();
   for (int v : view.keypoint_vertices)
-    out.push_back (view.mesh->vertex (v));
-  return out;
+    view.keypoints.push_back (view.mesh->vertex (v));
+  view.keypoint_normals =
+      mesh::smoothedVertexNormals (*view.mesh, view.keypoint_vertices, normal_radius);
 }
 
 // ------------------------------------------------------------------------------------------------
@@ -437,6 +445,8 @@ main (int argc, char** argv)
   pcl::console::parse_argument (argc, argv, "--cache", cache_dir);
   const bool use_icp = pcl::console::find_switch (argc, argv, "--icp");
   double inlier_ratio = 0.25, dummy_quantile = 0.5, voxel_mm = 1.0, unit_mm = 1000.0;
+  double normal_lever_ratio = 1.0;
+  pcl::console::parse_argument (argc, argv, "--normal-lever", normal_lever_ratio);
   int stride = 1, top_k = 0;
   pcl::console::parse_argument (argc, argv, "--top-k", top_k);
   double min_verified_overlap = 0.05;
@@ -459,6 +469,10 @@ main (int argc, char** argv)
   if (!(inlier_ratio > 0.0) || !(voxel_mm > 0.0) || !(unit_mm > 0.0) || stride < 1) {
     pcl::console::print_error (
         "error: --inlier-ratio, --voxel-mm, --unit-mm and --grid-stride must be > 0\n");
+    return 1;
+  }
+  if (!(normal_lever_ratio >= 0.0) || !std::isfinite (normal_lever_ratio)) {
+    pcl::console::print_error ("error: --normal-lever must be finite and >= 0\n");
     return 1;
   }
   std::vector<std::string> methods;
@@ -543,6 +557,11 @@ main (int argc, char** argv)
   dsettings.saliency.diagonal =
       diagonal; // one detector scale for every view (rigid invariance)
   const double d_k = dsettings.support_radius;
+  // Keypoint normals are averaged over half the RANSAC tolerance: single vertex normals
+  // of a range scan are too noisy, and wider balls pick up the curvature around
+  // keypoints that sit up to tau_in apart in two views (radius tau_in / 2 gave the
+  // bunny pairs 1.08 deg mean rotation error before ICP, tau_in 1.25, 2 tau_in 1.43).
+  const double normal_radius = 0.5 * inlier_ratio * d_k;
   const double load_seconds = load_watch.seconds();
   std::cerr << "loaded " << n << " views in " << load_seconds << " s; d_K = " << d_k
             << " (first view diagonal " << diagonal << ")\n";
@@ -609,7 +628,7 @@ main (int argc, char** argv)
       return false;
     }
     views[v].keypoint_vertices = describers[v]->saliency().keypoints;
-    views[v].keypoints = positions (views[v]);
+    setKeypointGeometry (views[v], normal_radius);
     have_keypoints[v] = true;
     keypoint_seconds += w.seconds();
     return true;
@@ -638,7 +657,7 @@ main (int argc, char** argv)
         mchmm[v].reset (new pcl::PointCloud<MCHMMSignature>);
         const std::string key = cacheKey (view, method, dsettings, stride);
         if (loadCached (cache_dir, key, view, *mchmm[v])) {
-          view.keypoints = positions (view);
+          setKeypointGeometry (view, normal_radius);
           have_keypoints[v] = true;
           ++cache_hits;
         }
@@ -710,6 +729,7 @@ main (int argc, char** argv)
     psettings.score.num_threads = 1; // parallel over pairs instead
     psettings.assignment.dummy_quantile = dummy_quantile;
     psettings.ransac.inlier_threshold = inlier_ratio * d_k;
+    psettings.ransac.normal_lever = normal_lever_ratio * d_k;
     psettings.top_k = top_k;
     std::vector<PairRecord> records (pair_list.size());
     apps::Stopwatch match_watch;
@@ -762,15 +782,22 @@ main (int argc, char** argv)
                                                  target.keypoints,
                                                  psettings,
                                                  result,
-                                                 &rec.cost_seconds);
+                                                 &rec.cost_seconds,
+                                                 source.keypoint_normals,
+                                                 target.keypoint_normals);
         }
         else {
           cost = method == "fpfh"
                      ? registration::l2CostMatrix (*fpfh[rec.j], *fpfh[rec.i])
                      : registration::l2CostMatrix (*shot[rec.j], *shot[rec.i]);
           rec.cost_seconds = cost_watch.seconds();
-          registration::registerKeypointsByCost (
-              cost, source.keypoints, target.keypoints, psettings, result);
+          registration::registerKeypointsByCost (cost,
+                                                 source.keypoints,
+                                                 target.keypoints,
+                                                 psettings,
+                                                 result,
+                                                 source.keypoint_normals,
+                                                 target.keypoint_normals);
         }
         rec.ransac_seconds = cost_watch.seconds() - rec.cost_seconds;
         rec.candidates = static_cast<int> (result.candidates.size());
@@ -991,6 +1018,7 @@ main (int argc, char** argv)
                               {"method", method},
                               {"d_K", d_k},
                               {"inlier_threshold", inlier_ratio * d_k},
+                              {"normal_lever", normal_lever_ratio * d_k},
                               {"icp", use_icp},
                               {"pairs", jpairs},
                               {"per_view", jviews},

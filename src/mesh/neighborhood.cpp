@@ -1,6 +1,7 @@
 #include <pcl_mchmm/mesh/neighborhood.h>
 
 #include <algorithm>
+#include <limits>
 
 namespace pcl_mchmm {
 namespace mesh {
@@ -46,6 +47,29 @@ EuclideanBallCollector::collect (int seed,
     }
   }
   return static_cast<int> (out.size());
+}
+
+std::vector<Eigen::Vector3d>
+smoothedVertexNormals (const TriangleMesh& mesh,
+                       const std::vector<int>& vertices,
+                       double radius)
+{
+  const Eigen::Vector3d nan =
+      Eigen::Vector3d::Constant (std::numeric_limits<double>::quiet_NaN());
+  std::vector<Eigen::Vector3d> out (vertices.size(), nan);
+  EuclideanBallCollector collector (mesh);
+  std::vector<int> ball;
+  const auto& normals = mesh.vertexNormals();
+  for (std::size_t k = 0; k < vertices.size(); ++k) {
+    if (collector.collect (vertices[k], radius, ball) == 0)
+      continue;
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    for (const int v : ball)
+      sum += normals[v];
+    if (sum.norm() > 1e-12)
+      out[k] = sum.normalized();
+  }
+  return out;
 }
 
 } // namespace mesh

@@ -23,6 +23,16 @@ positions (const pcl::PointCloud<PointT>& cloud)
   return out;
 }
 
+std::vector<Eigen::Vector3d>
+normals (const pcl::PointCloud<pcl::PointNormal>& cloud)
+{
+  std::vector<Eigen::Vector3d> out;
+  out.reserve (cloud.size());
+  for (const auto& p : cloud.points)
+    out.emplace_back (p.normal_x, p.normal_y, p.normal_z);
+  return out;
+}
+
 } // namespace
 
 CorrespondenceRejectorRigidRANSAC::CorrespondenceRejectorRigidRANSAC (
@@ -38,6 +48,7 @@ CorrespondenceRejectorRigidRANSAC::setInputSource (
 {
   has_source_ = static_cast<bool> (cloud);
   source_ = cloud ? positions (*cloud) : std::vector<Eigen::Vector3d>();
+  source_normals_.clear();
 }
 
 void
@@ -46,6 +57,7 @@ CorrespondenceRejectorRigidRANSAC::setInputSource (
 {
   has_source_ = static_cast<bool> (cloud);
   source_ = cloud ? positions (*cloud) : std::vector<Eigen::Vector3d>();
+  source_normals_ = cloud ? normals (*cloud) : std::vector<Eigen::Vector3d>();
 }
 
 void
@@ -54,6 +66,7 @@ CorrespondenceRejectorRigidRANSAC::setInputTarget (
 {
   has_target_ = static_cast<bool> (cloud);
   target_ = cloud ? positions (*cloud) : std::vector<Eigen::Vector3d>();
+  target_normals_.clear();
 }
 
 void
@@ -62,12 +75,14 @@ CorrespondenceRejectorRigidRANSAC::setInputTarget (
 {
   has_target_ = static_cast<bool> (cloud);
   target_ = cloud ? positions (*cloud) : std::vector<Eigen::Vector3d>();
+  target_normals_ = cloud ? normals (*cloud) : std::vector<Eigen::Vector3d>();
 }
 
 void
 CorrespondenceRejectorRigidRANSAC::setSourcePoints (
     pcl::PCLPointCloud2::ConstPtr cloud2)
 {
+  source_normals_.clear();
   if (!cloud2) {
     has_source_ = false;
     source_.clear();
@@ -83,6 +98,7 @@ void
 CorrespondenceRejectorRigidRANSAC::setTargetPoints (
     pcl::PCLPointCloud2::ConstPtr cloud2)
 {
+  target_normals_.clear();
   if (!cloud2) {
     has_target_ = false;
     target_.clear();
@@ -138,7 +154,15 @@ CorrespondenceRejectorRigidRANSAC::getRemainingCorrespondences (
     pairs.emplace_back (original_correspondences[k].index_query,
                         original_correspondences[k].index_match);
 
-  if (!estimateRigidRANSAC (source_, target_, pairs, settings_, result_)) {
+  // Normals only when both sides have them (a PointNormal cloud on each side).
+  const bool oriented = !source_normals_.empty() && !target_normals_.empty();
+  if (!estimateRigidRANSAC (source_,
+                            target_,
+                            pairs,
+                            settings_,
+                            result_,
+                            oriented ? source_normals_ : std::vector<Eigen::Vector3d>(),
+                            oriented ? target_normals_ : std::vector<Eigen::Vector3d>())) {
     // Invalid input (settings, indices, too few pairs) is an error; a consensus that is
     // rejected is a legitimate "no registration" outcome, hence a warning.
     const bool searched = result_.samples > 0;

@@ -14,7 +14,9 @@ registerKeypointsByCost (const Eigen::MatrixXd& cost,
                          const std::vector<Eigen::Vector3d>& source_keypoints,
                          const std::vector<Eigen::Vector3d>& target_keypoints,
                          const PairwiseRegistrationSettings& settings,
-                         PairwiseRegistrationResult& result)
+                         PairwiseRegistrationResult& result,
+                         const std::vector<Eigen::Vector3d>& source_normals,
+                         const std::vector<Eigen::Vector3d>& target_normals)
 {
   result = PairwiseRegistrationResult();
   if (cost.rows() != static_cast<Eigen::Index> (source_keypoints.size()) ||
@@ -82,8 +84,13 @@ registerKeypointsByCost (const Eigen::MatrixXd& cost,
   pairs.reserve (result.candidates.size());
   for (const auto& c : result.candidates)
     pairs.emplace_back (c.index_query, c.index_match);
-  if (!estimateRigidRANSAC (
-          source_keypoints, target_keypoints, pairs, settings.ransac, result.ransac)) {
+  if (!estimateRigidRANSAC (source_keypoints,
+                            target_keypoints,
+                            pairs,
+                            settings.ransac,
+                            result.ransac,
+                            source_normals,
+                            target_normals)) {
     result.message = result.ransac.message;
     return false;
   }
@@ -114,14 +121,27 @@ registerKeypointsByCost (const Eigen::MatrixXd& cost,
     result.inliers.clear();
     return false;
   }
-  Eigen::Matrix3Xd src (3, result.inliers.size()), tgt (3, result.inliers.size());
-  for (std::size_t k = 0; k < result.inliers.size(); ++k) {
+  const Eigen::Index m = static_cast<Eigen::Index> (result.inliers.size());
+  const bool oriented = !source_normals.empty();
+  Eigen::Matrix3Xd src (3, m), tgt (3, m), src_n (3, oriented ? m : 0),
+      tgt_n (3, oriented ? m : 0);
+  for (Eigen::Index k = 0; k < m; ++k) {
     src.col (k) = source_keypoints[result.inliers[k].index_query];
     tgt.col (k) = target_keypoints[result.inliers[k].index_match];
+    if (oriented) {
+      src_n.col (k) = source_normals[result.inliers[k].index_query];
+      tgt_n.col (k) = target_normals[result.inliers[k].index_match];
+    }
   }
   Eigen::Matrix3d rotation;
   Eigen::Vector3d translation;
-  if (!estimateRigidKabsch (src, tgt, rotation, translation)) {
+  if (!estimateRigidKabsch (src,
+                            tgt,
+                            rotation,
+                            translation,
+                            src_n,
+                            tgt_n,
+                            settings.ransac.normal_lever)) {
     result.message = "degenerate one-to-one inlier set";
     result.inliers.clear();
     return false;
@@ -141,7 +161,9 @@ registerSignaturesMCHMM (
     const std::vector<Eigen::Vector3d>& target_keypoints,
     const PairwiseRegistrationSettings& settings,
     PairwiseRegistrationResult& result,
-    double* cost_seconds)
+    double* cost_seconds,
+    const std::vector<Eigen::Vector3d>& source_normals,
+    const std::vector<Eigen::Vector3d>& target_normals)
 {
   result = PairwiseRegistrationResult();
   if (!source_signatures || !target_signatures) {
@@ -168,8 +190,13 @@ registerSignaturesMCHMM (
     result.message = "MC-HMM cost matrix failed";
     return false;
   }
-  return registerKeypointsByCost (
-      cost, source_keypoints, target_keypoints, settings, result);
+  return registerKeypointsByCost (cost,
+                                  source_keypoints,
+                                  target_keypoints,
+                                  settings,
+                                  result,
+                                  source_normals,
+                                  target_normals);
 }
 
 } // namespace registration

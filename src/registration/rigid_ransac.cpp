@@ -13,14 +13,20 @@ namespace registration {
 
 namespace {
 
-/// Kabsch on the points P[idx[k]], Q[idx[k]] (k < n). See estimateRigidKabsch.
+/// Kabsch on the points P[idx[k]], Q[idx[k]] (k < n). See estimateRigidKabsch. With
+/// normals NP, NQ (same indexing) and a weight w > 0, each normal pair also adds w * NP
+/// NQ^T to the cross-covariance: it pulls the rotation like a point pair at distance
+/// sqrt(w) from the centroid.
 bool
 kabschIndexed (const std::vector<Eigen::Vector3d>& P,
                const std::vector<Eigen::Vector3d>& Q,
                const int* idx,
                int n,
                Eigen::Matrix3d& R,
-               Eigen::Vector3d& t)
+               Eigen::Vector3d& t,
+               const std::vector<Eigen::Vector3d>* NP = nullptr,
+               const std::vector<Eigen::Vector3d>* NQ = nullptr,
+               double normal_weight = 0.0)
 {
   R.setIdentity();
   t.setZero();
@@ -36,6 +42,9 @@ kabschIndexed (const std::vector<Eigen::Vector3d>& P,
   Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
   for (int k = 0; k < n; ++k)
     H.noalias() += (P[idx[k]] - pc) * (Q[idx[k]] - qc).transpose();
+  if (NP != nullptr && normal_weight > 0.0)
+    for (int k = 0; k < n; ++k)
+      H.noalias() += normal_weight * (*NP)[idx[k]] * (*NQ)[idx[k]].transpose();
   if (!H.allFinite())
     return false;
   const Eigen::JacobiSVD<Eigen::Matrix3d> svd (
@@ -122,18 +131,29 @@ struct Hypothesis {
 /// The pairs' points, gathered once, and the inlier test.
 class PairSet {
 public:
+  /// Empty normal vectors: no normals. Otherwise a pair with a non-finite normal is
+  /// not valid.
   PairSet (const std::vector<Eigen::Vector3d>& source,
            const std::vector<Eigen::Vector3d>& target,
+           const std::vector<Eigen::Vector3d>& source_normals,
+           const std::vector<Eigen::Vector3d>& target_normals,
            const std::vector<std::pair<int, int>>& pairs,
            double tau)
   : tau_ (tau)
   {
+    const bool normals = !source_normals.empty();
     p_.reserve (pairs.size());
     q_.reserve (pairs.size());
     for (std::size_t k = 0; k < pairs.size(); ++k) {
       p_.push_back (source[pairs[k].first]);
       q_.push_back (target[pairs[k].second]);
-      if (p_.back().allFinite() && q_.back().allFinite())
+      bool ok = p_.back().allFinite() && q_.back().allFinite();
+      if (normals) {
+        np_.push_back (source_normals[pairs[k].first]);
+        nq_.push_back (target_normals[pairs[k].second]);
+        ok = ok && np_.back().allFinite() && nq_.back().allFinite();
+      }
+      if (ok)
         valid_.push_back (static_cast<int> (k));
     }
   }
@@ -153,6 +173,33 @@ public:
   q () const
   {
     return q_;
+  }
+
+  /// Least-squares pose of the pairs `idx`; with normals and normal_weight > 0 they
+  /// join the fit (see kabschIndexed).
+  bool
+  fit (const std::vector<int>& idx, double normal_weight, Hypothesis& h) const
+  {
+    const bool normals = !np_.empty() && normal_weight > 0.0;
+    return kabschIndexed (p_,
+                          q_,
+                          idx.data(),
+                          static_cast<int> (idx.size()),
+                          h.R,
+                          h.t,
+                          normals ? &np_ : nullptr,
+                          normals ? &nq_ : nullptr,
+                          normal_weight);
+  }
+
+  /// Sum of the residuals of (R, t) over `idx`.
+  double
+  residualSum (const Hypothesis& h, const std::vector<int>& idx) const
+  {
+    double sum = 0.0;
+    for (const int k : idx)
+      sum += (h.R * p_[k] + h.t - q_[k]).norm();
+    return sum;
   }
 
   /// Counts the inliers of (R, t), sums their residuals, optionally lists them
@@ -205,7 +252,7 @@ public:
 
 private:
   double tau_;
-  std::vector<Eigen::Vector3d> p_, q_;
+  std::vector<Eigen::Vector3d> p_, q_, np_, nq_;
   std::vector<int> valid_;
 };
 
@@ -308,6 +355,8 @@ validateSettings (const RigidRANSACSettings& s)
     return "max_false_alarms must be > 0 (+inf disables the test)";
   if (s.null_shuffles < 0 || s.null_samples < 0)
     return "null_shuffles and null_samples must be >= 0";
+  if (!(s.normal_lever >= 0.0) || !std::isfinite (s.normal_lever))
+    return "normal_lever must be finite and >= 0";
   return "";
 }
 
@@ -317,22 +366,41 @@ bool
 estimateRigidKabsch (const Eigen::Matrix3Xd& src,
                      const Eigen::Matrix3Xd& tgt,
                      Eigen::Matrix3d& rotation,
-                     Eigen::Vector3d& translation)
+                     Eigen::Vector3d& translation,
+                     const Eigen::Matrix3Xd& src_normals,
+                     const Eigen::Matrix3Xd& tgt_normals,
+                     double normal_lever)
 {
   rotation.setIdentity();
   translation.setZero();
+  const bool normals = src_normals.cols() > 0 || tgt_normals.cols() > 0;
   if (src.cols() != tgt.cols() || src.cols() < 3 || !src.allFinite() ||
       !tgt.allFinite())
     return false;
+  if (normals && (src_normals.cols() != src.cols() || tgt_normals.cols() != src.cols() ||
+                  !src_normals.allFinite() || !tgt_normals.allFinite()))
+    return false;
   const int n = static_cast<int> (src.cols());
-  std::vector<Eigen::Vector3d> P (n), Q (n);
+  std::vector<Eigen::Vector3d> P (n), Q (n), NP, NQ;
   std::vector<int> idx (n);
   for (int k = 0; k < n; ++k) {
     P[k] = src.col (k);
     Q[k] = tgt.col (k);
+    if (normals) {
+      NP.push_back (src_normals.col (k));
+      NQ.push_back (tgt_normals.col (k));
+    }
     idx[k] = k;
   }
-  return kabschIndexed (P, Q, idx.data(), n, rotation, translation);
+  return kabschIndexed (P,
+                        Q,
+                        idx.data(),
+                        n,
+                        rotation,
+                        translation,
+                        normals ? &NP : nullptr,
+                        normals ? &NQ : nullptr,
+                        normal_lever * normal_lever);
 }
 
 bool
@@ -340,12 +408,24 @@ estimateRigidRANSAC (const std::vector<Eigen::Vector3d>& source,
                      const std::vector<Eigen::Vector3d>& target,
                      const std::vector<std::pair<int, int>>& pairs,
                      const RigidRANSACSettings& settings,
-                     RigidRANSACResult& result)
+                     RigidRANSACResult& result,
+                     const std::vector<Eigen::Vector3d>& source_normals,
+                     const std::vector<Eigen::Vector3d>& target_normals)
 {
   result = RigidRANSACResult();
   const std::string bad = validateSettings (settings);
   if (!bad.empty())
     return fail (result, "invalid settings: " + bad);
+  if (source_normals.empty() != target_normals.empty())
+    return fail (result, "normals must be given for both sides or for neither");
+  if (!source_normals.empty() && (source_normals.size() != source.size() ||
+                                  target_normals.size() != target.size())) {
+    std::ostringstream msg;
+    msg << "one normal per point is required (source " << source.size() << " points, "
+        << source_normals.size() << " normals; target " << target.size() << " points, "
+        << target_normals.size() << " normals)";
+    return fail (result, msg.str());
+  }
   for (std::size_t k = 0; k < pairs.size(); ++k) {
     const auto& pr = pairs[k];
     if (pr.first < 0 || pr.first >= static_cast<int> (source.size()) || pr.second < 0 ||
@@ -358,7 +438,7 @@ estimateRigidRANSAC (const std::vector<Eigen::Vector3d>& source,
     }
   }
   const double tau = settings.inlier_threshold;
-  const PairSet set (source, target, pairs, tau);
+  const PairSet set (source, target, source_normals, target_normals, pairs, tau);
   const std::vector<int>& order = set.valid();
   const int m = static_cast<int> (order.size());
   if (m < 3) {
@@ -475,23 +555,25 @@ estimateRigidRANSAC (const std::vector<Eigen::Vector3d>& source,
                  "no triplet passed the edge-length / area pre-checks (no rigidly "
                  "consistent sample)");
 
-  // Least-squares refinement on the inlier set until it is stable. A refit that loses
-  // inliers is discarded (keeps the previous pose).
+  // Least-squares refinement on the inlier set until it is stable. When a refit would
+  // lose inliers, the set is kept and the pose is its least-squares fit: the pose
+  // handed out is always fitted to all its inliers, never the bare triplet's (which
+  // was 0.9 deg worse on 5 of the 20 overlapping bunny pairs).
+  const double normal_weight = settings.normal_lever * settings.normal_lever;
   std::vector<int> inliers;
   set.score (best, &inliers);
   for (int it = 0; it < settings.refine_iterations && inliers.size() >= 3; ++it) {
     Hypothesis refit;
-    if (!kabschIndexed (set.p(),
-                        set.q(),
-                        inliers.data(),
-                        static_cast<int> (inliers.size()),
-                        refit.R,
-                        refit.t))
+    if (!set.fit (inliers, normal_weight, refit))
       break;
     std::vector<int> refit_inliers;
     set.score (refit, &refit_inliers);
-    if (refit.count < best.count)
+    if (refit.count < best.count) {
+      best.R = refit.R;
+      best.t = refit.t;
+      best.residual = set.residualSum (best, inliers);
       break;
+    }
     const bool stable = refit_inliers == inliers;
     best = refit;
     inliers.swap (refit_inliers);

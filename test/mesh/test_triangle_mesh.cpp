@@ -288,3 +288,29 @@ TEST (EuclideanBall, MatchesBruteForceOnAPlaneAndDoesNotBleedAcrossGaps)
     EXPECT_LT (b, offset);
   EXPECT_EQ (c2.collect (-1, 1.0, ball), 0);
 }
+
+TEST (SmoothedVertexNormals, ExactOnAPlaneRadialOnASphereNanOutOfRange)
+{
+  // A jittered plane: every vertex normal is (0, 0, +-1) up to orientation, so the mean
+  // is exactly the plane normal whatever the jitter.
+  const TriangleMesh plane = makeGridPlane (1.0, 20, 0.3, 5);
+  const std::vector<Eigen::Vector3d> n =
+      smoothedVertexNormals (plane, {220, 0, -1, plane.numVertices()}, 0.3);
+  ASSERT_EQ (n.size(), 4u);
+  EXPECT_NEAR (std::abs (n[0].z()), 1.0, 1e-12);
+  EXPECT_NEAR (std::abs (n[1].z()), 1.0, 1e-12); // a corner: a ball cut by the border
+  EXPECT_TRUE (n[2].hasNaN());
+  EXPECT_TRUE (n[3].hasNaN());
+
+  // Icosphere (4 subdivisions, edges ~0.08): the mean over a cap of radius 0.2 stays
+  // within 1.5 deg of the radius (the caps are not symmetric about their seed).
+  const TriangleMesh sphere = makeIcosphere (1.0, 4);
+  std::vector<int> seeds (50);
+  std::iota (seeds.begin(), seeds.end(), 0);
+  const std::vector<Eigen::Vector3d> s = smoothedVertexNormals (sphere, seeds, 0.2);
+  for (std::size_t k = 0; k < seeds.size(); ++k) {
+    const Eigen::Vector3d radial = sphere.vertex (seeds[k]).normalized();
+    EXPECT_NEAR (s[k].norm(), 1.0, 1e-12);
+    EXPECT_GT (s[k].dot (radial), std::cos (1.5 * M_PI / 180.0)) << "vertex " << seeds[k];
+  }
+}

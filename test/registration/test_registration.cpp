@@ -489,6 +489,14 @@ groundTruthMotion ()
   return T;
 }
 
+double
+rotationErrorRad (const Eigen::Matrix4d& a, const Eigen::Matrix4d& b)
+{
+  const Eigen::Matrix3d dR =
+      a.topLeftCorner<3, 3>().transpose() * b.topLeftCorner<3, 3>();
+  return std::acos (std::clamp ((dR.trace() - 1.0) / 2.0, -1.0, 1.0));
+}
+
 void
 expectProperRotation (const Eigen::Matrix3d& R)
 {
@@ -541,6 +549,86 @@ TEST (Kabsch, ProperRotationForGeneralPlanarAndReflectedInput)
   EXPECT_FALSE (estimateRigidKabsch (
       Eigen::Matrix3Xd::Ones (3, 4), Eigen::Matrix3Xd::Ones (3, 4), R, t));
   EXPECT_FALSE (estimateRigidKabsch (P.leftCols (2), Q.leftCols (2), R, t));
+}
+
+TEST (Kabsch, NormalsFixTheRotationOfACollinearSetAndKeepExactAnswersExact)
+{
+  const Eigen::Matrix4d T = groundTruthMotion();
+  const Eigen::Matrix3d Rgt = T.topLeftCorner<3, 3>();
+  const Eigen::Vector3d tgt_t = T.topRightCorner<3, 1>();
+  Eigen::Matrix3d R;
+  Eigen::Vector3d t;
+  // Collinear points alone leave the rotation about their line free (rejected above);
+  // two non-parallel normal pairs determine it.
+  Eigen::Matrix3Xd L (3, 5), N (3, 5);
+  for (int k = 0; k < 5; ++k) {
+    L.col (k) = Eigen::Vector3d (1.0, 2.0, 3.0) * k;
+    N.col (k) = Eigen::Vector3d (k % 2 == 0 ? 1.0 : 0.0, 1.0, -0.2 * k).normalized();
+  }
+  const Eigen::Matrix3Xd Lq = (Rgt * L).colwise() + tgt_t;
+  ASSERT_TRUE (estimateRigidKabsch (L, Lq, R, t, N, Rgt * N, 0.5));
+  expectProperRotation (R);
+  EXPECT_LT ((R - Rgt).norm(), 1e-12);
+  EXPECT_LT ((t - tgt_t).norm(), 1e-12);
+  // Exact data stay exact for any lever.
+  mesh::SplitMix64 rng (3);
+  Eigen::Matrix3Xd P (3, 8), NP (3, 8);
+  for (int k = 0; k < 8; ++k) {
+    P.col (k) = Eigen::Vector3d (rng.uniform(), rng.uniform(), rng.uniform());
+    NP.col (k) = Eigen::Vector3d (rng.normal(), rng.normal(), rng.normal()).normalized();
+  }
+  for (const double lever : {0.0, 0.1, 10.0}) {
+    ASSERT_TRUE (estimateRigidKabsch (
+        P, (Rgt * P).colwise() + tgt_t, R, t, NP, Rgt * NP, lever));
+    EXPECT_LT ((R - Rgt).norm(), 1e-12) << lever;
+    EXPECT_LT ((t - tgt_t).norm(), 1e-12) << lever;
+  }
+  // Normals for some points only, or non-finite ones, are refused.
+  EXPECT_FALSE (estimateRigidKabsch (
+      P, (Rgt * P).colwise() + tgt_t, R, t, NP.leftCols (4), Rgt * NP, 1.0));
+  Eigen::Matrix3Xd bad = NP;
+  bad (0, 2) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE (estimateRigidKabsch (P, (Rgt * P).colwise() + tgt_t, R, t, bad, bad, 1.0));
+}
+
+TEST (Kabsch, NormalsReduceTheRotationErrorOnAnElongatedNoisyPatch)
+{
+  // The bunny top2 / top3 situation: 8 keypoint pairs on a nearly flat strip 40 x 4
+  // (units ~ mm) with 1 unit of position noise, normals with ~3 deg of noise. The points
+  // barely fix the rotation about the strip's long axis; the normals do.
+  const Eigen::Matrix4d T = groundTruthMotion();
+  const Eigen::Matrix3d Rgt = T.topLeftCorner<3, 3>();
+  mesh::SplitMix64 rng (11);
+  double error_points = 0.0, error_normals = 0.0;
+  const int trials = 300;
+  for (int trial = 0; trial < trials; ++trial) {
+    Eigen::Matrix3Xd P (3, 8), Q (3, 8), NP (3, 8), NQ (3, 8);
+    for (int k = 0; k < 8; ++k) {
+      P.col (k) = Eigen::Vector3d (40.0 * rng.uniform(), 4.0 * rng.uniform(), 0.0);
+      NP.col (k) = Eigen::Vector3d (0.05 * rng.normal(), 0.05 * rng.normal(), 1.0)
+                       .normalized();
+      Q.col (k) = Rgt * P.col (k) +
+                  Eigen::Vector3d (rng.normal(), rng.normal(), rng.normal());
+      NQ.col (k) = (Rgt * NP.col (k) +
+                    0.05 * Eigen::Vector3d (rng.normal(), rng.normal(), rng.normal()))
+                       .normalized();
+    }
+    Eigen::Matrix3d R;
+    Eigen::Vector3d t;
+    Eigen::Matrix4d A = Eigen::Matrix4d::Identity();
+    ASSERT_TRUE (estimateRigidKabsch (P, Q, R, t));
+    A.topLeftCorner<3, 3>() = R;
+    error_points += rotationErrorRad (A, T);
+    ASSERT_TRUE (estimateRigidKabsch (P, Q, R, t, NP, NQ, 12.0));
+    expectProperRotation (R);
+    A.topLeftCorner<3, 3>() = R;
+    error_normals += rotationErrorRad (A, T);
+  }
+  error_points *= 180.0 / M_PI / trials;
+  error_normals *= 180.0 / M_PI / trials;
+  EXPECT_GT (error_points, 5.0); // the degenerate axis shows
+  EXPECT_LT (error_normals, 0.5 * error_points)
+      << "mean error " << error_normals << " vs " << error_points << " deg";
 }
 
 // === Rigid RANSAC
@@ -674,14 +762,6 @@ defaultSettings ()
   RigidRANSACSettings settings;
   settings.inlier_threshold = 0.02;
   return settings;
-}
-
-double
-rotationErrorRad (const Eigen::Matrix4d& a, const Eigen::Matrix4d& b)
-{
-  const Eigen::Matrix3d dR =
-      a.topLeftCorner<3, 3>().transpose() * b.topLeftCorner<3, 3>();
-  return std::acos (std::clamp ((dR.trace() - 1.0) / 2.0, -1.0, 1.0));
 }
 
 void
@@ -1004,6 +1084,118 @@ TEST (RigidRANSAC, NanDistancesAndNonFinitePointsAreTolerated)
   rejector.setInputSource (s.source);
   rejector.setInputTarget (s.target);
   expectExactRegistration (rejector, s);
+}
+
+TEST (RigidRANSAC, PoseIsTheLeastSquaresFitOfItsInliers)
+{
+  // Noisy inliers: the refinement stops either on a stable set or on a refit that would
+  // lose inliers; both must hand out the least-squares pose of the inlier set, never the
+  // bare triplet's. Checked against estimateRigidKabsch on the reported inliers.
+  QuietPcl quiet;
+  int checked = 0;
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    const Scene s = makeScene (60, 60, 0.4, 0.006, seed);
+    std::vector<Eigen::Vector3d> src, tgt;
+    for (const auto& p : s.source->points)
+      src.emplace_back (p.x, p.y, p.z);
+    for (const auto& p : s.target->points)
+      tgt.emplace_back (p.x, p.y, p.z);
+    std::vector<std::pair<int, int>> pairs;
+    for (const auto& c : s.correspondences)
+      pairs.emplace_back (c.index_query, c.index_match);
+    RigidRANSACResult result;
+    if (!estimateRigidRANSAC (src, tgt, pairs, defaultSettings(), result))
+      continue;
+    Eigen::Matrix3Xd P (3, result.inliers.size()), Q (3, result.inliers.size());
+    for (std::size_t k = 0; k < result.inliers.size(); ++k) {
+      P.col (k) = src[pairs[result.inliers[k]].first];
+      Q.col (k) = tgt[pairs[result.inliers[k]].second];
+    }
+    Eigen::Matrix3d R;
+    Eigen::Vector3d t;
+    ASSERT_TRUE (estimateRigidKabsch (P, Q, R, t));
+    EXPECT_LT ((result.transformation.topLeftCorner<3, 3>() - R).norm(), 1e-9) << seed;
+    EXPECT_LT ((result.transformation.topRightCorner<3, 1>() - t).norm(), 1e-9) << seed;
+    double residual = 0.0;
+    for (Eigen::Index k = 0; k < P.cols(); ++k)
+      residual += (R * P.col (k) + t - Q.col (k)).norm();
+    EXPECT_NEAR (result.residual_sum, residual, 1e-9) << seed;
+    ++checked;
+  }
+  EXPECT_GE (checked, 18);
+}
+
+TEST (RigidRANSAC, NormalsJoinTheRefitThroughTheRejector)
+{
+  // PointNormal clouds on both sides + normal_lever > 0: the rejector's pose is the
+  // engine's with normals, and differs from the positions-only pose (noisy normals); with
+  // a lever of 0 the normals change nothing.
+  const Scene s = makeScene (60, 60, 0.4, 0.006, 5);
+  const Eigen::Matrix3d R = s.motion.topLeftCorner<3, 3>();
+  mesh::SplitMix64 rng (17);
+  auto src = pcl::make_shared<pcl::PointCloud<pcl::PointNormal>>();
+  auto tgt = pcl::make_shared<pcl::PointCloud<pcl::PointNormal>>();
+  std::vector<Eigen::Vector3d> sp, tp, sn, tn;
+  for (const auto& p : s.source->points) {
+    pcl::PointNormal q;
+    q.getVector3fMap() = p.getVector3fMap();
+    const Eigen::Vector3d n =
+        Eigen::Vector3d (rng.normal(), rng.normal(), rng.normal()).normalized();
+    q.getNormalVector3fMap() = n.cast<float>();
+    src->push_back (q);
+    sp.push_back (q.getVector3fMap().cast<double>());
+    sn.push_back (q.getNormalVector3fMap().cast<double>());
+  }
+  // Target normals: the moved source normal of the point's twin is unknown here, so
+  // give every target point a noisy normal; only consistency is tested.
+  for (const auto& p : s.target->points) {
+    pcl::PointNormal q;
+    q.getVector3fMap() = p.getVector3fMap();
+    const Eigen::Vector3d n =
+        (R * Eigen::Vector3d (rng.normal(), rng.normal(), rng.normal())).normalized();
+    q.getNormalVector3fMap() = n.cast<float>();
+    tgt->push_back (q);
+    tp.push_back (q.getVector3fMap().cast<double>());
+    tn.push_back (q.getNormalVector3fMap().cast<double>());
+  }
+  std::vector<std::pair<int, int>> pairs;
+  std::vector<int> order (s.correspondences.size());
+  std::iota (order.begin(), order.end(), 0);
+  std::stable_sort (order.begin(), order.end(), [&] (int a, int b) {
+    return s.correspondences[a].distance < s.correspondences[b].distance;
+  });
+  for (const int k : order)
+    pairs.emplace_back (s.correspondences[k].index_query, s.correspondences[k].index_match);
+
+  RigidRANSACSettings settings = defaultSettings();
+  settings.normal_lever = 0.05;
+  RigidRANSACResult with_normals, without;
+  ASSERT_TRUE (estimateRigidRANSAC (sp, tp, pairs, settings, with_normals, sn, tn));
+  ASSERT_TRUE (estimateRigidRANSAC (sp, tp, pairs, settings, without));
+  EXPECT_GT ((with_normals.transformation - without.transformation).norm(), 1e-6);
+
+  CorrespondenceRejectorRigidRANSAC rejector (settings);
+  rejector.setInputSource (pcl::PointCloud<pcl::PointNormal>::ConstPtr (src));
+  rejector.setInputTarget (pcl::PointCloud<pcl::PointNormal>::ConstPtr (tgt));
+  pcl::Correspondences out;
+  rejector.getRemainingCorrespondences (s.correspondences, out);
+  ASSERT_TRUE (rejector.hasConverged());
+  EXPECT_LT ((rejector.getBestTransformationDouble() - with_normals.transformation).norm(),
+             1e-9);
+  expectProperRotation (rejector.getBestTransformationDouble().topLeftCorner<3, 3>());
+
+  settings.normal_lever = 0.0;
+  RigidRANSACResult lever_zero;
+  ASSERT_TRUE (estimateRigidRANSAC (sp, tp, pairs, settings, lever_zero, sn, tn));
+  EXPECT_EQ (lever_zero.transformation, without.transformation);
+
+  // Normal counts that do not match the points fail with a message.
+  RigidRANSACResult bad;
+  EXPECT_FALSE (estimateRigidRANSAC (sp, tp, pairs, settings, bad, sn, {}));
+  EXPECT_FALSE (bad.message.empty());
+  sn.pop_back();
+  EXPECT_FALSE (estimateRigidRANSAC (sp, tp, pairs, settings, bad, sn, tn));
+  EXPECT_NE (bad.message.find ("one normal per point"), std::string::npos);
 }
 
 TEST (RigidRANSAC, PclInterfaces)

@@ -34,5 +34,16 @@ private:
   unsigned epoch_ = 0;
 };
 
+/** \brief Unit normals of `vertices`: the mean of the mesh's vertex normals over each
+ * vertex's connected Euclidean ball of `radius` (mesh units).
+ *
+ * A single vertex normal of a range scan is tilted by its pixel noise; the ball mean is
+ * what orientation tests between views (RigidRANSACSettings::max_normal_angle_deg)
+ * need. Out-of-range vertices and balls whose normals cancel give NaN normals. */
+std::vector<Eigen::Vector3d>
+smoothedVertexNormals (const TriangleMesh& mesh,
+                       const std::vector<int>& vertices,
+                       double radius);
+
 } // namespace mesh
 } // namespace pcl_mchmm

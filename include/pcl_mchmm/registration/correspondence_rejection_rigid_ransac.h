@@ -25,9 +25,12 @@ namespace registration {
  * that random correspondences would reach by chance (no-overlap pairs), so a confident
  * wrong pose is not returned.
  *
- * Not a template: the algorithm only needs xyz, so positions are copied to double
- * precision from a PointXYZ or PointNormal cloud (overloads), or from a PCLPointCloud2
- * (ICP integration). That saves the impl/instantiation split and its compile time.
+ * Not a template: the algorithm only needs xyz (and optionally normals), so they are
+ * copied to double precision from a PointXYZ or PointNormal cloud (overloads), or the
+ * positions from a PCLPointCloud2 (ICP integration). That saves the impl/instantiation
+ * split and its compile time. When both clouds are PointNormal, the normals join the
+ * least-squares refit with the weight RigidRANSACSettings::normal_lever (0 by default:
+ * positions only).
  *
  * The remaining correspondences keep the input order; getInliersIndices() gives their
  * positions in the input vector (as PCL's rejector does). Correspondences whose points
@@ -153,6 +156,8 @@ protected:
   RigidRANSACSettings settings_;
   std::vector<Eigen::Vector3d> source_;
   std::vector<Eigen::Vector3d> target_;
+  std::vector<Eigen::Vector3d> source_normals_; ///< empty unless a PointNormal source
+  std::vector<Eigen::Vector3d> target_normals_; ///< empty unless a PointNormal target
   bool has_source_ = false;
   bool has_target_ = false;
   RigidRANSACResult result_;

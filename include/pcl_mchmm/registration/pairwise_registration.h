@@ -76,7 +76,8 @@ struct PairwiseRegistrationResult {
 
 /** \brief Assignment + RANSAC on a precomputed cost matrix (rows = source keypoints,
  * columns = target keypoints, lower = better, +inf = forbidden; NaN entries are treated
- * as forbidden).
+ * as forbidden). Optional keypoint normals (one per keypoint, both or neither) add
+ * the orientation test of RigidRANSACSettings::max_normal_angle_deg to RANSAC.
  * \return result.converged; false with result.message on size mismatch, an
  * invalid setting, too few candidates, or a RANSAC failure. */
 bool
@@ -84,12 +85,15 @@ registerKeypointsByCost (const Eigen::MatrixXd& cost,
                          const std::vector<Eigen::Vector3d>& source_keypoints,
                          const std::vector<Eigen::Vector3d>& target_keypoints,
                          const PairwiseRegistrationSettings& settings,
-                         PairwiseRegistrationResult& result);
+                         PairwiseRegistrationResult& result,
+                         const std::vector<Eigen::Vector3d>& source_normals = {},
+                         const std::vector<Eigen::Vector3d>& target_normals = {});
 
 /** \brief MC-HMM pair: the probabilistic cost matrix (CorrespondenceEstimationMCHMM
  * with settings.score), then registerKeypointsByCost. Signature k describes keypoint k;
  * invalid signatures never match. `cost_seconds` (optional) receives the wall time of
- * the cost matrix alone (the dominant cost of matching). */
+ * the cost matrix alone (the dominant cost of matching); the normals are those of
+ * registerKeypointsByCost. */
 bool
 registerSignaturesMCHMM (
     const pcl::PointCloud<MCHMMSignature>::ConstPtr& source_signatures,
@@ -98,7 +102,9 @@ registerSignaturesMCHMM (
     const std::vector<Eigen::Vector3d>& target_keypoints,
     const PairwiseRegistrationSettings& settings,
     PairwiseRegistrationResult& result,
-    double* cost_seconds = nullptr);
+    double* cost_seconds = nullptr,
+    const std::vector<Eigen::Vector3d>& source_normals = {},
+    const std::vector<Eigen::Vector3d>& target_normals = {});
 
 /** \brief Euclidean (L2) cost matrix between two clouds of a fixed-size PCL descriptor
  * (FPFH, SHOT, ...) through its pcl::DefaultPointRepresentation. Descriptors with a

@@ -44,8 +44,18 @@ struct RigidRANSACSettings {
   /// Failure when inliers / pairs is below this (default 0 = off; unitless, in [0, 1]).
   double min_inlier_ratio = 0.0;
   /// Least-squares refits on the inlier set, each followed by a new inlier search,
-  /// until the set is stable (default 5; 0 keeps the pose of the best triplet).
+  /// until the set is stable (default 5; 0 keeps the pose of the best triplet). A refit
+  /// that would lose inliers ends the loop with the least-squares pose of the current
+  /// set.
   int refine_iterations = 5;
+  /// Used only when normals are given (estimateRigidRANSAC's optional normals, or
+  /// PointNormal clouds in CorrespondenceRejectorRigidRANSAC): in the least-squares
+  /// refits, each inlier's normal pair pulls the rotation as much as a point pair at
+  /// this distance from the centroid would (mesh units; default 0 = points only). On a
+  /// small, elongated overlap the rotation about the long axis is barely fixed by the
+  /// points and a wrong pair near that axis tilts it; the normals fix it. On the bunny
+  /// scans d_K (4 tau_in) took the worst overlapping pair from 7.6 to 3.9 deg.
+  double normal_lever = 0.0;
   /// Failure when the best consensus could be explained by chance. Number of false
   /// alarms (a-contrario, as in Moisan & Stival's ORSA):
   ///   NFA = H * P[ Binomial(n - 3, p0) >= k - 3 ],
@@ -107,15 +117,22 @@ struct RigidRANSACResult {
  *
  * Minimises sum ||R src_k + t - tgt_k||^2 over rotations with det(R) = +1 (the SVD sign
  * fix), so a reflection is never returned, including for planar input (where the fix
- * gives the exact answer). \return false (R = I, t = 0) when there are fewer than 3
- * points, any is non-finite, or the points are (numerically) collinear or coincident:
- * then the rotation is not determined.
+ * gives the exact answer). Optional normals (one column per point, both or neither)
+ * add normal_lever^2 * sum ||R n_src - n_tgt||^2 to the objective: each normal pair
+ * weighs like a point pair at distance normal_lever (mesh units) from the centroid.
+ * \return false (R = I, t = 0) when there are fewer than 3 points, any point or normal
+ * is non-finite, the normal counts do not match, or the cross-covariance has rank <= 1
+ * (collinear or coincident points without normals to fix the rotation about the
+ * line).
  */
 bool
 estimateRigidKabsch (const Eigen::Matrix3Xd& src,
                      const Eigen::Matrix3Xd& tgt,
                      Eigen::Matrix3d& rotation,
-                     Eigen::Vector3d& translation);
+                     Eigen::Vector3d& translation,
+                     const Eigen::Matrix3Xd& src_normals = Eigen::Matrix3Xd(),
+                     const Eigen::Matrix3Xd& tgt_normals = Eigen::Matrix3Xd(),
+                     double normal_lever = 0.0);
 
 /** \brief Rigid RANSAC over `pairs` = (source index, target index), given in PROSAC
  * order (best first).
@@ -126,8 +143,15 @@ estimateRigidKabsch (const Eigen::Matrix3Xd& src,
  * estimateRigidKabsch, and scored by (#inliers, then the smaller residual sum). The
  * best one is refined by least squares on its inliers (<= refine_iterations times).
  * Pairs whose points are non-finite are never inliers. Deterministic: same input and
- * seed => same result. \return result.converged. On failure result.message says why
- * (invalid settings, out-of-range indices, fewer than 3 pairs, no valid sample, too few
+ * seed => same result.
+ *
+ * Optional normals: `source_normals[i]` is the unit normal of `source[i]` (likewise
+ * for the target); they join the least-squares refits with the weight of
+ * RigidRANSACSettings::normal_lever, and pairs with a non-finite normal are never
+ * inliers. Both empty (default) = positions only; otherwise both must match their
+ * point counts.
+ * \return result.converged. On failure result.message says why (invalid settings,
+ * out-of-range indices, normal counts, fewer than 3 pairs, no valid sample, too few
  * inliers, or a consensus explainable by chance).
  */
 bool
@@ -135,7 +159,9 @@ estimateRigidRANSAC (const std::vector<Eigen::Vector3d>& source,
                      const std::vector<Eigen::Vector3d>& target,
                      const std::vector<std::pair<int, int>>& pairs,
                      const RigidRANSACSettings& settings,
-                     RigidRANSACResult& result);
+                     RigidRANSACResult& result,
+                     const std::vector<Eigen::Vector3d>& source_normals = {},
+                     const std::vector<Eigen::Vector3d>& target_normals = {});
 
 } // namespace registration
 } // namespace pcl_mchmm

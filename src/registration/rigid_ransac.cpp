@@ -175,6 +175,13 @@ public:
     return q_;
   }
 
+  /// True when the pairs carry normals.
+  bool
+  hasNormals () const
+  {
+    return !np_.empty();
+  }
+
   /// Least-squares pose of the pairs `idx`; with normals and normal_weight > 0 they
   /// join the fit (see kabschIndexed).
   bool
@@ -559,12 +566,11 @@ estimateRigidRANSAC (const std::vector<Eigen::Vector3d>& source,
   // lose inliers, the set is kept and the pose is its least-squares fit: the pose
   // handed out is always fitted to all its inliers, never the bare triplet's (which
   // was 0.9 deg worse on 5 of the 20 overlapping bunny pairs).
-  const double normal_weight = settings.normal_lever * settings.normal_lever;
   std::vector<int> inliers;
   set.score (best, &inliers);
   for (int it = 0; it < settings.refine_iterations && inliers.size() >= 3; ++it) {
     Hypothesis refit;
-    if (!set.fit (inliers, normal_weight, refit))
+    if (!set.fit (inliers, 0.0, refit))
       break;
     std::vector<int> refit_inliers;
     set.score (refit, &refit_inliers);
@@ -579,6 +585,18 @@ estimateRigidRANSAC (const std::vector<Eigen::Vector3d>& source,
     inliers.swap (refit_inliers);
     if (stable)
       break;
+  }
+  // The normals only polish the pose of the final set. Inside the loop they changed
+  // which pairs became inliers, and a chance consensus grown that way passes the
+  // chance test (which models 3-pair poses): SHOT's no-overlap bunny pair bun000-bun180
+  // was accepted 163 deg off.
+  Hypothesis polished;
+  if (settings.refine_iterations > 0 && settings.normal_lever > 0.0 &&
+      set.hasNormals() &&
+      set.fit (inliers, settings.normal_lever * settings.normal_lever, polished)) {
+    best.R = polished.R;
+    best.t = polished.t;
+    best.residual = set.residualSum (best, inliers);
   }
   result.best_inlier_count = best.count;
 

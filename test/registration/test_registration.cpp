@@ -1125,11 +1125,11 @@ TEST (RigidRANSAC, PoseIsTheLeastSquaresFitOfItsInliers)
   EXPECT_GE (checked, 18);
 }
 
-TEST (RigidRANSAC, NormalsJoinTheRefitThroughTheRejector)
+TEST (RigidRANSAC, NormalsJoinTheFinalFitThroughTheRejector)
 {
   // PointNormal clouds on both sides + normal_lever > 0: the rejector's pose is the
-  // engine's with normals, and differs from the positions-only pose (noisy normals); with
-  // a lever of 0 the normals change nothing.
+  // engine's with normals, and differs from the positions-only pose (noisy normals)
+  // while the inliers stay the same; with a lever of 0 the normals change nothing.
   const Scene s = makeScene (60, 60, 0.4, 0.006, 5);
   const Eigen::Matrix3d R = s.motion.topLeftCorner<3, 3>();
   mesh::SplitMix64 rng (17);
@@ -1173,6 +1173,9 @@ TEST (RigidRANSAC, NormalsJoinTheRefitThroughTheRejector)
   ASSERT_TRUE (estimateRigidRANSAC (sp, tp, pairs, settings, with_normals, sn, tn));
   ASSERT_TRUE (estimateRigidRANSAC (sp, tp, pairs, settings, without));
   EXPECT_GT ((with_normals.transformation - without.transformation).norm(), 1e-6);
+  // They polish the pose only: same inliers, same acceptance statistics.
+  EXPECT_EQ (with_normals.inliers, without.inliers);
+  EXPECT_EQ (with_normals.false_alarms, without.false_alarms);
 
   CorrespondenceRejectorRigidRANSAC rejector (settings);
   rejector.setInputSource (pcl::PointCloud<pcl::PointNormal>::ConstPtr (src));

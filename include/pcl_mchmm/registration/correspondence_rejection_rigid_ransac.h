@@ -29,7 +29,7 @@ namespace registration {
  * copied to double precision from a PointXYZ or PointNormal cloud (overloads), or the
  * positions from a PCLPointCloud2 (ICP integration). That saves the impl/instantiation
  * split and its compile time. When both clouds are PointNormal, the normals join the
- * least-squares refit with the weight RigidRANSACSettings::normal_lever (0 by default:
+ * final least-squares fit with the weight RigidRANSACSettings::normal_lever (0 by default:
  * positions only).
  *
  * The remaining correspondences keep the input order; getInliersIndices() gives their

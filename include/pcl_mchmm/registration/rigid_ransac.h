@@ -49,9 +49,11 @@ struct RigidRANSACSettings {
   /// set.
   int refine_iterations = 5;
   /// Used only when normals are given (estimateRigidRANSAC's optional normals, or
-  /// PointNormal clouds in CorrespondenceRejectorRigidRANSAC): in the least-squares
-  /// refits, each inlier's normal pair pulls the rotation as much as a point pair at
-  /// this distance from the centroid would (mesh units; default 0 = points only). On a
+  /// PointNormal clouds in CorrespondenceRejectorRigidRANSAC): the pose handed out is
+  /// the least-squares fit of the final inlier set in which each inlier's normal pair
+  /// pulls the rotation as much as a point pair at this distance from the centroid
+  /// would (mesh units; default 0 = points only). The inlier set and the acceptance
+  /// tests are those of the points alone, so normals never make a consensus pass. On a
   /// small, elongated overlap the rotation about the long axis is barely fixed by the
   /// points and a wrong pair near that axis tilts it; the normals fix it. On the bunny
   /// scans d_K (4 tau_in) took the worst overlapping pair from 7.6 to 3.9 deg.
@@ -146,7 +148,7 @@ estimateRigidKabsch (const Eigen::Matrix3Xd& src,
  * seed => same result.
  *
  * Optional normals: `source_normals[i]` is the unit normal of `source[i]` (likewise
- * for the target); they join the least-squares refits with the weight of
+ * for the target); they join the final least-squares fit with the weight of
  * RigidRANSACSettings::normal_lever, and pairs with a non-finite normal are never
  * inliers. Both empty (default) = positions only; otherwise both must match their
  * point counts.

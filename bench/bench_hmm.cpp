@@ -7,6 +7,8 @@
 #include <pcl_mchmm/hmm/circular_hmm.h>
 #include <pcl_mchmm/hmm/scores.h>
 
+#include "hmm/forward_backward.h" // the private kernel (src/hmm)
+
 #include <benchmark/benchmark.h>
 
 #include <Eigen/Core>
@@ -97,6 +99,36 @@ BM_LogLikelihood (benchmark::State& state)
                           benchmark::Counter::kIs1000);
 }
 BENCHMARK (BM_LogLikelihood)->Arg (0)->Arg (1)->Unit (benchmark::kMicrosecond);
+
+/** The forward passes of one log-likelihood (15 rings of 150, two at a time) on
+ * precomputed emissions, with the AVX-512 kernels (arg 1, when the CPU has them) or the
+ * AVX2 ones (arg 0): the part of a log-likelihood that AVX-512 speeds up. Both give
+ * the same bits (test_hmm). */
+void
+BM_ForwardPass (benchmark::State& state)
+{
+  const bool avx512 = state.range (0) != 0;
+  if (avx512 && !detail::cpuHasAvx512()) {
+    state.SkipWithError ("this CPU has no AVX-512F");
+    return;
+  }
+  const auto& r = rings();
+  const int pairs = static_cast<int> (r.size()) / 2;
+  std::vector<detail::ForwardBackwardKernel<6, 4>> kernels (2 * pairs);
+  for (int k = 0; k < 2 * pairs; ++k) {
+    kernels[k].setModel (model());
+    kernels[k].setUseAvx512 (avx512);
+    kernels[k].computeEmissions (r[k]);
+  }
+  const int T = static_cast<int> (r.front().cols());
+  for (auto _ : state)
+    for (int p = 0; p < pairs; ++p) {
+      double a = 0.0, b = 0.0;
+      kernels[2 * p].forwardPair (kernels[2 * p + 1], T, a, b);
+      benchmark::DoNotOptimize (a + b);
+    }
+}
+BENCHMARK (BM_ForwardPass)->Arg (0)->Arg (1)->Unit (benchmark::kMicrosecond);
 
 /** A second model: the reference with permuted, perturbed states. */
 const CircularGaussianHMM&

@@ -95,6 +95,8 @@ expNonPositive (double x)
 
 inline bool
 cpuHasAvx2Fma ();
+inline bool
+cpuHasAvx512 ();
 
 #ifdef PCL_MCHMM_AVX2_DISPATCH
 /** expNonPositiveArray four lanes at a time (AVX2, no FMA: the same multiplies and adds
@@ -132,14 +134,60 @@ expNonPositiveArrayAvx2 (double* b, Eigen::Index count)
 }
 #endif
 
+#ifdef PCL_MCHMM_AVX2_DISPATCH
+/** expNonPositiveArrayAvx2 eight lanes at a time (AVX-512F). The target enables FMA,
+ * and GCC would fuse a plain multiply and add into one (a different rounding), so the
+ * arithmetic uses the explicitly rounded intrinsics, which it never fuses: the same
+ * operations as the scalar path, hence bit-identical results. Returns the number of
+ * entries done (a multiple of 8). */
+__attribute__ ((target ("avx512f"))) inline Eigen::Index
+expNonPositiveArrayAvx512 (double* b, Eigen::Index count)
+{
+  using namespace exp_constants;
+  constexpr int kRound = _MM_FROUND_CUR_DIRECTION;
+  const __m512d min = _mm512_set1_pd (kMin), log2e = _mm512_set1_pd (kLog2e),
+                shift = _mm512_set1_pd (kShift);
+  const __m512d ln2_hi = _mm512_set1_pd (kLn2Hi), ln2_lo = _mm512_set1_pd (kLn2Lo);
+  const __m512i shift_bits = _mm512_set1_epi64 (static_cast<long long> (kShiftBits));
+  const __m512i bias = _mm512_set1_epi64 (1023);
+  Eigen::Index i = 0;
+  for (; i + 8 <= count; i += 8) {
+    const __m512d x = _mm512_loadu_pd (b + i);
+    const __m512d xc = _mm512_max_pd (x, min);
+    const __m512d kf =
+        _mm512_add_round_pd (_mm512_mul_round_pd (xc, log2e, kRound), shift, kRound);
+    const __m512d n = _mm512_sub_round_pd (kf, shift, kRound);
+    const __m512d r = _mm512_sub_round_pd (
+        _mm512_sub_round_pd (xc, _mm512_mul_round_pd (n, ln2_hi, kRound), kRound),
+        _mm512_mul_round_pd (n, ln2_lo, kRound),
+        kRound);
+    __m512d p = _mm512_set1_pd (kCoefficients[0]);
+    for (int c = 1; c < 14; ++c)
+      p = _mm512_add_round_pd (_mm512_mul_round_pd (p, r, kRound),
+                               _mm512_set1_pd (kCoefficients[c]),
+                               kRound);
+    const __m512i e = _mm512_slli_epi64 (
+        _mm512_add_epi64 (_mm512_sub_epi64 (_mm512_castpd_si512 (kf), shift_bits),
+                          bias),
+        52);
+    const __m512d result = _mm512_mul_round_pd (p, _mm512_castsi512_pd (e), kRound);
+    _mm512_storeu_pd (
+        b + i, _mm512_maskz_mov_pd (_mm512_cmp_pd_mask (x, min, _CMP_GE_OQ), result));
+  }
+  return i;
+}
+#endif
+
 /** In place b[i] = expNonPositive(b[i]), i < count. */
 inline void
 expNonPositiveArray (double* b, Eigen::Index count)
 {
   Eigen::Index i = 0;
 #ifdef PCL_MCHMM_AVX2_DISPATCH
+  if (cpuHasAvx512())
+    i = expNonPositiveArrayAvx512 (b, count);
   if (cpuHasAvx2Fma())
-    i = expNonPositiveArrayAvx2 (b, count);
+    i += expNonPositiveArrayAvx2 (b + i, count - i);
 #endif
 #if defined(__SSE2__)
   using namespace exp_constants;
@@ -196,6 +244,18 @@ private:
   double product_ = 1.0;
   double log_sum_ = 0.0;
 };
+
+/** True when the CPU (and OS) execute AVX-512F besides AVX2 + FMA (checked once). */
+inline bool
+cpuHasAvx512 ()
+{
+#ifdef PCL_MCHMM_AVX2_DISPATCH
+  static const bool has = cpuHasAvx2Fma() && __builtin_cpu_supports ("avx512f");
+  return has;
+#else
+  return false;
+#endif
+}
 
 /** True when the CPU executes AVX2 and FMA (checked once). */
 inline bool
@@ -415,6 +475,164 @@ forwardSixStatesPairAvx2 (const double* A,
     for (int i = 0; i < 6; ++i) {
       F1_last[6 * j + i] = F[cur][12 * j + i];
       F2_last[6 * j + i] = F[cur][12 * j + 6 + i];
+    }
+  c1_last = c1;
+  c2_last = c2;
+  return true;
+}
+#endif
+
+#ifdef PCL_MCHMM_AVX2_DISPATCH
+/** forwardSixStatesAvx2 with AVX-512: a padded 8-row column is one 8-lane register, so
+ * a step is 36 multiply-adds instead of 72. Lanes 0-3 and 4-7 run exactly the AVX2
+ * kernel's lo and hi operations (same multiply-adds in the same order, then the same
+ * lo + hi sums), so the results are bit-identical to it (tested), whichever of the two
+ * a CPU runs. */
+__attribute__ ((target ("avx512f,avx2,fma"))) inline bool
+forwardSixStatesAvx512 (const double* A,
+                        const double* b,
+                        int T,
+                        double* F_store,
+                        LogProductAccumulator& log_c,
+                        double* F_last,
+                        double& c_last)
+{
+  alignas (64) double F[2][48];
+  auto unpad = [] (const double* padded, double* out) {
+    for (int j = 0; j < 6; ++j)
+      for (int i = 0; i < 6; ++i)
+        out[6 * j + i] = padded[8 * j + i];
+  };
+  std::fill (F[0], F[0] + 48, 0.0);
+  double c = 0.0;
+  for (int j = 0; j < 6; ++j) {
+    F[0][8 * j + j] = b[j];
+    c += b[j];
+  }
+  if (!(c > 0.0))
+    return false;
+  log_c.add (c);
+  if (F_store)
+    unpad (F[0], F_store);
+  int cur = 0;
+  for (int t = 1; t < T; ++t) {
+    const double* Fc = F[cur];
+    __m512d acc[6];
+#pragma GCC unroll 6
+    for (int j = 0; j < 6; ++j)
+      acc[j] = _mm512_setzero_pd();
+#pragma GCC unroll 6
+    for (int k = 0; k < 6; ++k) {
+      const __m512d f = _mm512_load_pd (Fc + 8 * k);
+#pragma GCC unroll 6
+      for (int j = 0; j < 6; ++j)
+        acc[j] = _mm512_fmadd_pd (f, _mm512_set1_pd (A[6 * j + k]), acc[j]);
+    }
+    const __m512d inv_c = _mm512_set1_pd (1.0 / c);
+    const double* bt = b + 6 * t;
+    double* Fn = F[1 - cur];
+    __m256d pair[6];
+#pragma GCC unroll 6
+    for (int j = 0; j < 6; ++j) {
+      const __m512d r =
+          _mm512_mul_pd (_mm512_mul_pd (acc[j], _mm512_set1_pd (bt[j])), inv_c);
+      _mm512_store_pd (Fn + 8 * j, r);
+      pair[j] =
+          _mm256_add_pd (_mm512_castpd512_pd256 (r), _mm512_extractf64x4_pd (r, 1));
+    }
+    c = sumOfSixAvx2 (pair);
+    if (!(c > 0.0) || !std::isfinite (c))
+      return false;
+    log_c.add (c);
+    cur = 1 - cur;
+    if (F_store)
+      unpad (F[cur], F_store + 36 * static_cast<std::ptrdiff_t> (t));
+  }
+  unpad (F[cur], F_last);
+  c_last = c;
+  return true;
+}
+#endif
+
+#ifdef PCL_MCHMM_AVX2_DISPATCH
+/** forwardSixStatesAvx512 (without storage) on two rings of the same model and length
+ * at once: the two independent chains hide each other's multiply-add latency, and
+ * share the broadcasts of A. Bit-identical to two single calls (and so to the AVX2
+ * kernels). False when either ring is impossible. */
+__attribute__ ((target ("avx512f,avx2,fma"))) inline bool
+forwardSixStatesPairAvx512 (const double* A,
+                            const double* b1,
+                            const double* b2,
+                            int T,
+                            LogProductAccumulator& log_c1,
+                            LogProductAccumulator& log_c2,
+                            double* F1_last,
+                            double* F2_last,
+                            double& c1_last,
+                            double& c2_last)
+{
+  // Ring 1's padded columns at F[.][8 k], ring 2's at F[.][48 + 8 k].
+  alignas (64) double F[2][96];
+  std::fill (F[0], F[0] + 96, 0.0);
+  double c1 = 0.0, c2 = 0.0;
+  for (int j = 0; j < 6; ++j) {
+    F[0][8 * j + j] = b1[j];
+    F[0][48 + 8 * j + j] = b2[j];
+    c1 += b1[j];
+    c2 += b2[j];
+  }
+  if (!(c1 > 0.0) || !(c2 > 0.0))
+    return false;
+  log_c1.add (c1);
+  log_c2.add (c2);
+  int cur = 0;
+  for (int t = 1; t < T; ++t) {
+    const double* Fc = F[cur];
+    double* Fn = F[1 - cur];
+    __m512d acc1[6], acc2[6];
+#pragma GCC unroll 6
+    for (int j = 0; j < 6; ++j)
+      acc1[j] = acc2[j] = _mm512_setzero_pd();
+#pragma GCC unroll 6
+    for (int k = 0; k < 6; ++k) {
+      const __m512d f1 = _mm512_load_pd (Fc + 8 * k);
+      const __m512d f2 = _mm512_load_pd (Fc + 48 + 8 * k);
+#pragma GCC unroll 6
+      for (int j = 0; j < 6; ++j) {
+        const __m512d a = _mm512_set1_pd (A[6 * j + k]);
+        acc1[j] = _mm512_fmadd_pd (f1, a, acc1[j]);
+        acc2[j] = _mm512_fmadd_pd (f2, a, acc2[j]);
+      }
+    }
+    const __m512d ic1 = _mm512_set1_pd (1.0 / c1), ic2 = _mm512_set1_pd (1.0 / c2);
+    const double* bt1 = b1 + 6 * t;
+    const double* bt2 = b2 + 6 * t;
+    __m256d pair1[6], pair2[6];
+#pragma GCC unroll 6
+    for (int j = 0; j < 6; ++j) {
+      const __m512d r1 =
+          _mm512_mul_pd (_mm512_mul_pd (acc1[j], _mm512_set1_pd (bt1[j])), ic1);
+      const __m512d r2 =
+          _mm512_mul_pd (_mm512_mul_pd (acc2[j], _mm512_set1_pd (bt2[j])), ic2);
+      _mm512_store_pd (Fn + 8 * j, r1);
+      _mm512_store_pd (Fn + 48 + 8 * j, r2);
+      pair1[j] =
+          _mm256_add_pd (_mm512_castpd512_pd256 (r1), _mm512_extractf64x4_pd (r1, 1));
+      pair2[j] =
+          _mm256_add_pd (_mm512_castpd512_pd256 (r2), _mm512_extractf64x4_pd (r2, 1));
+    }
+    c1 = sumOfSixAvx2 (pair1);
+    c2 = sumOfSixAvx2 (pair2);
+    if (!(c1 > 0.0) || !std::isfinite (c1) || !(c2 > 0.0) || !std::isfinite (c2))
+      return false;
+    log_c1.add (c1);
+    log_c2.add (c2);
+    cur = 1 - cur;
+  }
+  for (int j = 0; j < 6; ++j)
+    for (int i = 0; i < 6; ++i) {
+      F1_last[6 * j + i] = F[cur][8 * j + i];
+      F2_last[6 * j + i] = F[cur][48 + 8 * j + i];
     }
   c1_last = c1;
   c2_last = c2;
@@ -673,6 +891,16 @@ public:
   setUseAvx2 (bool on)
   {
     use_avx2_ = on && cpuHasAvx2Fma();
+    use_avx512_ = use_avx512_ && use_avx2_;
+  }
+
+  /** Within the AVX2 path, run the forward pass with AVX-512 when the CPU has it
+   * (default: yes; bit-identical either way, so this only exists for tests and
+   * benchmarks). */
+  void
+  setUseAvx512 (bool on)
+  {
+    use_avx512_ = on && use_avx2_ && cpuHasAvx512();
   }
 
   /** Scaled emissions of one ring: b̃_t(j) = exp(ℓ_t(j) - m_t) in column t of b_, m_t in
@@ -735,13 +963,14 @@ public:
 #ifdef PCL_MCHMM_AVX2_DISPATCH
     if (N == 6 && use_avx2_) {
       double c_last = 0.0;
-      if (!forwardSixStatesAvx2 (A_.data(),
-                                 b_.data(),
-                                 T,
-                                 store ? F_store_.data() : nullptr,
-                                 log_c,
-                                 F_cur_.data(),
-                                 c_last))
+      const auto kernel = use_avx512_ ? forwardSixStatesAvx512 : forwardSixStatesAvx2;
+      if (!kernel (A_.data(),
+                   b_.data(),
+                   T,
+                   store ? F_store_.data() : nullptr,
+                   log_c,
+                   F_cur_.data(),
+                   c_last))
         return -std::numeric_limits<double>::infinity();
       for (int t = 0; t < T; ++t)
         sum_m += m_ (t);
@@ -784,16 +1013,18 @@ public:
         other.emissions_ok_) {
       LogProductAccumulator log_c, other_log_c;
       double c_last = 0.0, other_c_last = 0.0;
-      if (!forwardSixStatesPairAvx2 (A_.data(),
-                                     b_.data(),
-                                     other.b_.data(),
-                                     T,
-                                     log_c,
-                                     other_log_c,
-                                     F_cur_.data(),
-                                     other.F_cur_.data(),
-                                     c_last,
-                                     other_c_last)) {
+      const auto kernel = use_avx512_ && other.use_avx512_ ? forwardSixStatesPairAvx512
+                                                           : forwardSixStatesPairAvx2;
+      if (!kernel (A_.data(),
+                   b_.data(),
+                   other.b_.data(),
+                   T,
+                   log_c,
+                   other_log_c,
+                   F_cur_.data(),
+                   other.F_cur_.data(),
+                   c_last,
+                   other_c_last)) {
         // One of the two is impossible; which one does not matter to the callers
         // (a sum over rings), so both are reported so.
         l_this = l_other = -std::numeric_limits<double>::infinity();
@@ -931,6 +1162,7 @@ private:
   int d_ = 0;
   int capacity_ = 0, store_capacity_ = 0;
   bool use_avx2_ = cpuHasAvx2Fma();
+  bool use_avx512_ = cpuHasAvx512();
   bool emissions_ok_ = true;
   MatNN A_;
   MatND mu_;

@@ -188,9 +188,49 @@ TEST (CircularForwardBackward, PairedForwardIsBitIdenticalToTwoSingleOnes)
   EXPECT_NEAR (m.logLikelihood (rings, true), by_ring, 1e-12 * std::abs (by_ring));
 }
 
+TEST (CircularForwardBackward, Avx512ForwardIsBitIdenticalToTheAvx2One)
+{
+  if (!detail::cpuHasAvx512())
+    GTEST_SKIP() << "this CPU has no AVX-512F";
+  int compared = 0;
+  for (int seed = 0; seed < 4; ++seed)
+    for (int T : {1, 2, 37, 150, 2000}) {
+      const CircularGaussianHMM m = randomModel (6, 4, 700 + seed);
+      const Ring r1 = m.sample (1, T, 13 + seed).front();
+      const Ring r2 = seed % 2 == 0 ? m.sample (1, T, 41 + seed).front()
+                                    : randomRing (4, T, seed, 8.0);
+      detail::ForwardBackwardKernel<6, 4> a2, b2, a5, b5;
+      a2.setUseAvx512 (false);
+      b2.setUseAvx512 (false);
+      for (auto* k : {&a2, &b2, &a5, &b5})
+        k->setModel (m);
+      a2.computeEmissions (r1);
+      a5.computeEmissions (r1);
+      // Single pass with storage, and the backward pass on what it stored.
+      EXPECT_EQ (a5.forward (T, true), a2.forward (T, true)) << seed << " " << T;
+      Eigen::MatrixXd g2 (6, T), g5 (6, T);
+      Eigen::Matrix<double, 6, 6> x2 = Eigen::Matrix<double, 6, 6>::Zero(),
+                                  x5 = Eigen::Matrix<double, 6, 6>::Zero();
+      a2.backward (T, g2, x2, nullptr);
+      a5.backward (T, g5, x5, nullptr);
+      EXPECT_EQ (g5, g2);
+      EXPECT_EQ (x5, x2);
+      // Paired pass.
+      b2.computeEmissions (r2);
+      b5.computeEmissions (r2);
+      double l2a = 0, l2b = 0, l5a = 0, l5b = 0;
+      a2.forwardPair (b2, T, l2a, l2b);
+      a5.forwardPair (b5, T, l5a, l5b);
+      EXPECT_EQ (l5a, l2a) << seed << " " << T;
+      EXPECT_EQ (l5b, l2b) << seed << " " << T;
+      ++compared;
+    }
+  EXPECT_EQ (compared, 20);
+}
+
 TEST (CircularForwardBackward, VectorisedExpIsBitIdenticalToTheScalarOne)
 {
-  // The array version (AVX2 when the CPU has it, else SSE2) against expNonPositive,
+  // The array versions (AVX-512, AVX2 and SSE2) against expNonPositive,
   // bit for bit, over [-800, 0] with the clamp boundary, 0 and -inf; an odd count
   // exercises every tail.
   std::vector<double> x;
@@ -207,11 +247,30 @@ TEST (CircularForwardBackward, VectorisedExpIsBitIdenticalToTheScalarOne)
                    -745.2,
                    -std::numeric_limits<double>::infinity()})
     x.push_back (v);
+  const Eigen::Index n = static_cast<Eigen::Index> (x.size());
+  auto expectScalarBits = [&] (const std::vector<double>& y, Eigen::Index done,
+                               const char* path) {
+    for (Eigen::Index i = 0; i < done; ++i) {
+      const double e = detail::expNonPositive (x[i]);
+      EXPECT_EQ (std::memcmp (&e, &y[i], sizeof (double)), 0)
+          << path << ": x = " << x[i];
+    }
+  };
   std::vector<double> y = x;
-  detail::expNonPositiveArray (y.data(), static_cast<Eigen::Index> (y.size()));
-  for (std::size_t i = 0; i < x.size(); ++i) {
-    const double e = detail::expNonPositive (x[i]);
-    EXPECT_EQ (std::memcmp (&e, &y[i], sizeof (double)), 0) << "x = " << x[i];
+  detail::expNonPositiveArray (y.data(), n); // the dispatched path, every tail
+  expectScalarBits (y, n, "dispatched");
+  // Each vector width on its own (the dispatcher runs only the widest one).
+  if (detail::cpuHasAvx2Fma()) {
+    y = x;
+    const Eigen::Index done = detail::expNonPositiveArrayAvx2 (y.data(), n);
+    EXPECT_EQ (done, n - n % 4);
+    expectScalarBits (y, done, "AVX2");
+  }
+  if (detail::cpuHasAvx512()) {
+    y = x;
+    const Eigen::Index done = detail::expNonPositiveArrayAvx512 (y.data(), n);
+    EXPECT_EQ (done, n - n % 8);
+    expectScalarBits (y, done, "AVX-512");
   }
 }
 

@@ -227,6 +227,8 @@ main (int argc, char** argv)
   }
   if (keypoints_out.empty())
     keypoints_out = out_path.substr (0, out_path.rfind ('.')) + "_keypoints.pcd";
+  if (!apps::prepareOutputPath (out_path) || !apps::prepareOutputPath (keypoints_out))
+    return 1;
 
   apps::Stopwatch total;
   pcl::PolygonMesh::Ptr polygon_mesh (new pcl::PolygonMesh);

@@ -390,6 +390,8 @@ main (int argc, char** argv)
     std::cerr << "error: --scenes, --models and --out are required (see --help)\n";
     return 1;
   }
+  if (!apps::prepareOutputPath (out))
+    return 1;
   std::vector<std::string> scenes;
   for (const auto& e : std::filesystem::directory_iterator (dir))
     if (e.path().extension() == ".json" &&

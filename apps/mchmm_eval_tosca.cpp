@@ -943,6 +943,8 @@ main (int argc, char** argv)
     pcl::console::print_error ("error: cannot create %s\n", out_dir.c_str());
     return 1;
   }
+  if (!apps::prepareOutputPath (out_path) || !apps::prepareOutputPath (plot_path))
+    return 1;
   const features::MCHMMSettings settings = apps::parseDescriptorSettings (argc, argv);
   hmm::ScoreMatrixSettings score;
   if (!apps::parseScoreSettings (argc, argv, score))

@@ -149,6 +149,8 @@ main (int argc, char** argv)
     std::cerr << "error: --models, --scene and -o are required (see --help)\n";
     return 1;
   }
+  if (!apps::prepareOutputPath (out) || !apps::prepareOutputPath (shot))
+    return 1;
   recognition::RecognitionSettings settings =
       apps::parseRecognitionSettings (argc, argv);
   if (!vp_text.empty()) {

@@ -7,6 +7,7 @@
 #include <pcl/console/print.h>
 
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <sstream>
@@ -106,6 +107,27 @@ parseScoreSettings (int argc, char** argv, hmm::ScoreMatrixSettings& settings)
   int threads = settings.num_threads;
   pcl::console::parse_argument (argc, argv, "--threads", threads);
   settings.num_threads = std::max (1, threads);
+  return true;
+}
+
+bool
+prepareOutputPath (const std::string& path)
+{
+  if (path.empty())
+    return true;
+  const std::filesystem::path folder =
+      std::filesystem::absolute (std::filesystem::path (path)).parent_path();
+  std::error_code ec;
+  std::filesystem::create_directories (folder, ec);
+  const std::filesystem::path probe = folder / ".pcl_mchmm_write_probe";
+  std::FILE* f = std::fopen (probe.c_str(), "wb");
+  if (f == nullptr) {
+    pcl::console::print_error (
+        "error: cannot write into %s (for %s)\n", folder.c_str(), path.c_str());
+    return false;
+  }
+  std::fclose (f);
+  std::filesystem::remove (probe, ec);
   return true;
 }
 

@@ -37,6 +37,12 @@ descriptorSettingsHelp ();
 bool
 parseScoreSettings (int argc, char** argv, hmm::ScoreMatrixSettings& settings);
 
+/** \brief Checks, before a long run, that `path` can be written later: creates its
+ * folder and tries a scratch file there. Prints an error and returns false when it
+ * cannot (an empty path is fine: nothing will be written). */
+bool
+prepareOutputPath (const std::string& path);
+
 /** \brief Writes JSON (indented) atomically; prints an error and returns false on
  * failure. */
 bool

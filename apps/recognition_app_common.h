@@ -61,6 +61,10 @@ recognitionHelp ()
     << ")\n"
     << "  --cache DIR            model descriptor cache (default "
        "/tmp/mchmm_model_cache)\n"
+    << "  --icp-check I          ICP early exit: after I iterations (default "
+    << d.icp_check_iteration << "; 0 = off) a pose whose visible fraction is\n"
+    << "                         below --icp-min-visible (default "
+    << d.icp_min_visible_fraction << ") stops there\n"
     << "  --threads N            (default " << d.num_threads << ")\n";
   return s.str();
 }
@@ -81,6 +85,9 @@ parseRecognitionSettings (int argc, char** argv)
   pcl::console::parse_argument (
       argc, argv, "--scene-threshold", s.scene_saliency_threshold);
   pcl::console::parse_argument (argc, argv, "--icp-iterations", s.icp_iterations);
+  pcl::console::parse_argument (argc, argv, "--icp-check", s.icp_check_iteration);
+  pcl::console::parse_argument (
+      argc, argv, "--icp-min-visible", s.icp_min_visible_fraction);
   pcl::console::parse_argument (
       argc, argv, "--assignment-quantile", s.assignment_quantile);
   pcl::console::parse_argument (

@@ -340,7 +340,9 @@ SceneVerifier::icp (const std::vector<Eigen::Vector3d>& points,
                     const std::vector<Eigen::Vector3d>& normals,
                     const Eigen::Matrix4d& pose,
                     double start_gate,
-                    int iterations) const
+                    int iterations,
+                    int check_iteration,
+                    double min_visible_fraction) const
 {
   const Impl& m = *impl_;
   Eigen::Matrix4d T = pose;
@@ -353,6 +355,10 @@ SceneVerifier::icp (const std::vector<Eigen::Vector3d>& points,
   std::vector<float> d2 (1);
   std::vector<Eigen::Vector3d> a, b;
   for (int it = 0; it < iterations; ++it) {
+    if (it == check_iteration && check_iteration > 0 &&
+        score (points, normals, T, false, nullptr).visible_fraction <
+            min_visible_fraction)
+      break;
     const double f = iterations > 1 ? static_cast<double> (it) / (iterations - 1) : 1.0;
     const double gate = start_gate * std::pow (end_gate / start_gate, f);
     a.clear();
@@ -391,6 +397,16 @@ SceneVerifier::verify (const std::vector<Eigen::Vector3d>& points,
                        const Eigen::Matrix4d& pose,
                        std::vector<int>* explained_vertices) const
 {
+  return score (points, normals, pose, true, explained_vertices);
+}
+
+VerificationResult
+SceneVerifier::score (const std::vector<Eigen::Vector3d>& points,
+                      const std::vector<Eigen::Vector3d>& normals,
+                      const Eigen::Matrix4d& pose,
+                      bool explain,
+                      std::vector<int>* explained_vertices) const
+{
   VerificationResult r;
   const Impl& m = *impl_;
   if (!m.scene || !isRigid (pose))
@@ -400,7 +416,7 @@ SceneVerifier::verify (const std::vector<Eigen::Vector3d>& points,
   const Eigen::Matrix3d R = pose.topLeftCorner<3, 3>();
   std::vector<int> idx (1), ridx;
   std::vector<float> d2 (1), rd2;
-  std::vector<char> covered (m.scene->numVertices(), 0);
+  std::vector<char> covered (explain ? m.scene->numVertices() : 0, 0);
   r.samples = static_cast<int> (points.size());
   for (std::size_t i = 0; i < points.size(); ++i) {
     const Eigen::Vector3d p = apply (pose, points[i]);
@@ -417,7 +433,7 @@ SceneVerifier::verify (const std::vector<Eigen::Vector3d>& points,
         continue;
       }
       ++r.inliers;
-      if (m.tree.radiusSearch (q, tau_, ridx, rd2) > 0)
+      if (explain && m.tree.radiusSearch (q, tau_, ridx, rd2) > 0)
         for (int v : ridx)
           if (active_[v])
             covered[v] = 1;
@@ -1165,8 +1181,13 @@ RecognitionByFitting::verifyPose (int index,
   const LibraryModel& m = models_[index];
   Eigen::Matrix4d T = pose;
   if (refine)
-    T = verifier_->icp (
-        m.samples, m.sample_normals, pose, icpStartGate(), settings_.icp_iterations);
+    T = verifier_->icp (m.samples,
+                        m.sample_normals,
+                        pose,
+                        icpStartGate(),
+                        settings_.icp_iterations,
+                        settings_.icp_check_iteration,
+                        settings_.icp_min_visible_fraction);
   return verifier_->verify (m.samples, m.sample_normals, T);
 }
 
@@ -1253,7 +1274,9 @@ RecognitionByFitting::recognize (std::vector<RecognitionHypothesis>& out,
                                  model.sample_normals,
                                  h.pose,
                                  gate,
-                                 settings_.icp_iterations);
+                                 settings_.icp_iterations,
+                                 settings_.icp_check_iteration,
+                                 settings_.icp_min_visible_fraction);
         h.round = round;
       }
       h.verification = verifier_->verify (model.samples, model.sample_normals, h.pose);

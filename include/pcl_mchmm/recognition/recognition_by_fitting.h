@@ -128,14 +128,18 @@ public:
   /** \brief Point-to-point ICP of `points` (model frame; normals for the visibility
    * test) onto the active scene, starting at `pose`; the gate shrinks from
    * `start_gate` to 1.5 tau_v over `iterations` iterations. Only predicted-visible
-   * points take part. \return the refined pose (the input when too few pairs remain).
-   */
+   * points take part. Early exit (off when `check_iteration` <= 0): after that many
+   * iterations, a pose whose visible fraction (VerificationResult::visible_fraction)
+   * is below `min_visible_fraction` is returned as it is, since it is headed for
+   * rejection. \return the refined pose (the input when too few pairs remain). */
   Eigen::Matrix4d
   icp (const std::vector<Eigen::Vector3d>& points,
        const std::vector<Eigen::Vector3d>& normals,
        const Eigen::Matrix4d& pose,
        double start_gate,
-       int iterations) const;
+       int iterations,
+       int check_iteration = 0,
+       double min_visible_fraction = 0.0) const;
 
   /** \brief Scores a pose (see VerificationResult). `explained_vertices` (optional)
    * receives the active scene vertices the inliers cover. */
@@ -158,6 +162,15 @@ public:
   }
 
 private:
+  /// verify(); `explain` false skips the coverage of the scene (the radius searches
+  /// that fill `explained`), which the ICP early exit does not need.
+  VerificationResult
+  score (const std::vector<Eigen::Vector3d>& points,
+         const std::vector<Eigen::Vector3d>& normals,
+         const Eigen::Matrix4d& pose,
+         bool explain,
+         std::vector<int>* explained_vertices) const;
+
   struct Impl;
   std::unique_ptr<Impl> impl_;
   std::vector<char> active_;
@@ -263,6 +276,14 @@ struct RecognitionSettings {
   /// ICP iterations (default 25) and start gate (<= 0 means d_K).
   int icp_iterations = 25;
   double icp_start_gate = 0.0;
+  /// ICP early exit (SceneVerifier::icp): after `icp_check_iteration` iterations
+  /// (default 10; <= 0 runs every pose to the end), a pose with a visible fraction below
+  /// `icp_min_visible_fraction` (default 0.4) stops there and goes to verification as
+  /// it is. Most RANSAC poses are wrong and fail verification; on the first 12 seed-1
+  /// scenes the 87 finally accepted poses all had >= 0.517 at iteration 10, the 582
+  /// rejected a median of 0.398: half of them stop, which saves ~1/4 of the ICP.
+  int icp_check_iteration = 10;
+  double icp_min_visible_fraction = 0.4;
   VerificationSettings verification;
   /// Scene region removed around a recognised model (<= 0 means 2 tau_v).
   double segmentation_radius = 0.0;

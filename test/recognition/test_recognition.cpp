@@ -185,6 +185,44 @@ TEST (RecognitionByFitting, VerifierRejectsWrongPoseAndAcceptsTrueOne)
   EXPECT_LT (v.verify (pc, nc, f.pose_a).inliers, good.inliers);
 }
 
+TEST (RecognitionByFitting, IcpEarlyExitStopsOnlyHopelessPoses)
+{
+  const Fixture& f = fixture();
+  const RecognitionSettings s = testSettings();
+  SceneVerifier v;
+  std::string error;
+  ASSERT_TRUE (v.setScene (f.scene, s.verification, &error)) << error;
+  std::vector<Eigen::Vector3d> pts, nrm;
+  for (int i = 0; i < f.models[0]->numVertices(); i += 2) {
+    pts.push_back (f.models[0]->vertex (i));
+    nrm.push_back (f.models[0]->vertexNormals()[i]);
+  }
+  const double gate = s.support_radius;
+  // A RANSAC-like start 3 deg and 2 mm off: it passes the check, so the early exit
+  // changes nothing (same pose, bit for bit) and ICP brings it closer to the truth.
+  const Eigen::Matrix4d start =
+      f.pose_a * pose (0.3, 1, 0.2, 3, Eigen::Vector3d (2, 0, 0)); // about the model
+  const Eigen::Matrix4d full = v.icp (pts, nrm, start, gate, 25);
+  const Eigen::Matrix4d checked = v.icp (pts, nrm, start, gate, 25, 10, 0.4);
+  EXPECT_EQ (checked, full);
+  expectPose (checked, f.pose_a, 1.5, 1.0); // from 3 deg and 2 mm
+  EXPECT_TRUE (v.verify (pts, nrm, checked).accepted);
+  // The wrong model at that place: hopeless from the start, so a check after 2
+  // iterations stops it (its pose differs from the full run's) and it is rejected.
+  std::vector<Eigen::Vector3d> pc, nc;
+  for (int i = 0; i < f.models[2]->numVertices(); i += 2) {
+    pc.push_back (f.models[2]->vertex (i));
+    nc.push_back (f.models[2]->vertexNormals()[i]);
+  }
+  Eigen::Matrix4d near = f.pose_a;
+  near (2, 3) -= 30.0; // in front of the sphere the scanner saw
+  const Eigen::Matrix4d wrong_full = v.icp (pc, nc, near, gate, 25);
+  const Eigen::Matrix4d wrong_checked = v.icp (pc, nc, near, gate, 25, 2, 0.4);
+  EXPECT_FALSE (wrong_checked.isApprox (wrong_full, 1e-9));
+  EXPECT_FALSE (v.verify (pc, nc, wrong_checked).accepted);
+  EXPECT_FALSE (v.verify (pc, nc, wrong_full).accepted);
+}
+
 TEST (RecognitionByFitting, CorrespondencesDrivePclGrouping)
 {
   const Fixture& f = fixture();

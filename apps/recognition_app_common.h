@@ -47,7 +47,8 @@ recognitionHelp ()
     << d.scene_keypoint_spacing << "; 0 = saliency keypoints)\n"
     << "  --curvature-ratio F    quadric-fit radius, F d_K (default "
     << d.curvature_radius_ratio << ")\n"
-    << "  --plane-distance F     drop scene keypoints within F d_K of the support plane "
+    << "  --plane-distance F     drop scene keypoints within F d_K of the support "
+       "plane "
        "(default "
     << d.support_plane_distance_ratio << "; 0 keeps them)\n"
     << "  --shot-max-distance D  SHOT baseline: squared-L2 cut of a match (default "
@@ -96,8 +97,10 @@ parseRecognitionSettings (int argc, char** argv)
   pcl::console::parse_argument (argc, argv, "--shot-radius", s.shot_radius);
   pcl::console::parse_argument (
       argc, argv, "--matches-per-keypoint", s.matches_per_scene_keypoint);
-  pcl::console::parse_argument (argc, argv, "--model-spacing", s.model_keypoint_spacing);
-  pcl::console::parse_argument (argc, argv, "--scene-spacing", s.scene_keypoint_spacing);
+  pcl::console::parse_argument (
+      argc, argv, "--model-spacing", s.model_keypoint_spacing);
+  pcl::console::parse_argument (
+      argc, argv, "--scene-spacing", s.scene_keypoint_spacing);
   pcl::console::parse_argument (
       argc, argv, "--curvature-ratio", s.curvature_radius_ratio);
   pcl::console::parse_argument (

@@ -7,11 +7,11 @@
 #include <pcl_mchmm/hmm/circular_hmm.h>
 #include <pcl_mchmm/hmm/scores.h>
 
-#include "hmm/forward_backward.h" // the private kernel (src/hmm)
-
 #include <benchmark/benchmark.h>
 
 #include <Eigen/Core>
+
+#include "hmm/forward_backward.h" // the private kernel (src/hmm)
 
 using namespace pcl_mchmm::hmm;
 

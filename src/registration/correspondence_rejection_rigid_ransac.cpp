@@ -155,14 +155,15 @@ CorrespondenceRejectorRigidRANSAC::getRemainingCorrespondences (
                         original_correspondences[k].index_match);
 
   // Normals only when both sides have them (a PointNormal cloud on each side).
+  static const std::vector<Eigen::Vector3d> none;
   const bool oriented = !source_normals_.empty() && !target_normals_.empty();
   if (!estimateRigidRANSAC (source_,
                             target_,
                             pairs,
                             settings_,
                             result_,
-                            oriented ? source_normals_ : std::vector<Eigen::Vector3d>(),
-                            oriented ? target_normals_ : std::vector<Eigen::Vector3d>())) {
+                            oriented ? source_normals_ : none,
+                            oriented ? target_normals_ : none)) {
     // Invalid input (settings, indices, too few pairs) is an error; a consensus that is
     // rejected is a legitimate "no registration" outcome, hence a warning.
     const bool searched = result_.samples > 0;

@@ -384,8 +384,9 @@ estimateRigidKabsch (const Eigen::Matrix3Xd& src,
   if (src.cols() != tgt.cols() || src.cols() < 3 || !src.allFinite() ||
       !tgt.allFinite())
     return false;
-  if (normals && (src_normals.cols() != src.cols() || tgt_normals.cols() != src.cols() ||
-                  !src_normals.allFinite() || !tgt_normals.allFinite()))
+  if (normals &&
+      (src_normals.cols() != src.cols() || tgt_normals.cols() != src.cols() ||
+       !src_normals.allFinite() || !tgt_normals.allFinite()))
     return false;
   const int n = static_cast<int> (src.cols());
   std::vector<Eigen::Vector3d> P (n), Q (n), NP, NQ;
@@ -564,8 +565,8 @@ estimateRigidRANSAC (const std::vector<Eigen::Vector3d>& source,
 
   // Least-squares refinement on the inlier set until it is stable. When a refit would
   // lose inliers, the set is kept and the pose is its least-squares fit: the pose
-  // handed out is always fitted to all its inliers, never the bare triplet's (which
-  // was 0.9 deg worse on 5 of the 20 overlapping bunny pairs).
+  // handed out is always fitted to all its inliers, never the bare triplet's (on the
+  // bunny scans that had left 8 of the 20 overlapping pairs 0.04-1.05 deg worse).
   std::vector<int> inliers;
   set.score (best, &inliers);
   for (int it = 0; it < settings.refine_iterations && inliers.size() >= 3; ++it) {

@@ -248,14 +248,14 @@ TEST (CircularForwardBackward, VectorisedExpIsBitIdenticalToTheScalarOne)
                    -std::numeric_limits<double>::infinity()})
     x.push_back (v);
   const Eigen::Index n = static_cast<Eigen::Index> (x.size());
-  auto expectScalarBits = [&] (const std::vector<double>& y, Eigen::Index done,
-                               const char* path) {
-    for (Eigen::Index i = 0; i < done; ++i) {
-      const double e = detail::expNonPositive (x[i]);
-      EXPECT_EQ (std::memcmp (&e, &y[i], sizeof (double)), 0)
-          << path << ": x = " << x[i];
-    }
-  };
+  auto expectScalarBits =
+      [&] (const std::vector<double>& y, Eigen::Index done, const char* path) {
+        for (Eigen::Index i = 0; i < done; ++i) {
+          const double e = detail::expNonPositive (x[i]);
+          EXPECT_EQ (std::memcmp (&e, &y[i], sizeof (double)), 0)
+              << path << ": x = " << x[i];
+        }
+      };
   std::vector<double> y = x;
   detail::expNonPositiveArray (y.data(), n); // the dispatched path, every tail
   expectScalarBits (y, n, "dispatched");

@@ -311,6 +311,7 @@ TEST (SmoothedVertexNormals, ExactOnAPlaneRadialOnASphereNanOutOfRange)
   for (std::size_t k = 0; k < seeds.size(); ++k) {
     const Eigen::Vector3d radial = sphere.vertex (seeds[k]).normalized();
     EXPECT_NEAR (s[k].norm(), 1.0, 1e-12);
-    EXPECT_GT (s[k].dot (radial), std::cos (1.5 * M_PI / 180.0)) << "vertex " << seeds[k];
+    EXPECT_GT (s[k].dot (radial), std::cos (1.5 * M_PI / 180.0))
+        << "vertex " << seeds[k];
   }
 }

@@ -332,7 +332,8 @@ TEST (RecognitionByFitting, ModelCacheRoundTripsAndRejectsOtherSettings)
   ASSERT_TRUE (again.loadModel ("a", f.models[0], path, &error)) << error;
   ASSERT_EQ (again.model (0).keypoints.size(), rec.model (0).keypoints.size());
   for (std::size_t i = 0; i < rec.model (0).keypoints.size(); ++i) {
-    EXPECT_LT ((again.model (0).keypoints[i] - rec.model (0).keypoints[i]).norm(), 1e-4);
+    EXPECT_LT ((again.model (0).keypoints[i] - rec.model (0).keypoints[i]).norm(),
+               1e-4);
     EXPECT_EQ (again.model (0).mchmm[i].observations.size(),
                rec.model (0).mchmm[i].observations.size());
   }

@@ -575,7 +575,8 @@ TEST (Kabsch, NormalsFixTheRotationOfACollinearSetAndKeepExactAnswersExact)
   Eigen::Matrix3Xd P (3, 8), NP (3, 8);
   for (int k = 0; k < 8; ++k) {
     P.col (k) = Eigen::Vector3d (rng.uniform(), rng.uniform(), rng.uniform());
-    NP.col (k) = Eigen::Vector3d (rng.normal(), rng.normal(), rng.normal()).normalized();
+    NP.col (k) =
+        Eigen::Vector3d (rng.normal(), rng.normal(), rng.normal()).normalized();
   }
   for (const double lever : {0.0, 0.1, 10.0}) {
     ASSERT_TRUE (estimateRigidKabsch (
@@ -588,14 +589,15 @@ TEST (Kabsch, NormalsFixTheRotationOfACollinearSetAndKeepExactAnswersExact)
       P, (Rgt * P).colwise() + tgt_t, R, t, NP.leftCols (4), Rgt * NP, 1.0));
   Eigen::Matrix3Xd bad = NP;
   bad (0, 2) = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_FALSE (estimateRigidKabsch (P, (Rgt * P).colwise() + tgt_t, R, t, bad, bad, 1.0));
+  EXPECT_FALSE (
+      estimateRigidKabsch (P, (Rgt * P).colwise() + tgt_t, R, t, bad, bad, 1.0));
 }
 
 TEST (Kabsch, NormalsReduceTheRotationErrorOnAnElongatedNoisyPatch)
 {
   // The bunny top2 / top3 situation: 8 keypoint pairs on a nearly flat strip 40 x 4
-  // (units ~ mm) with 1 unit of position noise, normals with ~3 deg of noise. The points
-  // barely fix the rotation about the strip's long axis; the normals do.
+  // (units ~ mm) with 1 unit of position noise, normals with ~3 deg of noise. The
+  // points barely fix the rotation about the strip's long axis; the normals do.
   const Eigen::Matrix4d T = groundTruthMotion();
   const Eigen::Matrix3d Rgt = T.topLeftCorner<3, 3>();
   mesh::SplitMix64 rng (11);
@@ -605,10 +607,10 @@ TEST (Kabsch, NormalsReduceTheRotationErrorOnAnElongatedNoisyPatch)
     Eigen::Matrix3Xd P (3, 8), Q (3, 8), NP (3, 8), NQ (3, 8);
     for (int k = 0; k < 8; ++k) {
       P.col (k) = Eigen::Vector3d (40.0 * rng.uniform(), 4.0 * rng.uniform(), 0.0);
-      NP.col (k) = Eigen::Vector3d (0.05 * rng.normal(), 0.05 * rng.normal(), 1.0)
-                       .normalized();
-      Q.col (k) = Rgt * P.col (k) +
-                  Eigen::Vector3d (rng.normal(), rng.normal(), rng.normal());
+      NP.col (k) =
+          Eigen::Vector3d (0.05 * rng.normal(), 0.05 * rng.normal(), 1.0).normalized();
+      Q.col (k) =
+          Rgt * P.col (k) + Eigen::Vector3d (rng.normal(), rng.normal(), rng.normal());
       NQ.col (k) = (Rgt * NP.col (k) +
                     0.05 * Eigen::Vector3d (rng.normal(), rng.normal(), rng.normal()))
                        .normalized();
@@ -1089,8 +1091,8 @@ TEST (RigidRANSAC, NanDistancesAndNonFinitePointsAreTolerated)
 TEST (RigidRANSAC, PoseIsTheLeastSquaresFitOfItsInliers)
 {
   // Noisy inliers: the refinement stops either on a stable set or on a refit that would
-  // lose inliers; both must hand out the least-squares pose of the inlier set, never the
-  // bare triplet's. Checked against estimateRigidKabsch on the reported inliers.
+  // lose inliers; both must hand out the least-squares pose of the inlier set, never
+  // the bare triplet's. Checked against estimateRigidKabsch on the reported inliers.
   QuietPcl quiet;
   int checked = 0;
   for (std::uint64_t seed = 1; seed <= 20; ++seed) {
@@ -1165,7 +1167,8 @@ TEST (RigidRANSAC, NormalsJoinTheFinalFitThroughTheRejector)
     return s.correspondences[a].distance < s.correspondences[b].distance;
   });
   for (const int k : order)
-    pairs.emplace_back (s.correspondences[k].index_query, s.correspondences[k].index_match);
+    pairs.emplace_back (s.correspondences[k].index_query,
+                        s.correspondences[k].index_match);
 
   RigidRANSACSettings settings = defaultSettings();
   settings.normal_lever = 0.05;
@@ -1183,8 +1186,9 @@ TEST (RigidRANSAC, NormalsJoinTheFinalFitThroughTheRejector)
   pcl::Correspondences out;
   rejector.getRemainingCorrespondences (s.correspondences, out);
   ASSERT_TRUE (rejector.hasConverged());
-  EXPECT_LT ((rejector.getBestTransformationDouble() - with_normals.transformation).norm(),
-             1e-9);
+  EXPECT_LT (
+      (rejector.getBestTransformationDouble() - with_normals.transformation).norm(),
+      1e-9);
   expectProperRotation (rejector.getBestTransformationDouble().topLeftCorner<3, 3>());
 
   settings.normal_lever = 0.0;

@@ -38,8 +38,9 @@ private:
  * vertex's connected Euclidean ball of `radius` (mesh units).
  *
  * A single vertex normal of a range scan is tilted by its pixel noise; the ball mean is
- * what orientation tests between views (RigidRANSACSettings::max_normal_angle_deg)
- * need. Out-of-range vertices and balls whose normals cancel give NaN normals. */
+ * what comparisons of normals between views need (e.g. the keypoint normals of
+ * RigidRANSACSettings::normal_lever). Out-of-range vertices and balls whose normals
+ * cancel give NaN normals. */
 std::vector<Eigen::Vector3d>
 smoothedVertexNormals (const TriangleMesh& mesh,
                        const std::vector<int>& vertices,

@@ -277,11 +277,12 @@ struct RecognitionSettings {
   int icp_iterations = 25;
   double icp_start_gate = 0.0;
   /// ICP early exit (SceneVerifier::icp): after `icp_check_iteration` iterations
-  /// (default 10; <= 0 runs every pose to the end), a pose with a visible fraction below
-  /// `icp_min_visible_fraction` (default 0.4) stops there and goes to verification as
-  /// it is. Most RANSAC poses are wrong and fail verification; on the first 12 seed-1
-  /// scenes the 87 finally accepted poses all had >= 0.517 at iteration 10, the 582
-  /// rejected a median of 0.398: half of them stop, which saves ~1/4 of the ICP.
+  /// (default 10; <= 0 runs every pose to the end), a pose with a visible fraction
+  /// below `icp_min_visible_fraction` (default 0.4) stops there and goes to
+  /// verification as it is. Most RANSAC poses are wrong and fail verification; on the
+  /// first 12 seed-1 scenes the 87 finally accepted poses all had >= 0.517 at iteration
+  /// 10, the 582 rejected a median of 0.398: half of them stop, which saves ~1/4 of the
+  /// ICP.
   int icp_check_iteration = 10;
   double icp_min_visible_fraction = 0.4;
   VerificationSettings verification;

@@ -29,8 +29,8 @@ namespace registration {
  * copied to double precision from a PointXYZ or PointNormal cloud (overloads), or the
  * positions from a PCLPointCloud2 (ICP integration). That saves the impl/instantiation
  * split and its compile time. When both clouds are PointNormal, the normals join the
- * final least-squares fit with the weight RigidRANSACSettings::normal_lever (0 by default:
- * positions only).
+ * final least-squares fit with the weight RigidRANSACSettings::normal_lever (0 by
+ * default: positions only).
  *
  * The remaining correspondences keep the input order; getInliersIndices() gives their
  * positions in the input vector (as PCL's rejector does). Correspondences whose points

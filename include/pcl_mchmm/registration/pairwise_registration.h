@@ -76,8 +76,8 @@ struct PairwiseRegistrationResult {
 
 /** \brief Assignment + RANSAC on a precomputed cost matrix (rows = source keypoints,
  * columns = target keypoints, lower = better, +inf = forbidden; NaN entries are treated
- * as forbidden). Optional keypoint normals (one per keypoint, both or neither) add
- * the orientation test of RigidRANSACSettings::max_normal_angle_deg to RANSAC.
+ * as forbidden). Optional keypoint normals (one per keypoint, both or neither) join
+ * the final least-squares fit with the weight RigidRANSACSettings::normal_lever.
  * \return result.converged; false with result.message on size mismatch, an
  * invalid setting, too few candidates, or a RANSAC failure. */
 bool

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 
 using namespace pcl_mchmm;
 using recognition::DescriptorType;
@@ -144,60 +145,52 @@ diagnoseInstance (const recognition::RecognitionByFitting& rec,
           {"truth_icp_accepted", v1.accepted}};
 }
 
-nlohmann::json
-runMethod (const std::vector<std::string>& scenes,
-           const std::string& dir,
-           const std::vector<std::string>& model_names,
-           DescriptorType descriptor,
-           GroupingType grouping,
-           const recognition::RecognitionSettings& settings,
-           double model_size,
-           const std::string& cache,
-           bool diagnose,
-           std::vector<apps::Curve>& curves)
-{
-  recognition::RecognitionByFitting rec;
-  rec.setSettings (settings);
-  rec.setDescriptor (descriptor);
-  rec.setGrouping (grouping);
-  const std::string label =
-      recognition::toString (descriptor) + "+" + recognition::toString (grouping);
-  if (!apps::loadLibrary (rec, model_names, model_size, cache))
-    return nullptr;
-  std::vector<Instance> instances;
-  int false_positives = 0;
-  double seconds = 0.0;
-  recognition::RecognitionTimings sum;
-  nlohmann::json per_scene = nlohmann::json::array();
-  for (const auto& name : scenes) {
-    std::ifstream in (dir + "/" + name + ".json");
-    nlohmann::json truth;
-    try {
-      in >> truth;
-    }
-    catch (const std::exception& e) {
-      std::cerr << "error: " << name << ".json: " << e.what() << "\n";
-      return nullptr;
-    }
+/** One method (descriptor + grouping) over the scenes, one scene at a time, so that
+ * main() can interleave it with the baseline: both then see the same machine load,
+ * which drifts by 10-20% over a 50-scene run here. */
+class MethodRun {
+public:
+  MethodRun (DescriptorType descriptor,
+             GroupingType grouping,
+             const recognition::RecognitionSettings& settings,
+             bool diagnose)
+  : descriptor_ (descriptor)
+  , grouping_ (grouping)
+  , settings_ (settings)
+  , diagnose_ (diagnose)
+  , label_ (recognition::toString (descriptor) + "+" + recognition::toString (grouping))
+  {
+    rec_.setSettings (settings);
+    rec_.setDescriptor (descriptor);
+    rec_.setGrouping (grouping);
+  }
+
+  bool
+  loadLibrary (const std::vector<std::string>& model_names,
+               double model_size,
+               const std::string& cache)
+  {
+    return apps::loadLibrary (rec_, model_names, model_size, cache);
+  }
+
+  /** Recognises one scene and scores it against `truth`; false (message printed) on
+   * an error. */
+  bool
+  runScene (const std::string& name,
+            const nlohmann::json& truth,
+            const std::shared_ptr<const mesh::TriangleMesh>& scene,
+            double load_seconds)
+  {
     std::string error;
-    apps::Stopwatch clock;
-    auto scene = apps::loadScene (dir + "/" + truth["mesh"].get<std::string>(),
-                                  settings.verification.viewpoint,
-                                  error);
-    if (!scene) {
-      std::cerr << "error: " << error << "\n";
-      return nullptr;
-    }
-    const double load_seconds = clock.seconds();
     apps::Stopwatch run;
     std::vector<recognition::RecognitionHypothesis> found;
-    if (!rec.setScene (scene, &error)) {
+    if (!rec_.setScene (scene, &error)) {
       std::cerr << "error: " << name << ": " << error << "\n";
-      return nullptr;
+      return false;
     }
     std::vector<nlohmann::json> diagnostics;
     double diagnose_seconds = 0.0;
-    if (diagnose) {
+    if (diagnose_) {
       apps::Stopwatch dclock;
       pcl::PointCloud<pcl::PointXYZ>::Ptr vertices (new pcl::PointCloud<pcl::PointXYZ>);
       for (const auto& v : scene->vertices())
@@ -206,12 +199,12 @@ runMethod (const std::vector<std::string>& scenes,
       tree.setInputCloud (vertices);
       for (const auto& gt : truth["models"]) {
         int index = -1;
-        for (int k = 0; k < rec.numModels(); ++k)
-          if (rec.model (k).name == gt["name"].get<std::string>())
+        for (int k = 0; k < rec_.numModels(); ++k)
+          if (rec_.model (k).name == gt["name"].get<std::string>())
             index = k;
         nlohmann::json d;
         if (index >= 0)
-          d = diagnoseInstance (rec, tree, index, fromRowMajor (gt["model_to_scene"]));
+          d = diagnoseInstance (rec_, tree, index, fromRowMajor (gt["model_to_scene"]));
         if (!d.is_null())
           std::cerr << "  diagnose " << gt["name"].get<std::string>() << " (occlusion "
                     << gt["occlusion"].get<double>() << "): " << d.dump() << "\n";
@@ -219,20 +212,21 @@ runMethod (const std::vector<std::string>& scenes,
       }
       diagnose_seconds = dclock.seconds();
     }
-    if (!rec.recognize (found, &error)) {
+    if (!rec_.recognize (found, &error)) {
       std::cerr << "error: " << name << ": " << error << "\n";
-      return nullptr;
+      return false;
     }
     const double s = run.seconds() - diagnose_seconds;
-    seconds += s;
-    const auto& t = rec.timings();
-    sum.scene_setup += t.scene_setup;
-    sum.scene_describe += t.scene_describe;
-    sum.matching += t.matching;
-    sum.hypotheses += t.hypotheses;
-    sum.icp_verify += t.icp_verify;
+    seconds_ += s;
+    const auto& t = rec_.timings();
+    sum_.scene_setup += t.scene_setup;
+    sum_.scene_describe += t.scene_describe;
+    sum_.matching += t.matching;
+    sum_.hypotheses += t.hypotheses;
+    sum_.icp_verify += t.icp_verify;
     nlohmann::json reported = nlohmann::json::array();
     std::vector<char> used (found.size(), 0);
+    const std::size_t first = instances_.size();
     for (const auto& gt : truth["models"]) {
       Instance inst;
       inst.scene = name;
@@ -246,7 +240,7 @@ runMethod (const std::vector<std::string>& scenes,
           inst.correct = inst.rot_err < 7.5 && inst.trans_err < 0.1 * inst.diag;
           used[k] = inst.correct;
         }
-      instances.push_back (inst);
+      instances_.push_back (inst);
     }
     int fp = 0;
     for (std::size_t k = 0; k < found.size(); ++k) {
@@ -260,90 +254,110 @@ runMethod (const std::vector<std::string>& scenes,
                            {"model_fraction", found[k].verification.model_fraction},
                            {"explained", found[k].verification.explained}});
     }
-    false_positives += fp;
+    false_positives_ += fp;
     int ok = 0;
-    for (std::size_t i = instances.size() - truth["models"].size();
-         i < instances.size();
-         ++i)
-      ok += instances[i].correct;
-    std::cerr << label << " " << name << ": " << ok << "/" << truth["models"].size()
+    nlohmann::json gts = nlohmann::json::array();
+    for (std::size_t i = first; i < instances_.size(); ++i) {
+      ok += instances_[i].correct;
+      gts.push_back (
+          {{"model", instances_[i].name},
+           {"occlusion", instances_[i].occlusion},
+           {"correct", instances_[i].correct},
+           {"rotation_error_deg", instances_[i].rot_err},
+           {"translation_error", instances_[i].trans_err},
+           {"diagnosis", diagnose_ ? diagnostics[i - first] : nlohmann::json()}});
+    }
+    std::cerr << label_ << " " << name << ": " << ok << "/" << truth["models"].size()
               << " correct, " << fp << " false positive(s), " << s << " s (load "
               << load_seconds << " s; setup " << t.scene_setup << ", describe "
               << t.scene_describe << ", match " << t.matching << ", hypotheses "
               << t.hypotheses << ", icp+verify " << t.icp_verify << ")\n";
-    nlohmann::json gts = nlohmann::json::array();
-    for (std::size_t i = instances.size() - truth["models"].size();
-         i < instances.size();
-         ++i)
-      gts.push_back (
-          {{"model", instances[i].name},
-           {"occlusion", instances[i].occlusion},
-           {"correct", instances[i].correct},
-           {"rotation_error_deg", instances[i].rot_err},
-           {"translation_error", instances[i].trans_err},
-           {"diagnosis",
-            diagnose ? diagnostics[i - (instances.size() - truth["models"].size())]
-                     : nlohmann::json()}});
-    per_scene.push_back ({{"scene", name},
-                          {"seconds", s},
-                          {"scene_keypoints", rec.sceneKeypoints().size()},
-                          {"instances", gts},
-                          {"reported", reported}});
+    per_scene_.push_back ({{"scene", name},
+                           {"seconds", s},
+                           {"scene_keypoints", rec_.sceneKeypoints().size()},
+                           {"instances", gts},
+                           {"reported", reported}});
+    return true;
   }
-  auto rate = [&] (double lo, double hi, int& n) {
-    int c = 0;
-    n = 0;
-    for (const auto& i : instances)
-      if (i.occlusion > lo && i.occlusion <= hi) {
-        ++n;
-        c += i.correct;
+
+  double
+  seconds () const
+  {
+    return seconds_;
+  }
+
+  /** The summary JSON over the scenes run so far; adds this method's rate curve. */
+  nlohmann::json
+  finish (double model_size, std::vector<apps::Curve>& curves) const
+  {
+    auto rate = [&] (double lo, double hi, int& n) {
+      int c = 0;
+      n = 0;
+      for (const auto& i : instances_)
+        if (i.occlusion > lo && i.occlusion <= hi) {
+          ++n;
+          c += i.correct;
+        }
+      return n > 0 ? static_cast<double> (c) / n : 0.0;
+    };
+    nlohmann::json bins = nlohmann::json::array();
+    apps::Curve curve;
+    curve.name = label_;
+    for (double lo = 0.55; lo < 0.949; lo += 0.05) {
+      int n = 0;
+      const double r = rate (lo, lo + 0.05, n);
+      bins.push_back ({{"occlusion", {lo, lo + 0.05}}, {"n", n}, {"rate", r}});
+      if (n > 0) {
+        curve.x.push_back (100.0 * (lo + 0.025));
+        curve.y.push_back (100.0 * r);
       }
-    return n > 0 ? static_cast<double> (c) / n : 0.0;
-  };
-  nlohmann::json bins = nlohmann::json::array();
-  apps::Curve curve;
-  curve.name = label;
-  for (double lo = 0.55; lo < 0.949; lo += 0.05) {
-    int n = 0;
-    const double r = rate (lo, lo + 0.05, n);
-    bins.push_back ({{"occlusion", {lo, lo + 0.05}}, {"n", n}, {"rate", r}});
-    if (n > 0) {
-      curve.x.push_back (100.0 * (lo + 0.025));
-      curve.y.push_back (100.0 * r);
     }
+    curves.push_back (curve);
+    int n84 = 0, n92 = 0, nall = 0;
+    const double r84 = rate (-1.0, 0.84, n84);
+    const double r92 = rate (0.84, 0.92, n92);
+    const double rall = rate (-1.0, 1.0, nall);
+    const double ns = std::max<std::size_t> (1, per_scene_.size());
+    std::cerr << label_ << ": rate <= 84% " << r84 << " (" << n84 << "), 84-92% " << r92
+              << " (" << n92 << "), all " << rall << ", false positives "
+              << false_positives_ << ", " << seconds_ / ns << " s/scene\n";
+    return {{"descriptor", recognition::toString (descriptor_)},
+            {"grouping", recognition::toString (grouping_)},
+            {"scenes", per_scene_.size()},
+            {"instances", instances_.size()},
+            {"rate_le_84", r84},
+            {"instances_le_84", n84},
+            {"rate_84_92", r92},
+            {"instances_84_92", n92},
+            {"rate_all", rall},
+            {"bins", bins},
+            {"false_positives", false_positives_},
+            {"seconds_per_scene", seconds_ / ns},
+            {"seconds_breakdown_per_scene",
+             {{"scene_setup", sum_.scene_setup / ns},
+              {"scene_describe", sum_.scene_describe / ns},
+              {"matching", sum_.matching / ns},
+              {"hypotheses", sum_.hypotheses / ns},
+              {"icp_verify", sum_.icp_verify / ns}}},
+            {"threads", settings_.num_threads},
+            {"support_radius", settings_.support_radius},
+            {"model_size", model_size},
+            {"per_scene", per_scene_}};
   }
-  curves.push_back (curve);
-  int n84 = 0, n92 = 0, nall = 0;
-  const double r84 = rate (-1.0, 0.84, n84);
-  const double r92 = rate (0.84, 0.92, n92);
-  const double rall = rate (-1.0, 1.0, nall);
-  const double ns = std::max<std::size_t> (1, scenes.size());
-  std::cerr << label << ": rate <= 84% " << r84 << " (" << n84 << "), 84-92% " << r92
-            << " (" << n92 << "), all " << rall << ", false positives "
-            << false_positives << ", " << seconds / ns << " s/scene\n";
-  return {{"descriptor", recognition::toString (descriptor)},
-          {"grouping", recognition::toString (grouping)},
-          {"scenes", scenes.size()},
-          {"instances", instances.size()},
-          {"rate_le_84", r84},
-          {"instances_le_84", n84},
-          {"rate_84_92", r92},
-          {"instances_84_92", n92},
-          {"rate_all", rall},
-          {"bins", bins},
-          {"false_positives", false_positives},
-          {"seconds_per_scene", seconds / ns},
-          {"seconds_breakdown_per_scene",
-           {{"scene_setup", sum.scene_setup / ns},
-            {"scene_describe", sum.scene_describe / ns},
-            {"matching", sum.matching / ns},
-            {"hypotheses", sum.hypotheses / ns},
-            {"icp_verify", sum.icp_verify / ns}}},
-          {"threads", settings.num_threads},
-          {"support_radius", settings.support_radius},
-          {"model_size", model_size},
-          {"per_scene", per_scene}};
-}
+
+private:
+  DescriptorType descriptor_;
+  GroupingType grouping_;
+  recognition::RecognitionSettings settings_;
+  bool diagnose_;
+  std::string label_;
+  recognition::RecognitionByFitting rec_;
+  std::vector<Instance> instances_;
+  int false_positives_ = 0;
+  double seconds_ = 0.0;
+  recognition::RecognitionTimings sum_;
+  nlohmann::json per_scene_ = nlohmann::json::array();
+};
 
 } // namespace
 
@@ -406,34 +420,50 @@ main (int argc, char** argv)
   }
   const recognition::RecognitionSettings settings =
       apps::parseRecognitionSettings (argc, argv);
-  std::vector<apps::Curve> curves;
-  nlohmann::json result = runMethod (scenes,
-                                     dir,
-                                     models,
-                                     descriptor,
-                                     grouping,
-                                     settings,
-                                     model_size,
-                                     cache,
-                                     diagnose,
-                                     curves);
-  if (result.is_null())
-    return 1;
-  if (baseline &&
-      !(descriptor == DescriptorType::SHOT && grouping == GroupingType::GC)) {
-    nlohmann::json b = runMethod (scenes,
-                                  dir,
-                                  models,
-                                  DescriptorType::SHOT,
-                                  GroupingType::GC,
-                                  settings,
-                                  model_size,
-                                  cache,
-                                  diagnose,
-                                  curves);
-    if (b.is_null())
+  // The method and, unless --no-baseline, PCL's SHOT + GC, interleaved scene by scene.
+  std::vector<std::unique_ptr<MethodRun>> runs;
+  runs.push_back (
+      std::make_unique<MethodRun> (descriptor, grouping, settings, diagnose));
+  if (baseline && !(descriptor == DescriptorType::SHOT && grouping == GroupingType::GC))
+    runs.push_back (std::make_unique<MethodRun> (
+        DescriptorType::SHOT, GroupingType::GC, settings, diagnose));
+  for (auto& r : runs)
+    if (!r->loadLibrary (models, model_size, cache))
       return 1;
-    result["baseline"] = b;
+  for (const auto& name : scenes) {
+    std::ifstream in (dir + "/" + name + ".json");
+    nlohmann::json truth;
+    try {
+      in >> truth;
+    }
+    catch (const std::exception& e) {
+      std::cerr << "error: " << name << ".json: " << e.what() << "\n";
+      return 1;
+    }
+    std::string error;
+    apps::Stopwatch clock;
+    const std::shared_ptr<const mesh::TriangleMesh> scene =
+        apps::loadScene (dir + "/" + truth["mesh"].get<std::string>(),
+                         settings.verification.viewpoint,
+                         error);
+    if (!scene) {
+      std::cerr << "error: " << error << "\n";
+      return 1;
+    }
+    const double load_seconds = clock.seconds();
+    for (auto& r : runs)
+      if (!r->runScene (name, truth, scene, load_seconds))
+        return 1;
+  }
+  std::vector<apps::Curve> curves;
+  nlohmann::json result = runs[0]->finish (model_size, curves);
+  if (runs.size() > 1) {
+    result["baseline"] = runs[1]->finish (model_size, curves);
+    // Both ran on each scene back to back, so this ratio is what the machine's load
+    // drift leaves least touched.
+    result["seconds_ratio_to_baseline"] = runs[0]->seconds() / runs[1]->seconds();
+    std::cerr << "time ratio to the baseline (interleaved per scene): "
+              << runs[0]->seconds() / runs[1]->seconds() << "\n";
   }
   if (!apps::writeJson (out, result))
     return 1;

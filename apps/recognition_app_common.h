@@ -62,6 +62,9 @@ recognitionHelp ()
     << ")\n"
     << "  --cache DIR            model descriptor cache (default "
        "/tmp/mchmm_model_cache)\n"
+    << "  --ransac-normal-lever F  keypoint normals join RANSAC's final pose fit, each "
+       "like a point\n                         pair F d_K from the centroid (default 0 "
+       "= points only)\n"
     << "  --icp-check I          ICP early exit: after I iterations (default "
     << d.icp_check_iteration << "; 0 = off) a pose whose visible fraction is\n"
     << "                         below --icp-min-visible (default "
@@ -106,6 +109,10 @@ parseRecognitionSettings (int argc, char** argv)
   pcl::console::parse_argument (
       argc, argv, "--plane-distance", s.support_plane_distance_ratio);
   pcl::console::parse_argument (argc, argv, "--hough-threshold", s.hough_threshold);
+  double lever_ratio = 0.0;
+  if (pcl::console::parse_argument (argc, argv, "--ransac-normal-lever", lever_ratio) >=
+      0)
+    s.ransac.normal_lever = lever_ratio * s.support_radius;
   s.num_threads = std::max (1, s.num_threads);
   return s;
 }

@@ -250,6 +250,10 @@ struct RecognitionSettings {
   /// RANSAC (inlier_threshold <= 0 means 0.5 d_K). The a-contrario test is off by
   /// default (max_false_alarms = +inf): with 4-16 right pairs among ~110 it rejected
   /// true poses, and here the verification stage, not the keypoint consensus, decides.
+  /// `ransac.normal_lever` > 0 puts the keypoint normals into the final pose fit (off
+  /// by default). At d_K it changed 4 of the 50 seed-1 scenes (+3 / -1 instances, the
+  /// one false positive gone) and 1 of the 12 seed-2 scenes (-1 instance in the 84-92%
+  /// band): a wash, so it was not made the default.
   registration::RigidRANSACSettings ransac = defaultRansac();
   /// GC grouping: consensus size (<= 0 means the RANSAC inlier threshold) and threshold
   /// (default 4).

@@ -293,6 +293,29 @@ sumOfSixAvx2 (const __m256d* p)
 }
 #endif
 
+/** F̃_1 = diag(b̃_1) as a 6 x 6 column-major block with columns padded to 8 rows (48
+ * doubles, the layout of the SIMD forward passes); returns its sum c_1. */
+inline double
+startPaddedForward (const double* b, double* F)
+{
+  std::fill (F, F + 48, 0.0);
+  double c = 0.0;
+  for (int j = 0; j < 6; ++j) {
+    F[8 * j + j] = b[j];
+    c += b[j];
+  }
+  return c;
+}
+
+/** The 6 x 6 block (36 doubles) of a block padded to 8 rows. */
+inline void
+unpadColumns (const double* padded, double* out)
+{
+  for (int j = 0; j < 6; ++j)
+    for (int i = 0; i < 6; ++i)
+      out[6 * j + i] = padded[8 * j + i];
+}
+
 #ifdef PCL_MCHMM_AVX2_DISPATCH
 /** The scaled forward recursion of ForwardBackwardKernel::forward for N = 6 states with
  * AVX2 + FMA: each 6-state column of F̃ is held padded to 8 rows (two 4-lane registers,
@@ -315,22 +338,12 @@ forwardSixStatesAvx2 (const double* A,
                       double& c_last)
 {
   alignas (32) double F[2][48];
-  auto unpad = [] (const double* padded, double* out) {
-    for (int j = 0; j < 6; ++j)
-      for (int i = 0; i < 6; ++i)
-        out[6 * j + i] = padded[8 * j + i];
-  };
-  std::fill (F[0], F[0] + 48, 0.0);
-  double c = 0.0;
-  for (int j = 0; j < 6; ++j) {
-    F[0][8 * j + j] = b[j];
-    c += b[j];
-  }
+  double c = startPaddedForward (b, F[0]);
   if (!(c > 0.0))
     return false;
   log_c.add (c);
   if (F_store)
-    unpad (F[0], F_store);
+    unpadColumns (F[0], F_store);
   int cur = 0;
   for (int t = 1; t < T; ++t) {
     const double* Fc = F[cur];
@@ -371,9 +384,9 @@ forwardSixStatesAvx2 (const double* A,
     log_c.add (c);
     cur = 1 - cur;
     if (F_store)
-      unpad (F[cur], F_store + 36 * static_cast<std::ptrdiff_t> (t));
+      unpadColumns (F[cur], F_store + 36 * static_cast<std::ptrdiff_t> (t));
   }
-  unpad (F[cur], F_last);
+  unpadColumns (F[cur], F_last);
   c_last = c;
   return true;
 }
@@ -483,82 +496,13 @@ forwardSixStatesPairAvx2 (const double* A,
 #endif
 
 #ifdef PCL_MCHMM_AVX2_DISPATCH
-/** forwardSixStatesAvx2 with AVX-512: a padded 8-row column is one 8-lane register, so
- * a step is 36 multiply-adds instead of 72. Lanes 0-3 and 4-7 run exactly the AVX2
- * kernel's lo and hi operations (same multiply-adds in the same order, then the same
- * lo + hi sums), so the results are bit-identical to it (tested), whichever of the two
- * a CPU runs. */
-__attribute__ ((target ("avx512f,avx2,fma"))) inline bool
-forwardSixStatesAvx512 (const double* A,
-                        const double* b,
-                        int T,
-                        double* F_store,
-                        LogProductAccumulator& log_c,
-                        double* F_last,
-                        double& c_last)
-{
-  alignas (64) double F[2][48];
-  auto unpad = [] (const double* padded, double* out) {
-    for (int j = 0; j < 6; ++j)
-      for (int i = 0; i < 6; ++i)
-        out[6 * j + i] = padded[8 * j + i];
-  };
-  std::fill (F[0], F[0] + 48, 0.0);
-  double c = 0.0;
-  for (int j = 0; j < 6; ++j) {
-    F[0][8 * j + j] = b[j];
-    c += b[j];
-  }
-  if (!(c > 0.0))
-    return false;
-  log_c.add (c);
-  if (F_store)
-    unpad (F[0], F_store);
-  int cur = 0;
-  for (int t = 1; t < T; ++t) {
-    const double* Fc = F[cur];
-    __m512d acc[6];
-#pragma GCC unroll 6
-    for (int j = 0; j < 6; ++j)
-      acc[j] = _mm512_setzero_pd();
-#pragma GCC unroll 6
-    for (int k = 0; k < 6; ++k) {
-      const __m512d f = _mm512_load_pd (Fc + 8 * k);
-#pragma GCC unroll 6
-      for (int j = 0; j < 6; ++j)
-        acc[j] = _mm512_fmadd_pd (f, _mm512_set1_pd (A[6 * j + k]), acc[j]);
-    }
-    const __m512d inv_c = _mm512_set1_pd (1.0 / c);
-    const double* bt = b + 6 * t;
-    double* Fn = F[1 - cur];
-    __m256d pair[6];
-#pragma GCC unroll 6
-    for (int j = 0; j < 6; ++j) {
-      const __m512d r =
-          _mm512_mul_pd (_mm512_mul_pd (acc[j], _mm512_set1_pd (bt[j])), inv_c);
-      _mm512_store_pd (Fn + 8 * j, r);
-      pair[j] =
-          _mm256_add_pd (_mm512_castpd512_pd256 (r), _mm512_extractf64x4_pd (r, 1));
-    }
-    c = sumOfSixAvx2 (pair);
-    if (!(c > 0.0) || !std::isfinite (c))
-      return false;
-    log_c.add (c);
-    cur = 1 - cur;
-    if (F_store)
-      unpad (F[cur], F_store + 36 * static_cast<std::ptrdiff_t> (t));
-  }
-  unpad (F[cur], F_last);
-  c_last = c;
-  return true;
-}
-#endif
-
-#ifdef PCL_MCHMM_AVX2_DISPATCH
-/** forwardSixStatesAvx512 (without storage) on two rings of the same model and length
- * at once: the two independent chains hide each other's multiply-add latency, and
- * share the broadcasts of A. Bit-identical to two single calls (and so to the AVX2
- * kernels). False when either ring is impossible. */
+/** forwardSixStatesPairAvx2 with AVX-512: each ring's padded 8-row column is one 8-lane
+ * register, so a step of both rings is 72 multiply-adds instead of 108, and the two
+ * independent chains hide each other's latency. Lanes 0-3 and 4-7 run exactly the
+ * single-ring AVX2 kernel's lo and hi operations (same multiply-adds in the same
+ * order, then the same lo + hi sums), so the results are bit-identical to the AVX2
+ * kernels (tested). False when either ring is impossible. (A single-ring AVX-512 pass,
+ * the E-step's, measured no faster than the AVX2 one: one latency-bound chain.) */
 __attribute__ ((target ("avx512f,avx2,fma"))) inline bool
 forwardSixStatesPairAvx512 (const double* A,
                             const double* b1,
@@ -573,14 +517,8 @@ forwardSixStatesPairAvx512 (const double* A,
 {
   // Ring 1's padded columns at F[.][8 k], ring 2's at F[.][48 + 8 k].
   alignas (64) double F[2][96];
-  std::fill (F[0], F[0] + 96, 0.0);
-  double c1 = 0.0, c2 = 0.0;
-  for (int j = 0; j < 6; ++j) {
-    F[0][8 * j + j] = b1[j];
-    F[0][48 + 8 * j + j] = b2[j];
-    c1 += b1[j];
-    c2 += b2[j];
-  }
+  double c1 = startPaddedForward (b1, F[0]);
+  double c2 = startPaddedForward (b2, F[0] + 48);
   if (!(c1 > 0.0) || !(c2 > 0.0))
     return false;
   log_c1.add (c1);
@@ -629,11 +567,8 @@ forwardSixStatesPairAvx512 (const double* A,
     log_c2.add (c2);
     cur = 1 - cur;
   }
-  for (int j = 0; j < 6; ++j)
-    for (int i = 0; i < 6; ++i) {
-      F1_last[6 * j + i] = F[cur][8 * j + i];
-      F2_last[6 * j + i] = F[cur][48 + 8 * j + i];
-    }
+  unpadColumns (F[cur], F1_last);
+  unpadColumns (F[cur] + 48, F2_last);
   c1_last = c1;
   c2_last = c2;
   return true;
@@ -891,16 +826,15 @@ public:
   setUseAvx2 (bool on)
   {
     use_avx2_ = on && cpuHasAvx2Fma();
-    use_avx512_ = use_avx512_ && use_avx2_;
   }
 
-  /** Within the AVX2 path, run the forward pass with AVX-512 when the CPU has it
-   * (default: yes; bit-identical either way, so this only exists for tests and
-   * benchmarks). */
+  /** Within the AVX2 path, run the paired forward pass (forwardPair) with AVX-512 when
+   * the CPU has it (default: yes; bit-identical either way, so this only exists for
+   * tests and benchmarks). */
   void
   setUseAvx512 (bool on)
   {
-    use_avx512_ = on && use_avx2_ && cpuHasAvx512();
+    use_avx512_ = on && cpuHasAvx512();
   }
 
   /** Scaled emissions of one ring: b̃_t(j) = exp(ℓ_t(j) - m_t) in column t of b_, m_t in
@@ -963,14 +897,13 @@ public:
 #ifdef PCL_MCHMM_AVX2_DISPATCH
     if (N == 6 && use_avx2_) {
       double c_last = 0.0;
-      const auto kernel = use_avx512_ ? forwardSixStatesAvx512 : forwardSixStatesAvx2;
-      if (!kernel (A_.data(),
-                   b_.data(),
-                   T,
-                   store ? F_store_.data() : nullptr,
-                   log_c,
-                   F_cur_.data(),
-                   c_last))
+      if (!forwardSixStatesAvx2 (A_.data(),
+                                 b_.data(),
+                                 T,
+                                 store ? F_store_.data() : nullptr,
+                                 log_c,
+                                 F_cur_.data(),
+                                 c_last))
         return -std::numeric_limits<double>::infinity();
       for (int t = 0; t < T; ++t)
         sum_m += m_ (t);

@@ -1084,17 +1084,14 @@ RecognitionByFitting::hypothesesFor (int index,
     // inliers are set aside and the rest is searched again; verification decides.
     for (int h = 0; h < settings_.max_hypotheses_per_model && pairs.size() >= 3; ++h) {
       registration::RigidRANSACResult result;
-      // Keypoint normals only with rs.normal_lever > 0 (default 0): otherwise they
-      // would still drop pairs with a non-finite normal.
-      static const std::vector<Eigen::Vector3d> none;
-      const bool oriented = rs.normal_lever > 0.0;
+      // The normals only act with rs.normal_lever > 0 (default 0).
       if (!registration::estimateRigidRANSAC (model.keypoints,
                                               scene_keypoints_,
                                               pairs,
                                               rs,
                                               result,
-                                              oriented ? model.keypoint_normals : none,
-                                              oriented ? scene_normals_ : none))
+                                              model.keypoint_normals,
+                                              scene_normals_))
         break;
       make (result.transformation, static_cast<int> (result.inliers.size()));
       std::vector<char> used (pairs.size(), 0);

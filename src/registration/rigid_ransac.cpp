@@ -14,9 +14,9 @@ namespace registration {
 namespace {
 
 /// Kabsch on the points P[idx[k]], Q[idx[k]] (k < n). See estimateRigidKabsch. With
-/// normals NP, NQ (same indexing) and a weight w > 0, each normal pair also adds w * NP
-/// NQ^T to the cross-covariance: it pulls the rotation like a point pair at distance
-/// sqrt(w) from the centroid.
+/// normals NP, NQ (same indexing) and a weight w > 0, each finite normal pair also adds
+/// w * NP NQ^T to the cross-covariance: it pulls the rotation like a point pair at
+/// distance sqrt(w) from the centroid.
 bool
 kabschIndexed (const std::vector<Eigen::Vector3d>& P,
                const std::vector<Eigen::Vector3d>& Q,
@@ -44,7 +44,8 @@ kabschIndexed (const std::vector<Eigen::Vector3d>& P,
     H.noalias() += (P[idx[k]] - pc) * (Q[idx[k]] - qc).transpose();
   if (NP != nullptr && normal_weight > 0.0)
     for (int k = 0; k < n; ++k)
-      H.noalias() += normal_weight * (*NP)[idx[k]] * (*NQ)[idx[k]].transpose();
+      if ((*NP)[idx[k]].allFinite() && (*NQ)[idx[k]].allFinite())
+        H.noalias() += normal_weight * (*NP)[idx[k]] * (*NQ)[idx[k]].transpose();
   if (!H.allFinite())
     return false;
   const Eigen::JacobiSVD<Eigen::Matrix3d> svd (
@@ -131,8 +132,8 @@ struct Hypothesis {
 /// The pairs' points, gathered once, and the inlier test.
 class PairSet {
 public:
-  /// Empty normal vectors: no normals. Otherwise a pair with a non-finite normal is
-  /// not valid.
+  /// Empty normal vectors: no normals. Normals never make a pair invalid: they only
+  /// enter the final fit (see fit()).
   PairSet (const std::vector<Eigen::Vector3d>& source,
            const std::vector<Eigen::Vector3d>& target,
            const std::vector<Eigen::Vector3d>& source_normals,
@@ -147,13 +148,11 @@ public:
     for (std::size_t k = 0; k < pairs.size(); ++k) {
       p_.push_back (source[pairs[k].first]);
       q_.push_back (target[pairs[k].second]);
-      bool ok = p_.back().allFinite() && q_.back().allFinite();
       if (normals) {
         np_.push_back (source_normals[pairs[k].first]);
         nq_.push_back (target_normals[pairs[k].second]);
-        ok = ok && np_.back().allFinite() && nq_.back().allFinite();
       }
-      if (ok)
+      if (p_.back().allFinite() && q_.back().allFinite())
         valid_.push_back (static_cast<int> (k));
     }
   }
@@ -384,9 +383,7 @@ estimateRigidKabsch (const Eigen::Matrix3Xd& src,
   if (src.cols() != tgt.cols() || src.cols() < 3 || !src.allFinite() ||
       !tgt.allFinite())
     return false;
-  if (normals &&
-      (src_normals.cols() != src.cols() || tgt_normals.cols() != src.cols() ||
-       !src_normals.allFinite() || !tgt_normals.allFinite()))
+  if (normals && (src_normals.cols() != src.cols() || tgt_normals.cols() != src.cols()))
     return false;
   const int n = static_cast<int> (src.cols());
   std::vector<Eigen::Vector3d> P (n), Q (n), NP, NQ;

@@ -188,7 +188,7 @@ TEST (CircularForwardBackward, PairedForwardIsBitIdenticalToTwoSingleOnes)
   EXPECT_NEAR (m.logLikelihood (rings, true), by_ring, 1e-12 * std::abs (by_ring));
 }
 
-TEST (CircularForwardBackward, Avx512ForwardIsBitIdenticalToTheAvx2One)
+TEST (CircularForwardBackward, Avx512PairedForwardIsBitIdenticalToTheAvx2One)
 {
   if (!detail::cpuHasAvx512())
     GTEST_SKIP() << "this CPU has no AVX-512F";
@@ -199,30 +199,21 @@ TEST (CircularForwardBackward, Avx512ForwardIsBitIdenticalToTheAvx2One)
       const Ring r1 = m.sample (1, T, 13 + seed).front();
       const Ring r2 = seed % 2 == 0 ? m.sample (1, T, 41 + seed).front()
                                     : randomRing (4, T, seed, 8.0);
-      detail::ForwardBackwardKernel<6, 4> a2, b2, a5, b5;
-      a2.setUseAvx512 (false);
-      b2.setUseAvx512 (false);
-      for (auto* k : {&a2, &b2, &a5, &b5})
-        k->setModel (m);
-      a2.computeEmissions (r1);
-      a5.computeEmissions (r1);
-      // Single pass with storage, and the backward pass on what it stored.
-      EXPECT_EQ (a5.forward (T, true), a2.forward (T, true)) << seed << " " << T;
-      Eigen::MatrixXd g2 (6, T), g5 (6, T);
-      Eigen::Matrix<double, 6, 6> x2 = Eigen::Matrix<double, 6, 6>::Zero(),
-                                  x5 = Eigen::Matrix<double, 6, 6>::Zero();
-      a2.backward (T, g2, x2, nullptr);
-      a5.backward (T, g5, x5, nullptr);
-      EXPECT_EQ (g5, g2);
-      EXPECT_EQ (x5, x2);
-      // Paired pass.
-      b2.computeEmissions (r2);
-      b5.computeEmissions (r2);
-      double l2a = 0, l2b = 0, l5a = 0, l5b = 0;
-      a2.forwardPair (b2, T, l2a, l2b);
-      a5.forwardPair (b5, T, l5a, l5b);
-      EXPECT_EQ (l5a, l2a) << seed << " " << T;
-      EXPECT_EQ (l5b, l2b) << seed << " " << T;
+      double avx2[2], avx512[2];
+      for (const bool wide : {false, true}) {
+        detail::ForwardBackwardKernel<6, 4> a, b;
+        for (auto* k : {&a, &b}) {
+          k->setUseAvx512 (wide);
+          k->setModel (m);
+        }
+        a.computeEmissions (r1);
+        b.computeEmissions (r2);
+        double* out = wide ? avx512 : avx2;
+        a.forwardPair (b, T, out[0], out[1]);
+      }
+      ASSERT_TRUE (std::isfinite (avx2[0]) && std::isfinite (avx2[1]));
+      EXPECT_EQ (avx512[0], avx2[0]) << seed << " " << T;
+      EXPECT_EQ (avx512[1], avx2[1]) << seed << " " << T;
       ++compared;
     }
   EXPECT_EQ (compared, 20);

@@ -115,6 +115,18 @@ testSettings ()
   return s;
 }
 
+/// Every second vertex of `mesh` and its normal (verification / ICP samples).
+void
+everySecondVertex (const mesh::TriangleMesh& mesh,
+                   std::vector<Eigen::Vector3d>& points,
+                   std::vector<Eigen::Vector3d>& normals)
+{
+  for (int i = 0; i < mesh.numVertices(); i += 2) {
+    points.push_back (mesh.vertex (i));
+    normals.push_back (mesh.vertexNormals()[i]);
+  }
+}
+
 void
 expectPose (const Eigen::Matrix4d& estimate,
             const Eigen::Matrix4d& truth,
@@ -163,10 +175,7 @@ TEST (RecognitionByFitting, VerifierRejectsWrongPoseAndAcceptsTrueOne)
   std::string error;
   ASSERT_TRUE (v.setScene (f.scene, s.verification, &error)) << error;
   std::vector<Eigen::Vector3d> pts, nrm;
-  for (int i = 0; i < f.models[0]->numVertices(); i += 2) {
-    pts.push_back (f.models[0]->vertex (i));
-    nrm.push_back (f.models[0]->vertexNormals()[i]);
-  }
+  everySecondVertex (*f.models[0], pts, nrm);
   const VerificationResult good = v.verify (pts, nrm, f.pose_a);
   EXPECT_TRUE (good.accepted);
   EXPECT_GT (good.visible_fraction, 0.95);
@@ -178,10 +187,7 @@ TEST (RecognitionByFitting, VerifierRejectsWrongPoseAndAcceptsTrueOne)
   EXPECT_LT (bad.visible_fraction, 0.2);
   // The wrong model at the right place.
   std::vector<Eigen::Vector3d> pc, nc;
-  for (int i = 0; i < f.models[2]->numVertices(); i += 2) {
-    pc.push_back (f.models[2]->vertex (i));
-    nc.push_back (f.models[2]->vertexNormals()[i]);
-  }
+  everySecondVertex (*f.models[2], pc, nc);
   EXPECT_LT (v.verify (pc, nc, f.pose_a).inliers, good.inliers);
 }
 
@@ -193,10 +199,7 @@ TEST (RecognitionByFitting, IcpEarlyExitStopsOnlyHopelessPoses)
   std::string error;
   ASSERT_TRUE (v.setScene (f.scene, s.verification, &error)) << error;
   std::vector<Eigen::Vector3d> pts, nrm;
-  for (int i = 0; i < f.models[0]->numVertices(); i += 2) {
-    pts.push_back (f.models[0]->vertex (i));
-    nrm.push_back (f.models[0]->vertexNormals()[i]);
-  }
+  everySecondVertex (*f.models[0], pts, nrm);
   const double gate = s.support_radius;
   // A RANSAC-like start 3 deg and 2 mm off: it passes the check, so the early exit
   // changes nothing (same pose, bit for bit) and ICP brings it closer to the truth.
@@ -210,10 +213,7 @@ TEST (RecognitionByFitting, IcpEarlyExitStopsOnlyHopelessPoses)
   // The wrong model at that place: hopeless from the start, so a check after 2
   // iterations stops it (its pose differs from the full run's) and it is rejected.
   std::vector<Eigen::Vector3d> pc, nc;
-  for (int i = 0; i < f.models[2]->numVertices(); i += 2) {
-    pc.push_back (f.models[2]->vertex (i));
-    nc.push_back (f.models[2]->vertexNormals()[i]);
-  }
+  everySecondVertex (*f.models[2], pc, nc);
   Eigen::Matrix4d near = f.pose_a;
   near (2, 3) -= 30.0; // in front of the sphere the scanner saw
   const Eigen::Matrix4d wrong_full = v.icp (pc, nc, near, gate, 25);

@@ -584,13 +584,15 @@ TEST (Kabsch, NormalsFixTheRotationOfACollinearSetAndKeepExactAnswersExact)
     EXPECT_LT ((R - Rgt).norm(), 1e-12) << lever;
     EXPECT_LT ((t - tgt_t).norm(), 1e-12) << lever;
   }
-  // Normals for some points only, or non-finite ones, are refused.
+  // Normals for some points only are refused; a non-finite normal leaves its pair's
+  // points in the fit (still exact here).
   EXPECT_FALSE (estimateRigidKabsch (
       P, (Rgt * P).colwise() + tgt_t, R, t, NP.leftCols (4), Rgt * NP, 1.0));
   Eigen::Matrix3Xd bad = NP;
   bad (0, 2) = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_FALSE (
-      estimateRigidKabsch (P, (Rgt * P).colwise() + tgt_t, R, t, bad, bad, 1.0));
+  ASSERT_TRUE (
+      estimateRigidKabsch (P, (Rgt * P).colwise() + tgt_t, R, t, bad, Rgt * bad, 1.0));
+  EXPECT_LT ((R - Rgt).norm(), 1e-12);
 }
 
 TEST (Kabsch, NormalsReduceTheRotationErrorOnAnElongatedNoisyPatch)
@@ -1176,9 +1178,19 @@ TEST (RigidRANSAC, NormalsJoinTheFinalFitThroughTheRejector)
   ASSERT_TRUE (estimateRigidRANSAC (sp, tp, pairs, settings, with_normals, sn, tn));
   ASSERT_TRUE (estimateRigidRANSAC (sp, tp, pairs, settings, without));
   EXPECT_GT ((with_normals.transformation - without.transformation).norm(), 1e-6);
-  // They polish the pose only: same inliers, same acceptance statistics.
+  // They polish the pose only: same inliers, same acceptance statistics, also when some
+  // normals are non-finite.
   EXPECT_EQ (with_normals.inliers, without.inliers);
   EXPECT_EQ (with_normals.false_alarms, without.false_alarms);
+  {
+    std::vector<Eigen::Vector3d> holes = sn;
+    for (std::size_t k = 0; k < holes.size(); k += 3)
+      holes[k].setConstant (std::numeric_limits<double>::quiet_NaN());
+    RigidRANSACResult partial;
+    ASSERT_TRUE (estimateRigidRANSAC (sp, tp, pairs, settings, partial, holes, tn));
+    EXPECT_EQ (partial.inliers, without.inliers);
+    expectProperRotation (partial.transformation.topLeftCorner<3, 3>());
+  }
 
   CorrespondenceRejectorRigidRANSAC rejector (settings);
   rejector.setInputSource (pcl::PointCloud<pcl::PointNormal>::ConstPtr (src));

@@ -121,9 +121,10 @@ struct RigidRANSACResult {
  * fix), so a reflection is never returned, including for planar input (where the fix
  * gives the exact answer). Optional normals (one column per point, both or neither)
  * add normal_lever^2 * sum ||R n_src - n_tgt||^2 to the objective: each normal pair
- * weighs like a point pair at distance normal_lever (mesh units) from the centroid.
- * \return false (R = I, t = 0) when there are fewer than 3 points, any point or normal
- * is non-finite, the normal counts do not match, or the cross-covariance has rank <= 1
+ * weighs like a point pair at distance normal_lever (mesh units) from the centroid; a
+ * pair with a non-finite normal contributes its points only.
+ * \return false (R = I, t = 0) when there are fewer than 3 points, any point is
+ * non-finite, the normal counts do not match, or the cross-covariance has rank <= 1
  * (collinear or coincident points without normals to fix the rotation about the
  * line).
  */
@@ -149,8 +150,8 @@ estimateRigidKabsch (const Eigen::Matrix3Xd& src,
  *
  * Optional normals: `source_normals[i]` is the unit normal of `source[i]` (likewise
  * for the target); they join the final least-squares fit with the weight of
- * RigidRANSACSettings::normal_lever, and pairs with a non-finite normal are never
- * inliers. Both empty (default) = positions only; otherwise both must match their
+ * RigidRANSACSettings::normal_lever (a pair with a non-finite normal contributes its
+ * points only). Both empty (default) = positions only; otherwise both must match their
  * point counts.
  * \return result.converged. On failure result.message says why (invalid settings,
  * out-of-range indices, normal counts, fewer than 3 pairs, no valid sample, too few

@@ -371,8 +371,10 @@ SceneVerifier::icp (const std::vector<Eigen::Vector3d>& points,
         continue;
       pcl::PointXYZ q;
       q.getVector3fMap() = p.cast<float>();
-      if (m.tree.nearestKSearch (q, 1, idx, d2) < 1 || d2[0] > gate * gate ||
-          !active_[idx[0]])
+      // The nearest neighbour within the gate, not the nearest one: a bounded search
+      // prunes every branch beyond the gate, and on a wrong pose most samples are far
+      // from the scene (the accepted pairs are the same).
+      if (m.tree.radiusSearch (q, gate, idx, d2, 1) < 1 || !active_[idx[0]])
         continue;
       if (n.dot (m.normals[idx[0]]) < 0.5)
         continue;
@@ -425,8 +427,7 @@ SceneVerifier::score (const std::vector<Eigen::Vector3d>& points,
       continue;
     pcl::PointXYZ q;
     q.getVector3fMap() = p.cast<float>();
-    const bool near =
-        m.tree.nearestKSearch (q, 1, idx, d2) >= 1 && d2[0] <= tau_ * tau_;
+    const bool near = m.tree.radiusSearch (q, tau_, idx, d2, 1) >= 1;
     if (near && n.dot (m.normals[idx[0]]) >= normal_cos) {
       if (!active_[idx[0]]) {
         ++r.occluded; // explained by an object found before

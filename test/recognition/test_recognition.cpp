@@ -10,12 +10,15 @@
 #include <pcl_mchmm/recognition/recognition_by_fitting.h>
 #include <pcl_mchmm/recognition/scene_generator.h>
 
+#include <pcl/kdtree/kdtree_flann.h>
 #include <pcl/recognition/cg/geometric_consistency.h>
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <fstream>
+#include <limits>
+#include <random>
 
 using namespace pcl_mchmm;
 using namespace pcl_mchmm::recognition;
@@ -221,6 +224,60 @@ TEST (RecognitionByFitting, IcpEarlyExitStopsOnlyHopelessPoses)
   EXPECT_FALSE (wrong_checked.isApprox (wrong_full, 1e-9));
   EXPECT_FALSE (v.verify (pc, nc, wrong_checked).accepted);
   EXPECT_FALSE (v.verify (pc, nc, wrong_full).accepted);
+}
+
+// SceneVerifier's ICP and verification ask KdTreeFLANN::radiusSearch for one neighbour
+// (a bounded search prunes far branches, which halves their time) and rely on it being
+// the nearest scene vertex whenever that lies within the radius, and on no answer
+// otherwise. PCL does not document which neighbour max_nn = 1 keeps, so check it
+// against brute force on the test scene.
+TEST (RecognitionByFitting, BoundedNeighbourSearchKeepsTheNearestVertex)
+{
+  const Fixture& f = fixture();
+  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud (new pcl::PointCloud<pcl::PointXYZ>);
+  for (int v = 0; v < f.scene->numVertices(); ++v)
+    cloud->push_back (pcl::PointXYZ (static_cast<float> (f.scene->vertex (v).x()),
+                                     static_cast<float> (f.scene->vertex (v).y()),
+                                     static_cast<float> (f.scene->vertex (v).z())));
+  pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+  tree.setInputCloud (cloud);
+  std::mt19937 rng (7);
+  std::uniform_int_distribution<int> pick (0, f.scene->numVertices() - 1);
+  std::normal_distribution<float> offset (0.0f, 3.0f);
+  const double radius = 2.0;
+  int found = 0, empty = 0;
+  for (int k = 0; k < 2000; ++k) {
+    pcl::PointXYZ q = (*cloud)[pick (rng)];
+    q.x += offset (rng);
+    q.y += offset (rng);
+    q.z += offset (rng);
+    int best = -1;
+    float best_d2 = std::numeric_limits<float>::infinity();
+    for (std::size_t i = 0; i < cloud->size(); ++i) {
+      const float d2 =
+          ((*cloud)[i].getVector3fMap() - q.getVector3fMap()).squaredNorm();
+      if (d2 < best_d2) {
+        best_d2 = d2;
+        best = static_cast<int> (i);
+      }
+    }
+    pcl::Indices idx;
+    std::vector<float> d2;
+    const int n = tree.radiusSearch (q, radius, idx, d2, 1);
+    if (best_d2 < radius * radius) {
+      ASSERT_EQ (n, 1);
+      EXPECT_FLOAT_EQ (d2[0], best_d2);
+      EXPECT_EQ (idx[0], best);
+      ++found;
+    }
+    else {
+      EXPECT_EQ (n, 0);
+      ++empty;
+    }
+  }
+  // Both branches were exercised.
+  EXPECT_GT (found, 200);
+  EXPECT_GT (empty, 200);
 }
 
 TEST (RecognitionByFitting, CorrespondencesDrivePclGrouping)

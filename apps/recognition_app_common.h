@@ -43,6 +43,9 @@ recognitionHelp ()
     << d.verification.min_model_fraction << ")\n"
     << "  --model-spacing F      model keypoints on a voxel grid of F d_K (default "
     << d.model_keypoint_spacing << "; 0 = saliency keypoints)\n"
+    << "  --model-max-edge F     MC-HMM models described with no edge over F d_K "
+       "(default "
+    << d.model_max_edge_ratio << "; 0 = the mesh as loaded)\n"
     << "  --scene-spacing F      scene keypoints on a voxel grid of F d_K (default "
     << d.scene_keypoint_spacing << "; 0 = saliency keypoints)\n"
     << "  --curvature-ratio F    quadric-fit radius, F d_K (default "
@@ -102,6 +105,7 @@ parseRecognitionSettings (int argc, char** argv)
       argc, argv, "--matches-per-keypoint", s.matches_per_scene_keypoint);
   pcl::console::parse_argument (
       argc, argv, "--model-spacing", s.model_keypoint_spacing);
+  pcl::console::parse_argument (argc, argv, "--model-max-edge", s.model_max_edge_ratio);
   pcl::console::parse_argument (
       argc, argv, "--scene-spacing", s.scene_keypoint_spacing);
   pcl::console::parse_argument (

@@ -93,6 +93,10 @@ set(PCL_MCHMM_REGISTRATION_SOURCES
 set(PCL_MCHMM_RECOGNITION_SOURCES
   recognition/recognition_by_fitting.cpp
 )
+# VTK (through PCL) mesh processing on TriangleMesh.
+set(PCL_MCHMM_SURFACE_SOURCES
+  surface/mesh_subdivision.cpp
+)
 
 # Baselines, PCL side: the GSI / EMD pcl::Feature layers and PCL's SHOT, FPFH, spin images, RoPS on a mesh.
 set(PCL_MCHMM_BASELINE_PCL_SOURCES
@@ -104,6 +108,7 @@ add_library(pcl_mchmm SHARED
   ${PCL_MCHMM_FEATURES_SOURCES}
   ${PCL_MCHMM_REGISTRATION_SOURCES}
   ${PCL_MCHMM_RECOGNITION_SOURCES}
+  ${PCL_MCHMM_SURFACE_SOURCES}
   ${PCL_MCHMM_BASELINE_PCL_SOURCES}
 )
 include(GenerateExportHeader)

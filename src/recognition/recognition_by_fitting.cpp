@@ -3,6 +3,7 @@
 #include <pcl_mchmm/point_types.h>
 #include <pcl_mchmm/recognition/recognition_by_fitting.h>
 #include <pcl_mchmm/registration/assignment.h>
+#include <pcl_mchmm/surface/mesh_subdivision.h>
 
 #include <pcl/features/board.h>
 #include <pcl/features/normal_3d_omp.h>
@@ -756,6 +757,27 @@ RecognitionByFitting::addPreparedModel (LibraryModel&& m)
 }
 
 bool
+RecognitionByFitting::libraryMesh (
+    const std::shared_ptr<const mesh::TriangleMesh>& mesh,
+    std::shared_ptr<const mesh::TriangleMesh>& out,
+    std::string* error) const
+{
+  out = mesh;
+  if (descriptor_ != DescriptorType::MCHMM || !(settings_.model_max_edge_ratio > 0.0))
+    return true;
+  auto split = std::make_shared<mesh::TriangleMesh>();
+  std::string why;
+  if (!surface::subdivideLongEdges (*mesh,
+                                    settings_.model_max_edge_ratio *
+                                        settings_.support_radius,
+                                    *split,
+                                    &why))
+    return fail (error, "RecognitionByFitting: " + why);
+  out = split;
+  return true;
+}
+
+bool
 RecognitionByFitting::addModel (const std::string& name,
                                 std::shared_ptr<const mesh::TriangleMesh> mesh,
                                 std::string* error)
@@ -764,8 +786,9 @@ RecognitionByFitting::addModel (const std::string& name,
     return fail (error, "addModel: model '" + name + "' is empty");
   LibraryModel m;
   m.name = name;
-  m.mesh = mesh;
-  if (!describeMesh (mesh,
+  if (!libraryMesh (mesh, m.mesh, error))
+    return false;
+  if (!describeMesh (m.mesh,
                      false,
                      m.keypoints,
                      m.keypoint_normals,
@@ -790,6 +813,7 @@ RecognitionByFitting::cacheSettings (const mesh::TriangleMesh& mesh) const
           {"saliency_diagonal", saliencyDiagonal()},
           {"curvature_radius_ratio", settings_.curvature_radius_ratio},
           {"model_keypoint_spacing", settings_.model_keypoint_spacing},
+          {"model_max_edge_ratio", settings_.model_max_edge_ratio},
           {"model_keypoints", settings_.model_keypoints},
           {"shot_sampling", settings_.shot_sampling},
           {"shot_radius", settings_.shot_radius},
@@ -868,6 +892,9 @@ RecognitionByFitting::loadModel (const std::string& name,
 {
   if (!mesh || mesh->empty())
     return fail (error, "loadModel: model '" + name + "' is empty");
+  std::shared_ptr<const mesh::TriangleMesh> described;
+  if (!libraryMesh (mesh, described, error))
+    return false;
   std::ifstream meta (path + ".meta");
   if (!meta)
     return fail (error, "loadModel: no cache " + path);
@@ -876,7 +903,7 @@ RecognitionByFitting::loadModel (const std::string& name,
   while (meta >> key >> value)
     kv[key] = value;
   bool same = kv["descriptor"] == toString (descriptor_);
-  for (const auto& [k, v] : cacheSettings (*mesh))
+  for (const auto& [k, v] : cacheSettings (*described))
     same =
         same && kv.count (k) &&
         std::abs (std::atof (kv[k].c_str()) - v) <= 1e-9 * std::max (1.0, std::abs (v));
@@ -885,7 +912,7 @@ RecognitionByFitting::loadModel (const std::string& name,
                  "loadModel: cache " + path + " is for other settings or another mesh");
   LibraryModel m;
   m.name = name;
-  m.mesh = mesh;
+  m.mesh = described;
   pcl::PointCloud<pcl::PointXYZINormal> kp;
   if (pcl::io::loadPCDFile (path + ".keypoints.pcd", kp) != 0)
     return fail (error, "loadModel: cannot read " + path + ".keypoints.pcd");

@@ -202,6 +202,15 @@ struct RecognitionSettings {
   /// model then has a model keypoint within ~0.4 pitch. <= 0 uses the saliency
   /// detector with `model_keypoints`.
   double model_keypoint_spacing = 0.5;
+  /// MC-HMM library models are described on a copy whose triangles are split until no
+  /// edge exceeds this fraction of d_K (default 0.1, 2 mm at d_K 20 mm; <= 0 keeps the
+  /// mesh). The scans sample a model's surface every ~1.2 mm, but the coarse library
+  /// meshes have 2.5-3.9 mm mean edges (up to 28 mm on homer), so the quadric fits and
+  /// rings of a model vertex saw a few corners of flat facets where the scene's saw
+  /// a dense sampling of them. The split keeps the surface (edge midpoints only) and
+  /// the ground truth. On 7 seed-1 scenes it recognised 4 more instances, none wrongly.
+  /// The model's ICP / verification samples come from the split mesh too.
+  double model_max_edge_ratio = 0.1;
   /// Scene keypoints: a voxel grid of this pitch (fraction of d_K, default 0.6) off
   /// the support plane and away from depth-jump borders. The saliency detector left
   /// only ~40 scene keypoints off the plane on generated scene_000 (257 maxima, most on
@@ -487,6 +496,12 @@ private:
   icpStartGate () const;
   double
   saliencyDiagonal () const;
+  /// The mesh a library model is described on: `mesh` split by model_max_edge_ratio
+  /// for MC-HMM, `mesh` itself otherwise (SHOT resamples the surface on its own).
+  bool
+  libraryMesh (const std::shared_ptr<const mesh::TriangleMesh>& mesh,
+               std::shared_ptr<const mesh::TriangleMesh>& out,
+               std::string* error) const;
   /// Samples the model for ICP / verification, caches its JR self terms, adds it.
   void
   addPreparedModel (LibraryModel&& m);

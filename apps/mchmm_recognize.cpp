@@ -170,6 +170,16 @@ main (int argc, char** argv)
   }
   if (voxel <= 0.0)
     voxel = 0.5 * settings.support_radius;
+  // A model triangulated here from a point cloud has the scene's own sampling (one
+  // voxel grid for both), so unless --model-max-edge says otherwise it is described as
+  // triangulated: splitting its facets would make it finer than the scene it is matched
+  // against (the default split is for library meshes coarser than the scans).
+  if (!pcl::console::find_switch (argc, argv, "--model-max-edge"))
+    for (const auto& name : models) {
+      const std::string path = apps::resolveModelPath (name);
+      if (!path.empty() && isUnorganizedCloud (path))
+        settings.model_max_edge_ratio = 0.0;
+    }
   recognition::RecognitionByFitting rec;
   rec.setSettings (settings);
   rec.setDescriptor (descriptor);

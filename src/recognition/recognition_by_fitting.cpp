@@ -892,12 +892,12 @@ RecognitionByFitting::loadModel (const std::string& name,
 {
   if (!mesh || mesh->empty())
     return fail (error, "loadModel: model '" + name + "' is empty");
-  std::shared_ptr<const mesh::TriangleMesh> described;
-  if (!libraryMesh (mesh, described, error))
-    return false;
   std::ifstream meta (path + ".meta");
   if (!meta)
     return fail (error, "loadModel: no cache " + path);
+  std::shared_ptr<const mesh::TriangleMesh> described;
+  if (!libraryMesh (mesh, described, error))
+    return false;
   std::map<std::string, std::string> kv;
   std::string key, value;
   while (meta >> key >> value)

@@ -114,6 +114,10 @@ testSettings ()
   s.hough_threshold = 2.0;
   s.descriptor.hmm.max_iterations = 30;
   s.score.prefilter_top_k = 0; // exact JR for every pair (small sets)
+  // The spheres' 1.4 mm edges are close to the scan's 0.75 mm pixels, and the curvature
+  // radius here is per mesh (4 mean edges), so the models are described as meshed; the
+  // split is tested on its own below.
+  s.model_max_edge_ratio = 0.0;
   s.num_threads = 2;
   return s;
 }
@@ -402,6 +406,49 @@ TEST (RecognitionByFitting, ModelCacheRoundTripsAndRejectsOtherSettings)
   EXPECT_FALSE (other.loadModel ("a", f.models[0], path, &error));
   EXPECT_NE (error.find ("other settings"), std::string::npos) << error;
   EXPECT_EQ (other.numModels(), 0);
+}
+
+TEST (RecognitionByFitting, CoarseModelsAreDescribedOnTheirSplitCopy)
+{
+  // A 5.6 mm-edge sphere with edges limited to 0.3 d_K = 3 mm: the library model is
+  // the split copy (same surface), its keypoints are vertices of that copy, and its
+  // cache is refused under another limit. SHOT keeps the mesh as given.
+  auto coarse = std::make_shared<mesh::TriangleMesh> (
+      mesh::makeBumpySphere (40.0, 3, 25, 0.15, 11));
+  RecognitionSettings s = testSettings();
+  s.model_max_edge_ratio = 0.3;
+  RecognitionByFitting rec;
+  rec.setSettings (s);
+  std::string error;
+  ASSERT_TRUE (rec.addModel ("a", coarse, &error)) << error;
+  const mesh::TriangleMesh& split = *rec.model (0).mesh;
+  EXPECT_GT (split.numVertices(), 3 * coarse->numVertices());
+  for (int e = 0; e < split.numEdges(); ++e)
+    EXPECT_LE ((split.vertex (split.edges()[e][0]) - split.vertex (split.edges()[e][1]))
+                   .norm(),
+               3.0 + 1e-9);
+  EXPECT_NEAR (split.totalArea(), coarse->totalArea(), 1e-9 * coarse->totalArea());
+  for (std::size_t i = 0; i < rec.model (0).keypoints.size(); ++i)
+    EXPECT_EQ (rec.model (0).keypoints[i],
+               split.vertex (rec.model (0).keypoint_vertices[i]));
+
+  const std::string path = ::testing::TempDir() + "/mchmm_split_cache_test.pcd";
+  ASSERT_TRUE (rec.saveModel (0, path, &error)) << error;
+  RecognitionByFitting same;
+  same.setSettings (s);
+  ASSERT_TRUE (same.loadModel ("a", coarse, path, &error)) << error;
+  EXPECT_EQ (same.model (0).mesh->numVertices(), split.numVertices());
+  s.model_max_edge_ratio = 0.0;
+  RecognitionByFitting unsplit;
+  unsplit.setSettings (s);
+  EXPECT_FALSE (unsplit.loadModel ("a", coarse, path, &error));
+
+  s.model_max_edge_ratio = 0.3;
+  RecognitionByFitting shot;
+  shot.setSettings (s);
+  shot.setDescriptor (DescriptorType::SHOT);
+  ASSERT_TRUE (shot.addModel ("a", coarse, &error)) << error;
+  EXPECT_EQ (shot.model (0).mesh.get(), coarse.get());
 }
 
 TEST (RecognitionByFitting, BadInputFailsCleanly)

@@ -209,7 +209,9 @@ struct RecognitionSettings {
   /// rings of a model vertex saw a few corners of flat facets where the scene's saw
   /// a dense sampling of them. The split keeps the surface (edge midpoints only) and
   /// the ground truth. On 7 seed-1 scenes it recognised 4 more instances, none wrongly.
-  /// The model's ICP / verification samples come from the split mesh too.
+  /// The model's ICP / verification samples come from the split mesh too. Meant with
+  /// the metric curvature radius (curvature_radius_ratio > 0): a per-mesh radius would
+  /// shrink with the edges.
   double model_max_edge_ratio = 0.1;
   /// Scene keypoints: a voxel grid of this pitch (fraction of d_K, default 0.6) off
   /// the support plane and away from depth-jump borders. The saliency detector left

@@ -297,7 +297,8 @@ struct RecognitionSettings {
   /// verification as it is. Most RANSAC poses are wrong and fail verification; on the
   /// first 12 seed-1 scenes the 87 finally accepted poses all had >= 0.517 at iteration
   /// 10, the 582 rejected a median of 0.398: half of them stop, which saves ~1/4 of the
-  /// ICP.
+  /// ICP. With the split library models (first 20 scenes): accepted >= 0.415, 41% of
+  /// the rejected stop, and no early exit gives the same recognitions.
   int icp_check_iteration = 10;
   double icp_min_visible_fraction = 0.4;
   VerificationSettings verification;

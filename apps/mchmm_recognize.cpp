@@ -177,8 +177,12 @@ main (int argc, char** argv)
   if (!pcl::console::find_switch (argc, argv, "--model-max-edge"))
     for (const auto& name : models) {
       const std::string path = apps::resolveModelPath (name);
-      if (!path.empty() && isUnorganizedCloud (path))
+      if (!path.empty() && isUnorganizedCloud (path) &&
+          settings.model_max_edge_ratio > 0.0) {
         settings.model_max_edge_ratio = 0.0;
+        std::cerr << "models triangulated from point clouds are described as "
+                     "triangulated (--model-max-edge 0)\n";
+      }
     }
   recognition::RecognitionByFitting rec;
   rec.setSettings (settings);

@@ -208,7 +208,8 @@ struct RecognitionSettings {
   /// meshes have 2.5-3.9 mm mean edges (up to 28 mm on homer), so the quadric fits and
   /// rings of a model vertex saw a few corners of flat facets where the scene's saw
   /// a dense sampling of them. The split keeps the surface (edge midpoints only) and
-  /// the ground truth. On 7 seed-1 scenes it recognised 4 more instances, none wrongly.
+  /// the ground truth. Over the 50 seed-1 scenes: 4 more instances (7 gained, 3 lost)
+  /// and one false positive more; on the 12 seed-2 scenes one false positive fewer.
   /// The model's ICP / verification samples come from the split mesh too. Meant with
   /// the metric curvature radius (curvature_radius_ratio > 0): a per-mesh radius would
   /// shrink with the edges.

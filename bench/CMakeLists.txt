@@ -21,3 +21,4 @@ pcl_mchmm_add_benchmark(bench_registration SOURCES bench_registration.cpp LIBS p
 pcl_mchmm_add_benchmark(bench_geodesic SOURCES bench_geodesic.cpp LIBS pcl_mchmm_core)
 pcl_mchmm_add_benchmark(bench_keypoints SOURCES bench_keypoints.cpp LIBS pcl_mchmm_core)
 pcl_mchmm_add_benchmark(bench_describe SOURCES bench_describe.cpp LIBS pcl_mchmm)
+pcl_mchmm_add_benchmark(bench_recognition SOURCES bench_recognition.cpp LIBS pcl_mchmm)

@@ -1,0 +1,165 @@
+// Benchmark of the neighbour search behind SceneVerifier's ICP and verification, on a
+// scene generated like the recognition benchmark's (SceneGenerator, seed 1, scene 0,
+// the 5-model library at 275 mm, 640 x 480 scan): the ~3,000 voxel-sampled vertices
+// of the scene's first model, at its true pose (/0) and at a wrong one (/1: 30 deg and
+// 40 mm off), are matched to the 166k-point range scan within a gate (/20 mm: d_K, the
+// ICP start gate; /2 mm: about the verification distance).
+//  - BM_NearestThenGate: PCL's KdTreeFLANN::nearestKSearch, then the gate test (the
+//    baseline, what SceneVerifier did before);
+//  - BM_BoundedNearest: KdTreeFLANN::radiusSearch with max_nn = 1 (what it does now).
+// The counter `matched` (samples with a scene point within the gate) must be the same
+// for both.
+
+#include <pcl_mchmm/common/data_directory.h>
+#include <pcl_mchmm/io/mesh_io.h>
+#include <pcl_mchmm/recognition/scene_generator.h>
+
+#include <pcl/kdtree/kdtree_flann.h>
+
+#include <benchmark/benchmark.h>
+
+#include <Eigen/Geometry>
+
+#include <cmath>
+#include <map>
+#include <memory>
+#include <tuple>
+
+using namespace pcl_mchmm;
+
+namespace {
+
+struct Fixture {
+  bool ok = false;
+  pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+  std::vector<pcl::PointXYZ> queries[2]; // true pose, wrong pose
+};
+
+const Fixture&
+fixture ()
+{
+  static const std::unique_ptr<Fixture> f = [] {
+    auto f = std::make_unique<Fixture>();
+    recognition::SceneSettings settings;
+    settings.seed = 1;
+    settings.min_diagonal = settings.max_diagonal = 275.0;
+    recognition::SceneGenerator generator (settings);
+    std::map<std::string, mesh::TriangleMesh> library;
+    for (const char* name : {"models/armadillo.off",
+                             "models/bull.off",
+                             "models/dino.off",
+                             "models/homer.off",
+                             "uwa/parasaurolophus_6700.ply"}) {
+      mesh::TriangleMesh m;
+      std::string error;
+      if (!io::loadTriangleMesh (dataPath (name), m, &error) ||
+          !generator.addModel (name, m, &error)) {
+        std::fprintf (stderr, "bench_recognition: %s\n", error.c_str());
+        return f;
+      }
+      library.emplace (name, std::move (m));
+    }
+    recognition::GeneratedScene scene;
+    std::string error;
+    if (!generator.generate (0, scene, &error)) {
+      std::fprintf (stderr, "bench_recognition: %s\n", error.c_str());
+      return f;
+    }
+    pcl::PointCloud<pcl::PointXYZ>::Ptr cloud (new pcl::PointCloud<pcl::PointXYZ>);
+    for (const auto& p : scene.points)
+      if (p.allFinite())
+        cloud->push_back (pcl::PointXYZ (static_cast<float> (p.x()),
+                                         static_cast<float> (p.y()),
+                                         static_cast<float> (p.z())));
+    f->tree.setInputCloud (cloud);
+    // The first placed model's vertices on a voxel grid of sqrt(area / 3000), as
+    // RecognitionByFitting samples its models.
+    const recognition::PlacedModel& placed = scene.models.front();
+    const mesh::TriangleMesh& model = library.at (placed.name);
+    const double voxel =
+        std::sqrt (model.totalArea() * placed.scale * placed.scale / 3000.0);
+    std::map<std::tuple<long, long, long>, Eigen::Vector3d> grid;
+    for (const auto& v : model.vertices()) {
+      const Eigen::Vector3d p = placed.scale * v;
+      grid.emplace (std::make_tuple (static_cast<long> (std::floor (p.x() / voxel)),
+                                     static_cast<long> (std::floor (p.y() / voxel)),
+                                     static_cast<long> (std::floor (p.z() / voxel))),
+                    p);
+    }
+    Eigen::Matrix4d wrong = Eigen::Matrix4d::Identity();
+    wrong.topLeftCorner<3, 3>() =
+        Eigen::AngleAxisd (30.0 * M_PI / 180.0,
+                           Eigen::Vector3d (1, 2, 0.5).normalized())
+            .toRotationMatrix();
+    wrong.topRightCorner<3, 1>() = Eigen::Vector3d (40.0, 0.0, 0.0);
+    const Eigen::Matrix4d poses[2] = {placed.model_to_scene,
+                                      placed.model_to_scene * wrong};
+    for (int k = 0; k < 2; ++k)
+      for (const auto& [key, p] : grid) {
+        const Eigen::Vector3d q = (poses[k] * p.homogeneous()).head<3>();
+        f->queries[k].push_back (pcl::PointXYZ (static_cast<float> (q.x()),
+                                                static_cast<float> (q.y()),
+                                                static_cast<float> (q.z())));
+      }
+    f->ok = true;
+    return f;
+  }();
+  return *f;
+}
+
+void
+BM_NearestThenGate (benchmark::State& state)
+{
+  const Fixture& f = fixture();
+  if (!f.ok) {
+    state.SkipWithError ("no benchmark scene (PCL_MCHMM_DATA_DIR?)");
+    return;
+  }
+  const auto& queries = f.queries[state.range (0)];
+  const float gate2 = static_cast<float> (state.range (1) * state.range (1));
+  pcl::Indices idx (1);
+  std::vector<float> d2 (1);
+  int matched = 0;
+  for (auto _ : state) {
+    matched = 0;
+    for (const auto& q : queries)
+      matched += f.tree.nearestKSearch (q, 1, idx, d2) == 1 && d2[0] < gate2;
+    benchmark::DoNotOptimize (matched);
+  }
+  state.counters["matched"] = matched;
+  state.counters["queries"] = static_cast<double> (queries.size());
+}
+
+void
+BM_BoundedNearest (benchmark::State& state)
+{
+  const Fixture& f = fixture();
+  if (!f.ok) {
+    state.SkipWithError ("no benchmark scene (PCL_MCHMM_DATA_DIR?)");
+    return;
+  }
+  const auto& queries = f.queries[state.range (0)];
+  const double gate = static_cast<double> (state.range (1));
+  pcl::Indices idx;
+  std::vector<float> d2;
+  int matched = 0;
+  for (auto _ : state) {
+    matched = 0;
+    for (const auto& q : queries)
+      matched += f.tree.radiusSearch (q, gate, idx, d2, 1) == 1;
+    benchmark::DoNotOptimize (matched);
+  }
+  state.counters["matched"] = matched;
+  state.counters["queries"] = static_cast<double> (queries.size());
+}
+
+} // namespace
+
+BENCHMARK (BM_NearestThenGate)
+    ->ArgsProduct ({{0, 1}, {20, 2}})
+    ->Unit (benchmark::kMicrosecond);
+BENCHMARK (BM_BoundedNearest)
+    ->ArgsProduct ({{0, 1}, {20, 2}})
+    ->Unit (benchmark::kMicrosecond);
+
+BENCHMARK_MAIN();

@@ -65,6 +65,8 @@ recognitionHelp ()
     << ")\n"
     << "  --cache DIR            model descriptor cache (default "
        "/tmp/mchmm_model_cache)\n"
+    << "  --ransac-min-inliers N  fewest RANSAC inliers of a pose (default "
+    << d.ransac.min_inliers << ")\n"
     << "  --ransac-normal-lever F  keypoint normals join RANSAC's final pose fit, each "
        "like a point\n                         pair F d_K from the centroid (default 0 "
        "= points only)\n"
@@ -99,6 +101,8 @@ parseRecognitionSettings (int argc, char** argv)
       argc, argv, "--assignment-quantile", s.assignment_quantile);
   pcl::console::parse_argument (
       argc, argv, "--ransac-threshold", s.ransac.inlier_threshold);
+  pcl::console::parse_argument (
+      argc, argv, "--ransac-min-inliers", s.ransac.min_inliers);
   pcl::console::parse_argument (argc, argv, "--shot-max-distance", s.shot_max_distance);
   pcl::console::parse_argument (argc, argv, "--shot-radius", s.shot_radius);
   pcl::console::parse_argument (

@@ -154,10 +154,7 @@ public:
              GroupingType grouping,
              const recognition::RecognitionSettings& settings,
              bool diagnose)
-  : descriptor_ (descriptor)
-  , grouping_ (grouping)
-  , settings_ (settings)
-  , diagnose_ (diagnose)
+  : diagnose_ (diagnose)
   , label_ (recognition::toString (descriptor) + "+" + recognition::toString (grouping))
   {
     rec_.setSettings (settings);
@@ -321,8 +318,8 @@ public:
     std::cerr << label_ << ": rate <= 84% " << r84 << " (" << n84 << "), 84-92% " << r92
               << " (" << n92 << "), all " << rall << ", false positives "
               << false_positives_ << ", " << seconds_ / ns << " s/scene\n";
-    return {{"descriptor", recognition::toString (descriptor_)},
-            {"grouping", recognition::toString (grouping_)},
+    return {{"descriptor", recognition::toString (rec_.getDescriptor())},
+            {"grouping", recognition::toString (rec_.getGrouping())},
             {"scenes", per_scene_.size()},
             {"instances", instances_.size()},
             {"rate_le_84", r84},
@@ -339,16 +336,13 @@ public:
               {"matching", sum_.matching / ns},
               {"hypotheses", sum_.hypotheses / ns},
               {"icp_verify", sum_.icp_verify / ns}}},
-            {"threads", settings_.num_threads},
-            {"support_radius", settings_.support_radius},
+            {"threads", rec_.getSettings().num_threads},
+            {"support_radius", rec_.getSettings().support_radius},
             {"model_size", model_size},
             {"per_scene", per_scene_}};
   }
 
 private:
-  DescriptorType descriptor_;
-  GroupingType grouping_;
-  recognition::RecognitionSettings settings_;
   bool diagnose_;
   std::string label_;
   recognition::RecognitionByFitting rec_;

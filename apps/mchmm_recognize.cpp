@@ -170,29 +170,11 @@ main (int argc, char** argv)
   }
   if (voxel <= 0.0)
     voxel = 0.5 * settings.support_radius;
-  // A model triangulated here from a point cloud has the scene's own sampling (one
-  // voxel grid for both), so unless --model-max-edge says otherwise it is described as
-  // triangulated: splitting its facets would make it finer than the scene it is matched
-  // against (the default split is for library meshes coarser than the scans).
-  if (!pcl::console::find_switch (argc, argv, "--model-max-edge"))
-    for (const auto& name : models) {
-      const std::string path = apps::resolveModelPath (name);
-      if (!path.empty() && isUnorganizedCloud (path) &&
-          settings.model_max_edge_ratio > 0.0) {
-        settings.model_max_edge_ratio = 0.0;
-        std::cerr << "models triangulated from point clouds are described as "
-                     "triangulated (--model-max-edge 0)\n";
-      }
-    }
-  recognition::RecognitionByFitting rec;
-  rec.setSettings (settings);
-  rec.setDescriptor (descriptor);
-  rec.setGrouping (grouping);
-
   apps::Stopwatch clock;
   // Models: point clouds are triangulated (and cached as meshes next to the
   // descriptors).
   std::vector<std::string> model_files;
+  bool cloud_models = false;
   for (const auto& name : models) {
     const std::string path = apps::resolveModelPath (name);
     if (!path.empty() && isUnorganizedCloud (path)) {
@@ -212,10 +194,25 @@ main (int argc, char** argv)
         return 1;
       }
       model_files.push_back (mesh_path);
+      cloud_models = true;
     }
     else
       model_files.push_back (name);
   }
+  // A model triangulated here has the scene's own sampling (one voxel grid for both),
+  // so unless --model-max-edge says otherwise it is described as triangulated:
+  // splitting its facets would make it finer than the scene it is matched against (the
+  // default split is for library meshes coarser than the scans).
+  if (cloud_models && settings.model_max_edge_ratio > 0.0 &&
+      !pcl::console::find_switch (argc, argv, "--model-max-edge")) {
+    settings.model_max_edge_ratio = 0.0;
+    std::cerr << "models triangulated from point clouds are described as "
+                 "triangulated (--model-max-edge 0)\n";
+  }
+  recognition::RecognitionByFitting rec;
+  rec.setSettings (settings);
+  rec.setDescriptor (descriptor);
+  rec.setGrouping (grouping);
   if (!apps::loadLibrary (rec, model_files, model_size, cache))
     return 1;
   const double library_seconds = clock.seconds();

@@ -181,6 +181,17 @@ loadScaledModel (const std::string& path,
   return m;
 }
 
+/** "K keypoints, S samples, V vertices" of the last model added to `rec` (the mesh it
+ * was described on, and its ICP / verification samples). */
+inline std::string
+modelSummary (const recognition::RecognitionByFitting& rec)
+{
+  const recognition::LibraryModel& m = rec.model (rec.numModels() - 1);
+  return std::to_string (m.keypoints.size()) + " keypoints, " +
+         std::to_string (m.samples.size()) + " samples, " +
+         std::to_string (m.mesh->numVertices()) + " vertices";
+}
+
 /** Adds every model to `rec`, from the cache when it holds them, describing (and
  * caching) otherwise. */
 inline bool
@@ -219,9 +230,8 @@ loadLibrary (recognition::RecognitionByFitting& rec,
                    rec.getSettings().model_keypoints);
     const std::string cache = cache_dir + "/" + tag;
     if (rec.loadModel (stem, mesh, cache, &error)) {
-      std::cerr << "model " << stem << ": "
-                << rec.model (rec.numModels() - 1).keypoints.size()
-                << " keypoints (cache " << cache << ")\n";
+      std::cerr << "model " << stem << ": " << modelSummary (rec) << " (cache " << cache
+                << ")\n";
       continue;
     }
     if (!rec.addModel (stem, mesh, &error)) {
@@ -230,9 +240,8 @@ loadLibrary (recognition::RecognitionByFitting& rec,
     }
     if (!rec.saveModel (rec.numModels() - 1, cache, &error))
       pcl::console::print_warn ("warning: %s\n", error.c_str());
-    std::cerr << "model " << stem << ": "
-              << rec.model (rec.numModels() - 1).keypoints.size()
-              << " keypoints (described, cached to " << cache << ")\n";
+    std::cerr << "model " << stem << ": " << modelSummary (rec)
+              << " (described, cached to " << cache << ")\n";
   }
   return true;
 }

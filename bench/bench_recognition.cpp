@@ -107,31 +107,11 @@ fixture ()
   return *f;
 }
 
+/// Times `matches (query, gate)` over the queries of pose state.range (0) at the gate
+/// state.range (1) (mm); counts the matched samples.
+template <typename Matches>
 void
-BM_NearestThenGate (benchmark::State& state)
-{
-  const Fixture& f = fixture();
-  if (!f.ok) {
-    state.SkipWithError ("no benchmark scene (PCL_MCHMM_DATA_DIR?)");
-    return;
-  }
-  const auto& queries = f.queries[state.range (0)];
-  const float gate2 = static_cast<float> (state.range (1) * state.range (1));
-  pcl::Indices idx (1);
-  std::vector<float> d2 (1);
-  int matched = 0;
-  for (auto _ : state) {
-    matched = 0;
-    for (const auto& q : queries)
-      matched += f.tree.nearestKSearch (q, 1, idx, d2) == 1 && d2[0] < gate2;
-    benchmark::DoNotOptimize (matched);
-  }
-  state.counters["matched"] = matched;
-  state.counters["queries"] = static_cast<double> (queries.size());
-}
-
-void
-BM_BoundedNearest (benchmark::State& state)
+runSearch (benchmark::State& state, Matches matches)
 {
   const Fixture& f = fixture();
   if (!f.ok) {
@@ -140,17 +120,35 @@ BM_BoundedNearest (benchmark::State& state)
   }
   const auto& queries = f.queries[state.range (0)];
   const double gate = static_cast<double> (state.range (1));
-  pcl::Indices idx;
-  std::vector<float> d2;
   int matched = 0;
   for (auto _ : state) {
     matched = 0;
     for (const auto& q : queries)
-      matched += f.tree.radiusSearch (q, gate, idx, d2, 1) == 1;
+      matched += matches (f.tree, q, gate);
     benchmark::DoNotOptimize (matched);
   }
   state.counters["matched"] = matched;
   state.counters["queries"] = static_cast<double> (queries.size());
+}
+
+void
+BM_NearestThenGate (benchmark::State& state)
+{
+  pcl::Indices idx (1);
+  std::vector<float> d2 (1);
+  runSearch (state, [&] (const auto& tree, const pcl::PointXYZ& q, double gate) {
+    return tree.nearestKSearch (q, 1, idx, d2) == 1 && d2[0] < gate * gate;
+  });
+}
+
+void
+BM_BoundedNearest (benchmark::State& state)
+{
+  pcl::Indices idx;
+  std::vector<float> d2;
+  runSearch (state, [&] (const auto& tree, const pcl::PointXYZ& q, double gate) {
+    return tree.radiusSearch (q, gate, idx, d2, 1) == 1;
+  });
 }
 
 } // namespace

@@ -134,6 +134,11 @@ expNonPositiveArrayAvx2 (double* b, Eigen::Index count)
 }
 #endif
 
+// GCC 12.0-12.2 warns inside its own AVX-512 intrinsics wherever they are inlined
+// (_mm512_undefined_pd() initialises a register from itself: `__m512d __Y = __Y;`),
+// ~60 warnings per build; the kernels below never read an undefined lane.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #ifdef PCL_MCHMM_AVX2_DISPATCH
 /** expNonPositiveArrayAvx2 eight lanes at a time (AVX-512F). The target enables FMA,
  * and GCC would fuse a plain multiply and add into one (a different rounding), so the
@@ -177,6 +182,7 @@ expNonPositiveArrayAvx512 (double* b, Eigen::Index count)
   return i;
 }
 #endif
+#pragma GCC diagnostic pop
 
 /** In place b[i] = expNonPositive(b[i]), i < count. */
 inline void
@@ -495,6 +501,8 @@ forwardSixStatesPairAvx2 (const double* A,
 }
 #endif
 
+#pragma GCC diagnostic push // GCC 12's intrinsics, see expNonPositiveArrayAvx512
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #ifdef PCL_MCHMM_AVX2_DISPATCH
 /** forwardSixStatesPairAvx2 with AVX-512: each ring's padded 8-row column is one 8-lane
  * register, so a step of both rings is 72 multiply-adds instead of 108, and the two
@@ -574,6 +582,7 @@ forwardSixStatesPairAvx512 (const double* A,
   return true;
 }
 #endif
+#pragma GCC diagnostic pop
 
 #ifdef PCL_MCHMM_AVX2_DISPATCH
 /** The backward pass of ForwardBackwardKernel::backward for N = 6 with AVX2 + FMA, on

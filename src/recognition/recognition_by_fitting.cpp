@@ -512,6 +512,19 @@ RecognitionByFitting::icpStartGate() const
                                         : settings_.support_radius;
 }
 
+Eigen::Matrix4d
+RecognitionByFitting::refinedPose (const LibraryModel& model,
+                                   const Eigen::Matrix4d& pose) const
+{
+  return verifier_->icp (model.samples,
+                         model.sample_normals,
+                         pose,
+                         icpStartGate(),
+                         settings_.icp_iterations,
+                         settings_.icp_check_iteration,
+                         settings_.icp_min_visible_fraction);
+}
+
 double
 RecognitionByFitting::inlierThreshold() const
 {
@@ -1213,16 +1226,8 @@ RecognitionByFitting::verifyPose (int index,
   if (!verifier_ || index < 0 || index >= numModels())
     return VerificationResult();
   const LibraryModel& m = models_[index];
-  Eigen::Matrix4d T = pose;
-  if (refine)
-    T = verifier_->icp (m.samples,
-                        m.sample_normals,
-                        pose,
-                        icpStartGate(),
-                        settings_.icp_iterations,
-                        settings_.icp_check_iteration,
-                        settings_.icp_min_visible_fraction);
-  return verifier_->verify (m.samples, m.sample_normals, T);
+  return verifier_->verify (
+      m.samples, m.sample_normals, refine ? refinedPose (m, pose) : pose);
 }
 
 bool
@@ -1238,7 +1243,6 @@ RecognitionByFitting::recognize (std::vector<RecognitionHypothesis>& out,
   const double tau_v = verifier_->distance();
   const double seg =
       settings_.segmentation_radius > 0.0 ? settings_.segmentation_radius : 2.0 * tau_v;
-  const double gate = icpStartGate();
   // Hypotheses of earlier rounds stay candidates: removing a found object's keypoints
   // changes a model's assignment and its RANSAC chance level, so a pose that was
   // correct (but explained less than the winner) can be lost when only the new round's
@@ -1304,13 +1308,7 @@ RecognitionByFitting::recognize (std::vector<RecognitionHypothesis>& out,
       RecognitionHypothesis& h = *jobs[j].pose;
       if (jobs[j].fresh) {
         h.initial_pose = h.pose;
-        h.pose = verifier_->icp (model.samples,
-                                 model.sample_normals,
-                                 h.pose,
-                                 gate,
-                                 settings_.icp_iterations,
-                                 settings_.icp_check_iteration,
-                                 settings_.icp_min_visible_fraction);
+        h.pose = refinedPose (model, h.pose);
         h.round = round;
       }
       h.verification = verifier_->verify (model.samples, model.sample_normals, h.pose);

@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <iostream>
 #include <limits>
 #include <random>
 #include <vector>
@@ -154,8 +155,15 @@ TEST (CircularForwardBackward, Avx2KernelsAgreeWithThePortableOnes)
 
 TEST (CircularForwardBackward, PairedForwardIsBitIdenticalToTwoSingleOnes)
 {
+  // The AVX2 pair kernel and, where the CPU has it, the AVX-512 one against two
+  // single-ring AVX2 passes, bit for bit.
   if (!detail::cpuHasAvx2Fma())
     GTEST_SKIP() << "this CPU has no AVX2 + FMA";
+  std::vector<bool> widths = {false};
+  if (detail::cpuHasAvx512())
+    widths.push_back (true);
+  else
+    std::cout << "[ INFO     ] no AVX-512F: the AVX-512 pair kernel is not tested\n";
   int compared = 0;
   for (int seed = 0; seed < 4; ++seed)
     for (int T : {1, 2, 37, 150, 2000}) {
@@ -170,14 +178,18 @@ TEST (CircularForwardBackward, PairedForwardIsBitIdenticalToTwoSingleOnes)
       const double single1 = a.forward (T, false);
       b.computeEmissions (r2);
       const double single2 = b.forward (T, false);
-      double paired1 = 0.0, paired2 = 0.0;
-      a.forwardPair (b, T, paired1, paired2);
       ASSERT_TRUE (std::isfinite (single1) && std::isfinite (single2));
-      EXPECT_EQ (paired1, single1) << "seed " << seed << " T " << T;
-      EXPECT_EQ (paired2, single2) << "seed " << seed << " T " << T;
-      ++compared;
+      for (const bool wide : widths) {
+        a.setUseAvx512 (wide);
+        b.setUseAvx512 (wide);
+        double paired1 = 0.0, paired2 = 0.0;
+        a.forwardPair (b, T, paired1, paired2);
+        EXPECT_EQ (paired1, single1) << "seed " << seed << " T " << T << " " << wide;
+        EXPECT_EQ (paired2, single2) << "seed " << seed << " T " << T << " " << wide;
+        ++compared;
+      }
     }
-  EXPECT_EQ (compared, 20);
+  EXPECT_EQ (compared, 20 * static_cast<int> (widths.size()));
   // Whole multi-ring likelihoods (paired internally) against ring-by-ring sums.
   const CircularGaussianHMM m = randomModel (6, 4, 9);
   MultiSequence rings = m.sample (5, 150, 3);
@@ -186,37 +198,6 @@ TEST (CircularForwardBackward, PairedForwardIsBitIdenticalToTwoSingleOnes)
   for (const Ring& r : rings)
     by_ring += m.logLikelihood (r, true);
   EXPECT_NEAR (m.logLikelihood (rings, true), by_ring, 1e-12 * std::abs (by_ring));
-}
-
-TEST (CircularForwardBackward, Avx512PairedForwardIsBitIdenticalToTheAvx2One)
-{
-  if (!detail::cpuHasAvx512())
-    GTEST_SKIP() << "this CPU has no AVX-512F";
-  int compared = 0;
-  for (int seed = 0; seed < 4; ++seed)
-    for (int T : {1, 2, 37, 150, 2000}) {
-      const CircularGaussianHMM m = randomModel (6, 4, 700 + seed);
-      const Ring r1 = m.sample (1, T, 13 + seed).front();
-      const Ring r2 = seed % 2 == 0 ? m.sample (1, T, 41 + seed).front()
-                                    : randomRing (4, T, seed, 8.0);
-      double avx2[2], avx512[2];
-      for (const bool wide : {false, true}) {
-        detail::ForwardBackwardKernel<6, 4> a, b;
-        for (auto* k : {&a, &b}) {
-          k->setUseAvx512 (wide);
-          k->setModel (m);
-        }
-        a.computeEmissions (r1);
-        b.computeEmissions (r2);
-        double* out = wide ? avx512 : avx2;
-        a.forwardPair (b, T, out[0], out[1]);
-      }
-      ASSERT_TRUE (std::isfinite (avx2[0]) && std::isfinite (avx2[1]));
-      EXPECT_EQ (avx512[0], avx2[0]) << seed << " " << T;
-      EXPECT_EQ (avx512[1], avx2[1]) << seed << " " << T;
-      ++compared;
-    }
-  EXPECT_EQ (compared, 20);
 }
 
 TEST (CircularForwardBackward, VectorisedExpIsBitIdenticalToTheScalarOne)

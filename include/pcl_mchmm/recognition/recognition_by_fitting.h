@@ -498,6 +498,9 @@ private:
   inlierThreshold () const;
   double
   icpStartGate () const;
+  /// `pose` refined by the verifier's ICP on `model`'s samples (the ICP settings).
+  Eigen::Matrix4d
+  refinedPose (const LibraryModel& model, const Eigen::Matrix4d& pose) const;
   double
   saliencyDiagonal () const;
   /// The mesh a library model is described on: `mesh` split by model_max_edge_ratio

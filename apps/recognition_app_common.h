@@ -74,6 +74,11 @@ recognitionHelp ()
     << d.icp_check_iteration << "; 0 = off) a pose whose visible fraction is\n"
     << "                         below --icp-min-visible (default "
     << d.icp_min_visible_fraction << ") stops there\n"
+    << "  --hmm-tolerance E      EM stops when the gain per observation is below E nats "
+       "(default "
+    << d.descriptor.hmm.tolerance << ")\n"
+    << "  --kmeans-restarts K    k-means runs of the EM initialisation (default "
+    << d.descriptor.hmm.kmeans_restarts << ")\n"
     << "  --threads N            (default " << d.num_threads << ")\n";
   return s.str();
 }
@@ -117,6 +122,10 @@ parseRecognitionSettings (int argc, char** argv)
   pcl::console::parse_argument (
       argc, argv, "--plane-distance", s.support_plane_distance_ratio);
   pcl::console::parse_argument (argc, argv, "--hough-threshold", s.hough_threshold);
+  pcl::console::parse_argument (
+      argc, argv, "--hmm-tolerance", s.descriptor.hmm.tolerance);
+  pcl::console::parse_argument (
+      argc, argv, "--kmeans-restarts", s.descriptor.hmm.kmeans_restarts);
   double lever_ratio = 0.0;
   if (pcl::console::parse_argument (argc, argv, "--ransac-normal-lever", lever_ratio) >=
       0)

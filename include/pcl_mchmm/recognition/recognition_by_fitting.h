@@ -271,7 +271,11 @@ struct RecognitionSettings {
   /// `ransac.normal_lever` > 0 puts the keypoint normals into the final pose fit (off
   /// by default). At d_K it changed 4 of the 50 seed-1 scenes (+3 / -1 instances, the
   /// one false positive gone) and 1 of the 12 seed-2 scenes (-1 instance in the 84-92%
-  /// band): a wash, so it was not made the default.
+  /// band): a wash, so it was not made the default. A pose needs 3 inliers, not the
+  /// registration default 4: most misses have <= 3 right pairs after the assignment,
+  /// and verification rejects the extra clutter poses. 50 seed-1 scenes (with the
+  /// shorter HMM training): 3 instances more (197 -> 200 of 221), no false positive, 3
+  /// scenes changed and ICP + verification not slower; the 12 seed-2 scenes unchanged.
   registration::RigidRANSACSettings ransac = defaultRansac();
   /// GC grouping: consensus size (<= 0 means the RANSAC inlier threshold) and threshold
   /// (default 4).
@@ -329,6 +333,7 @@ struct RecognitionSettings {
   {
     registration::RigidRANSACSettings s;
     s.max_false_alarms = std::numeric_limits<double>::infinity();
+    s.min_inliers = 3;
     return s;
   }
   static hmm::ScoreMatrixSettings

@@ -74,7 +74,7 @@ recognitionHelp ()
     << d.icp_check_iteration << "; 0 = off) a pose whose visible fraction is\n"
     << "                         below --icp-min-visible (default "
     << d.icp_min_visible_fraction << ") stops there\n"
-    << "  --hmm-tolerance E      EM stops when the gain per observation is below E nats "
+    << "  --hmm-tolerance E      EM stops below a gain of E nats per observation "
        "(default "
     << d.descriptor.hmm.tolerance << ")\n"
     << "  --kmeans-restarts K    k-means runs of the EM initialisation (default "

@@ -187,11 +187,12 @@ struct RecognitionSettings {
   /// 20 d_K, i.e. d_K = 5% of it as in the paper) is used for the models and the scene
   /// alike, so the saliency filter scales are the same metric lengths on both.
   /// A shorter HMM training than the descriptor's (defaultDescriptor): EM stops at a
-  /// gain below 1e-4 nats per observation instead of 1e-6 (28 instead of 54 iterations
-  /// on average over 137 keypoints of scene_002), from the best of 3 k-means runs
-  /// instead of 10. On the 50 seed-1 scenes: describing 3.34 -> 2.60 s per scene, 5
-  /// scenes changed, 2 instances more and both false positives gone; on the 12 seed-2
-  /// scenes the same rates (3 scenes changed) and no false positive.
+  /// gain below 1e-4 nats per observation instead of 1e-6, from the best of 3 k-means
+  /// runs instead of 10: 26 instead of 53 EM iterations on average and half the HMM
+  /// CPU time over 137 keypoints of the generated scene_002 (bench_recognition,
+  /// BM_SceneHmmTraining). On the 50 seed-1 scenes: describing 3.34 -> 2.60 s per
+  /// scene, 5 scenes changed, 2 instances more and both false positives gone; on the 12
+  /// seed-2 scenes the same rates (3 scenes changed) and no false positive.
   features::MCHMMSettings descriptor = defaultDescriptor();
   /// Quadric-fit radius of the curvature (shape index, saliency) as a fraction of d_K
   /// (default 0.4). It must be one metric length for models and scene: the descriptor

@@ -8,6 +8,7 @@
 #include <pcl_mchmm/features/mchmm_signature.h>
 #include <pcl_mchmm/features/pcl_descriptors.h>
 #include <pcl_mchmm/mesh/primitives.h>
+#include <pcl_mchmm/mesh/smoothing.h>
 
 #include <pcl/console/parse.h>
 #include <pcl/console/print.h>
@@ -71,6 +72,10 @@ printHelp (const char* program)
       << "  --noise-class C    class of the noise experiment (default david)\n"
       << "  --gsi-lambda L     GSI: lambda of C = atanh(R)^2 - lambda/(N-3) (default "
          "3)\n"
+      << "  --baseline-smoothing S  every descriptor but MC-HMM describes a Taubin-"
+         "smoothed copy of each\n"
+      << "                     mesh, smoothing length S ring spacings (the rule of "
+         "--smoothing-scale; default 0 = none)\n"
       << apps::descriptorSettingsHelp() << "  -h, --help         this text\n";
 }
 
@@ -119,6 +124,26 @@ struct MeshContext {
   /// keypoints).
   features::MCHMMDescriber::Ptr prepared;
 };
+
+/// The context the baselines see: `ctx` itself, or (smoothing > 0) a Taubin-smoothed
+/// copy of its mesh with MCHMMSettings::smoothing_scale's rule, so that a baseline can
+/// be given the same denoised surface as MC-HMM.
+MeshContext
+baselineContext (const MeshContext& ctx, double smoothing, int num_rings)
+{
+  if (!(smoothing > 0.0))
+    return ctx;
+  mesh::TaubinSettings taubin;
+  taubin.iterations = 400;
+  taubin.target_length = smoothing * ctx.support_radius / std::max (1, num_rings);
+  auto smoothed = std::make_shared<mesh::TriangleMesh>();
+  int done = 0;
+  if (!mesh::smoothTaubin (*ctx.mesh, taubin, *smoothed, nullptr, &done))
+    return ctx;
+  std::cerr << "  " << ctx.name << ": baselines on a copy smoothed by " << done
+            << " Taubin iterations\n";
+  return {ctx.name, smoothed, ctx.support_radius, nullptr};
+}
 
 /// Opaque descriptors of one mesh; valid[i] = 0 for keypoints the descriptor could not
 /// describe.
@@ -242,6 +267,9 @@ public:
         return nullptr;
       }
     }
+    if (describer->smoothingIterations() > 0)
+      std::cerr << "  " << ctx.name << ": described on a copy smoothed by "
+                << describer->smoothingIterations() << " Taubin iterations\n";
     const features::DescriberTimings before = describer->timings();
     std::vector<features::KeypointDescription> descriptions;
     describer->describe (vertices, descriptions);
@@ -251,12 +279,28 @@ public:
     out->valid.assign (n, 0);
     out->self_score[0].assign (n, 0.f);
     out->self_score[1].assign (n, 0.f);
+    // Through the shipped signature (float-rounded), as a user of the library gets it;
+    // experimental sizes the signature cannot hold (other than N = 6, D = 4) are scored
+    // in double precision.
+    const bool fits_signature =
+        settings_.hmm.num_states == MCHMM_NUM_STATES &&
+        static_cast<int> (settings_.observations.rows.size()) == MCHMM_FEATURE_DIM;
     for (std::size_t i = 0; i < n; ++i) {
-      // Through the shipped signature (float-rounded), as a user of the library gets
-      // it.
+      if (!descriptions[i].valid)
+        continue;
+      if (!fits_signature) {
+        out->models[i] = descriptions[i].model;
+        out->observations[i] = descriptions[i].observations;
+        const double count = static_cast<double> (out->observations[i].size()) *
+                             out->observations[i].front().cols();
+        for (int s = 0; s < 2; ++s)
+          out->self_score[s][i] = static_cast<float> (
+              out->models[i].logLikelihood (out->observations[i], s == 1) / count);
+        out->valid[i] = 1;
+        continue;
+      }
       MCHMMSignature signature;
-      if (!descriptions[i].valid ||
-          !toSignature (descriptions[i].model, descriptions[i].observations, signature))
+      if (!toSignature (descriptions[i].model, descriptions[i].observations, signature))
         continue;
       out->valid[i] = fromSignature (signature, out->models[i], out->observations[i]);
       out->self_score[0][i] = signature.self_score[0];
@@ -779,7 +823,11 @@ resultJson (const EngineRun& run,
               {"normalized", run.engine->normalized()}};
   out["settings"] = {{"support_ratio", settings.support_ratio},
                      {"support_radius", settings.support_radius},
-                     {"use_saliency", settings.observations.use_saliency},
+                     {"observations", geodesic::toString (settings.observations.rows)},
+                     {"tangent_span", settings.observations.tangent_span},
+                     {"curvature_radius_factor", settings.curvature.radius_factor},
+                     {"curvature_radius_ratio", settings.curvature_radius_ratio},
+                     {"smoothing_scale", settings.smoothing_scale},
                      {"max_keypoints", settings.saliency.max_keypoints},
                      {"threads", settings.num_threads},
                      {"seed", settings.seed},
@@ -904,7 +952,12 @@ main (int argc, char** argv)
   std::string data_dir = dataPath ("tosca"), out_path, out_dir, plot_path,
               classes_arg = "cat,centaur,david,dog";
   std::string descriptor_arg = "mchmm", noise_arg, noise_class = "david";
-  double gsi_lambda = 3.0;
+  double gsi_lambda = 3.0, baseline_smoothing = 0.0;
+  pcl::console::parse_argument (argc, argv, "--baseline-smoothing", baseline_smoothing);
+  if (!(baseline_smoothing >= 0.0) || !std::isfinite (baseline_smoothing)) {
+    pcl::console::print_error ("error: --baseline-smoothing must be >= 0\n");
+    return 1;
+  }
   pcl::console::parse_argument (argc, argv, "--data", data_dir);
   pcl::console::parse_argument (argc, argv, "--out", out_path);
   pcl::console::parse_argument (argc, argv, "--out-dir", out_dir);
@@ -1000,10 +1053,13 @@ main (int argc, char** argv)
     const std::vector<int> twins =
         noise_mode ? std::vector<int>{} : mirrorTwins (*ref_mesh, keypoints, d_k);
 
-    MeshContext ref_ctx{poses[0].second, ref_mesh, d_k, detector};
+    const MeshContext ref_ctx{poses[0].second, ref_mesh, d_k, detector};
+    const MeshContext ref_baseline =
+        baselineContext (ref_ctx, baseline_smoothing, settings.rings.num_rings);
     for (auto& run : runs) {
       apps::Stopwatch w;
-      run.ref = run.engine->describe (ref_ctx, keypoints);
+      run.ref = run.engine->describe (
+          run.engine->name() == "mchmm" ? ref_ctx : ref_baseline, keypoints);
       if (!run.ref)
         return 1;
       const double s =
@@ -1058,9 +1114,12 @@ main (int argc, char** argv)
         }
       }
       const MeshContext ctx{noise_mode ? key : what, m, d_k, nullptr};
+      const MeshContext baseline =
+          baselineContext (ctx, baseline_smoothing, settings.rings.num_rings);
       for (auto& run : runs) {
         apps::Stopwatch w;
-        const auto test = run.engine->describe (ctx, keypoints);
+        const auto test = run.engine->describe (
+            run.engine->name() == "mchmm" ? ctx : baseline, keypoints);
         if (!test)
           return 1;
         const double s = w.seconds();
@@ -1105,7 +1164,9 @@ main (int argc, char** argv)
 
   // Report: one JSON per descriptor (the MC-HMM shape), the table, the plots.
   for (const auto& run : runs) {
-    const json out = resultJson (run, settings, noise_mode);
+    json out = resultJson (run, settings, noise_mode);
+    if (run.engine->name() != "mchmm")
+      out["settings"]["baseline_smoothing"] = baseline_smoothing;
     std::printf ("\n== %s (%s)\n%-14s %5s %7s %7s %7s %9s\n",
                  run.engine->name().c_str(),
                  run.engine->primary().c_str(),

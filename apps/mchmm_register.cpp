@@ -97,7 +97,9 @@ printHelp (const char* program)
       << "                         e.g. xvfb-run)\n"
       << "  --cache DIR            signature cache (default OUT_DIR/cache); --no-cache "
          "disables it\n"
-      << apps::descriptorSettingsHelp()
+      << "  (registration's descriptor default: preset v1, the first wave's; --preset "
+         "default for v2)\n"
+      << apps::descriptorSettingsHelp (features::MCHMMSettings::v1())
       << "  --score NAME           MC-HMM score one-sided|smyth|jr (default jr)\n"
       << "  --prefilter K          exact MC-HMM scores only for each keypoint's K "
          "model-closest targets (default 10\n"
@@ -219,7 +221,9 @@ cacheKey (const View& view,
       << s.saliency.threshold << '|' << s.saliency.nms_radius_ratio << '|'
       << s.hmm.kmeans_restarts << '|' << s.hmm.tolerance << '|' << s.seed << '|'
       << s.hmm.restarts << '|' << s.hmm.max_iterations << '|'
-      << s.observations.use_saliency << '|' << stride << "|v1";
+      << geodesic::toString (s.observations.rows) << '|' << s.observations.tangent_span
+      << '|' << s.smoothing_scale << '|' << s.curvature_radius_ratio << '|'
+      << s.curvature.radius_factor << '|' << stride << "|v2";
   return key.str();
 }
 
@@ -424,8 +428,7 @@ main (int argc, char** argv)
   apps::Stopwatch total_watch;
   // Positional arguments = views; every option below takes one value except the
   // switches.
-  const std::vector<std::string> switches = {
-      "--icp", "--no-cache", "--no-saliency", "--unnormalized"};
+  const std::vector<std::string> switches = {"--icp", "--no-cache", "--unnormalized"};
   std::vector<std::string> view_paths;
   for (int a = 1; a < argc; ++a) {
     const std::string arg = argv[a];
@@ -506,7 +509,13 @@ main (int argc, char** argv)
   hmm::ScoreMatrixSettings score;
   if (!apps::parseScoreSettings (argc, argv, score))
     return 1;
-  features::MCHMMSettings dsettings = apps::parseDescriptorSettings (argc, argv);
+  // Registration keeps the first wave's descriptor (preset v1) unless --preset or
+  // --observations says otherwise. With the v2 default on the 10 bunny scans
+  // (--grid-stride 2 --icp): the same 20 of 20 overlapping pairs under 5 deg, but 495
+  // instead of 604 true candidate pairs on them and one confident wrong pose
+  // (bun090-bun270, 0.07% overlap, 5 inliers, 167 deg; outside the spanning tree).
+  features::MCHMMSettings dsettings =
+      apps::parseDescriptorSettings (argc, argv, features::MCHMMSettings::v1());
   // Partial views need more keypoints than the detector's TOSCA calibration gives (a
   // pair shares only the keypoints of its overlap): a lower saliency threshold by
   // default, a smaller NMS radius and a higher cap. Measured on the 10 bunny scans

@@ -11,7 +11,10 @@
 #include <pcl/console/parse.h>
 #include <pcl/console/print.h>
 
+#include "app_common.h"
+
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -49,7 +52,7 @@ recognitionHelp ()
     << "  --scene-spacing F      scene keypoints on a voxel grid of F d_K (default "
     << d.scene_keypoint_spacing << "; 0 = saliency keypoints)\n"
     << "  --curvature-ratio F    quadric-fit radius, F d_K (default "
-    << d.curvature_radius_ratio << ")\n"
+    << d.descriptor.curvature_radius_ratio << ")\n"
     << "  --plane-distance F     drop scene keypoints within F d_K of the support "
        "plane "
        "(default "
@@ -74,6 +77,12 @@ recognitionHelp ()
     << d.icp_check_iteration << "; 0 = off) a pose whose visible fraction is\n"
     << "                         below --icp-min-visible (default "
     << d.icp_min_visible_fraction << ") stops there\n"
+    << "  --preset NAME          MC-HMM observations and smoothing of a descriptor "
+       "preset: default, paper or v1\n"
+    << "                         (recognition keeps its own curvature radius and HMM "
+       "training)\n"
+    << "  --observations LIST    MC-HMM observation rows (default "
+    << geodesic::toString (d.descriptor.observations.rows) << ")\n"
     << "  --hmm-tolerance E      EM stops below a gain of E nats per observation "
        "(default "
     << d.descriptor.hmm.tolerance << ")\n"
@@ -87,6 +96,12 @@ inline recognition::RecognitionSettings
 parseRecognitionSettings (int argc, char** argv)
 {
   recognition::RecognitionSettings s;
+  // A descriptor preset brings its observations and smoothing; recognition keeps its
+  // own curvature radius and HMM training (RecognitionSettings::defaultDescriptor).
+  features::MCHMMSettings preset = s.descriptor;
+  apps::parsePresetFlags (argc, argv, preset);
+  s.descriptor.observations = preset.observations;
+  s.descriptor.smoothing_scale = preset.smoothing_scale;
   pcl::console::parse_argument (argc, argv, "--support-radius", s.support_radius);
   pcl::console::parse_argument (argc, argv, "--model-keypoints", s.model_keypoints);
   pcl::console::parse_argument (argc, argv, "--scene-keypoints", s.scene_keypoints);
@@ -118,7 +133,7 @@ parseRecognitionSettings (int argc, char** argv)
   pcl::console::parse_argument (
       argc, argv, "--scene-spacing", s.scene_keypoint_spacing);
   pcl::console::parse_argument (
-      argc, argv, "--curvature-ratio", s.curvature_radius_ratio);
+      argc, argv, "--curvature-ratio", s.descriptor.curvature_radius_ratio);
   pcl::console::parse_argument (
       argc, argv, "--plane-distance", s.support_plane_distance_ratio);
   pcl::console::parse_argument (argc, argv, "--hough-threshold", s.hough_threshold);

@@ -225,12 +225,13 @@ BM_SceneHmmTraining (benchmark::State& state)
     state.SkipWithError ("no benchmark scene (PCL_MCHMM_DATA_DIR?)");
     return;
   }
+  // Recognition's descriptor, with its own (range 1) or the descriptor's (range 0) HMM
+  // training settings.
   const recognition::RecognitionSettings defaults;
-  features::MCHMMSettings settings =
-      state.range (0) == 0 ? features::MCHMMSettings()
-                           : recognition::RecognitionSettings::defaultDescriptor();
+  features::MCHMMSettings settings = defaults.descriptor;
+  if (state.range (0) == 0)
+    settings.hmm = features::MCHMMSettings().hmm;
   settings.support_radius = defaults.support_radius;
-  settings.curvature.radius = defaults.curvature_radius_ratio * defaults.support_radius;
   settings.compute_saliency = false;
   settings.num_threads = 2;
   features::MCHMMDescriber describer (settings);

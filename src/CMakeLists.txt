@@ -15,6 +15,7 @@ set(PCL_MCHMM_MESH_SOURCES
   mesh/stanford_conf.cpp
   mesh/primitives.cpp
   mesh/neighborhood.cpp
+  mesh/smoothing.cpp
 )
 set(PCL_MCHMM_GEOMETRY_SOURCES
   geometry/curvature.cpp

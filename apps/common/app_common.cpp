@@ -7,6 +7,7 @@
 #include <pcl/console/print.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -35,10 +36,31 @@ loadMesh (const std::string& path, mesh::TriangleMesh& mesh, bool verbose)
   return true;
 }
 
-features::MCHMMSettings
-parseDescriptorSettings (int argc, char** argv)
+void
+parsePresetFlags (int argc, char** argv, features::MCHMMSettings& settings)
 {
-  features::MCHMMSettings settings;
+  std::string preset;
+  if (pcl::console::parse_argument (argc, argv, "--preset", preset) >= 0 &&
+      !features::MCHMMSettings::fromPreset (preset, settings)) {
+    pcl::console::print_error ("error: unknown --preset '%s' (default, paper, v1)\n",
+                               preset.c_str());
+    std::exit (2);
+  }
+  std::string rows;
+  if (pcl::console::parse_argument (argc, argv, "--observations", rows) >= 0) {
+    std::string error;
+    if (!geodesic::parseObservationList (rows, settings.observations.rows, &error)) {
+      pcl::console::print_error ("error: --observations: %s\n", error.c_str());
+      std::exit (2);
+    }
+  }
+}
+
+features::MCHMMSettings
+parseDescriptorSettings (int argc, char** argv, const features::MCHMMSettings& defaults)
+{
+  features::MCHMMSettings settings = defaults;
+  parsePresetFlags (argc, argv, settings);
   pcl::console::parse_argument (argc, argv, "--support-ratio", settings.support_ratio);
   pcl::console::parse_argument (
       argc, argv, "--support-radius", settings.support_radius);
@@ -52,43 +74,69 @@ parseDescriptorSettings (int argc, char** argv)
       argc, argv, "--max-keypoints", settings.saliency.max_keypoints);
   pcl::console::parse_argument (
       argc, argv, "--curvature-radius-factor", settings.curvature.radius_factor);
+  pcl::console::parse_argument (
+      argc, argv, "--curvature-radius-ratio", settings.curvature_radius_ratio);
+  pcl::console::parse_argument (
+      argc, argv, "--smoothing-scale", settings.smoothing_scale);
+  pcl::console::parse_argument (
+      argc, argv, "--tangent-span", settings.observations.tangent_span);
   pcl::console::parse_argument (argc, argv, "--hmm-restarts", settings.hmm.restarts);
+  pcl::console::parse_argument (argc, argv, "--hmm-states", settings.hmm.num_states);
   pcl::console::parse_argument (
       argc, argv, "--hmm-iterations", settings.hmm.max_iterations);
   pcl::console::parse_argument (
       argc, argv, "--kmeans-restarts", settings.hmm.kmeans_restarts);
   pcl::console::parse_argument (argc, argv, "--hmm-tolerance", settings.hmm.tolerance);
-  if (pcl::console::find_switch (argc, argv, "--saliency"))
-    settings.observations.use_saliency = true;
-  if (pcl::console::find_switch (argc, argv, "--no-saliency"))
-    settings.observations.use_saliency = false;
   return settings;
 }
 
 std::string
-descriptorSettingsHelp ()
+descriptorSettingsHelp (const features::MCHMMSettings& d)
 {
-  return "  --support-ratio F    support radius d_K as a fraction of the bounding-box "
-         "diagonal (default 0.05)\n"
-         "  --support-radius R   absolute support radius d_K in mesh units (overrides "
-         "--support-ratio)\n"
-         "  --max-keypoints M    cap on detected keypoints (default 75)\n"
-         "  --saliency           add the saliency feature sv to the observations (the "
-         "paper's set;\n"
-         "                       off by default: it lowered TOSCA P@1 from 0.512 to "
-         "0.446)\n"
-         "  --no-saliency        the default: observations [si, bv, 0, nd]\n"
-         "  --curvature-radius-factor C  quadric-fit radius in mean edge lengths "
-         "(default 4)\n"
-         "  --hmm-restarts R     EM restarts per keypoint (default 1)\n"
-         "  --hmm-iterations I   EM iterations cap (default 100)\n"
-         "  --kmeans-restarts K  k-means runs per EM restart for the initialisation "
-         "(default 10)\n"
-         "  --hmm-tolerance E    EM stops when the gain per observation is below E "
-         "nats (default 1e-6)\n"
-         "  --threads N          OpenMP threads (default 1; results do not depend on "
-         "it)\n"
-         "  --seed S             seed of the HMM initialisation (default 0)\n";
+  const features::MCHMMSettings p = features::MCHMMSettings::paper();
+  std::ostringstream h;
+  h << "  --preset NAME        descriptor preset: default (v2), paper (observations "
+    << geodesic::toString (p.observations.rows) << ") or v1 (the first wave's)\n"
+    << "  --observations LIST  observation rows, comma-separated from si, bv, sv, nd, "
+       "slope, rslope, dsi, rho, 0\n"
+    << "                       (default " << geodesic::toString (d.observations.rows)
+    << "; signatures need 4 rows)\n"
+    << "  --support-ratio F    support radius d_K as a fraction of the bounding-box "
+       "diagonal (default "
+    << d.support_ratio << ")\n"
+    << "  --support-radius R   absolute support radius d_K in mesh units (overrides "
+       "--support-ratio)\n"
+    << "  --max-keypoints M    cap on detected keypoints (default "
+    << d.saliency.max_keypoints << ")\n"
+    << "  --curvature-radius-factor C  quadric-fit radius in mean edge lengths "
+       "(default "
+    << d.curvature.radius_factor << ")\n"
+    << "  --curvature-radius-ratio Q   quadric-fit radius as a fraction of d_K; > 0 "
+       "overrides the factor (default "
+    << d.curvature_radius_ratio << ")\n"
+    << "  --smoothing-scale S  describe on a Taubin-smoothed copy, smoothing length S "
+       "ring spacings (default "
+    << d.smoothing_scale << " = none)\n"
+    << "  --tangent-span L     chord of the ring tangent (slope, rslope, dsi) in ring "
+       "spacings (default "
+    << d.observations.tangent_span << ")\n"
+    << "  --hmm-states N       HMM states (default " << d.hmm.num_states
+    << "; signatures need 6)\n"
+    << "  --hmm-restarts R     EM restarts per keypoint (default " << d.hmm.restarts
+    << ")\n"
+    << "  --hmm-iterations I   EM iterations cap (default " << d.hmm.max_iterations
+    << ")\n"
+    << "  --kmeans-restarts K  k-means runs per EM restart for the initialisation "
+       "(default "
+    << d.hmm.kmeans_restarts << ")\n"
+    << "  --hmm-tolerance E    EM stops when the gain per observation is below E nats "
+       "(default "
+    << d.hmm.tolerance << ")\n"
+    << "  --threads N          OpenMP threads (default " << d.num_threads
+    << "; results do not depend on it)\n"
+    << "  --seed S             seed of the HMM initialisation (default " << d.seed
+    << ")\n";
+  return h.str();
 }
 
 bool

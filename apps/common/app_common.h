@@ -22,15 +22,26 @@ namespace apps {
 bool
 loadMesh (const std::string& path, mesh::TriangleMesh& mesh, bool verbose = true);
 
-/** \brief Descriptor settings from the command line: --support-ratio, --support-radius,
- * --threads, --seed,
- * --max-keypoints, --no-saliency. Unknown values keep the library defaults. */
-features::MCHMMSettings
-parseDescriptorSettings (int argc, char** argv);
+/** \brief --preset NAME (default or paper): `settings` becomes that preset; then
+ * --observations LIST sets its observation rows. Prints an error and exits with status
+ * 2 on an unknown preset or row name. */
+void
+parsePresetFlags (int argc, char** argv, features::MCHMMSettings& settings);
 
-/** \brief Help text for the flags parseDescriptorSettings reads. */
+/** \brief Descriptor settings from the command line (the flags descriptorSettingsHelp
+ * lists), on top of `defaults` (an app's own default descriptor; --preset replaces it).
+ * Flags not given keep the defaults' values. */
+features::MCHMMSettings
+parseDescriptorSettings (
+    int argc,
+    char** argv,
+    const features::MCHMMSettings& defaults = features::MCHMMSettings());
+
+/** \brief Help text for the flags parseDescriptorSettings reads, with the defaults of
+ * `defaults`. */
 std::string
-descriptorSettingsHelp ();
+descriptorSettingsHelp (
+    const features::MCHMMSettings& defaults = features::MCHMMSettings());
 
 /** \brief Matching settings: --score one-sided|smyth|jr, --unnormalized, --prefilter K,
  * --threads. \return false (message printed) on an unknown score name. */

@@ -1,4 +1,5 @@
 #include <pcl_mchmm/features/mchmm_describer.h>
+#include <pcl_mchmm/mesh/smoothing.h>
 
 #include <chrono>
 
@@ -18,6 +19,9 @@ seconds (std::chrono::steady_clock::time_point since)
       .count();
 }
 
+/// Cap of the Taubin iterations of the smoothed copy (MCHMMSettings::smoothing_scale).
+constexpr int kMaxSmoothingIterations = 400;
+
 bool
 fail (std::string* error, const std::string& message)
 {
@@ -27,6 +31,67 @@ fail (std::string* error, const std::string& message)
 }
 
 } // namespace
+
+// The v2 default, chosen with scripts/run_ablation.sh on TOSCA (4 classes, clean) and
+// the david0 noise experiment together, then checked on 7 held-out models
+// (scripts/run_heldout.sh); docs/results.md has the tables. Against the paper's set:
+//  - [si, slope, rslope, nd]: the two chiral rows tell a keypoint from its mirror twin;
+//    bv (height over the tangent plane) goes, since it follows the pose of the
+//    neighbourhood (TOSCA mean P@1 0.709 without bv, 0.667 with it in place of rslope);
+//  - rings and observations on a Taubin-smoothed copy, smoothing length 6 ring
+//  spacings:
+//    under noise fast marching measures zig-zag paths and the shape index is noise;
+//  - the quadric-fit radius 0.3 d_K, a length of the shape rather than of the sampling
+//    (0.2 d_K was 0.02 better on clean TOSCA, but worse under noise and on the held-out
+//    models).
+MCHMMSettings::MCHMMSettings()
+{
+  curvature.radius_factor = 4.0; // used only when curvature_radius_ratio is 0
+  curvature_radius_ratio = 0.3;
+  smoothing_scale = 6.0;
+  hmm.restarts = 1;
+  observations.rows = {geodesic::Observation::ShapeIndex,
+                       geodesic::Observation::Slope,
+                       geodesic::Observation::RadialSlope,
+                       geodesic::Observation::NormalDisplacement};
+}
+
+MCHMMSettings
+MCHMMSettings::paper()
+{
+  MCHMMSettings s;
+  s.observations.rows = {geodesic::Observation::ShapeIndex,
+                         geodesic::Observation::Height,
+                         geodesic::Observation::Saliency,
+                         geodesic::Observation::NormalDisplacement};
+  s.curvature.radius_factor = 4.0;
+  s.curvature_radius_ratio = 0.0;
+  s.smoothing_scale = 0.0;
+  s.hmm.restarts = 1;
+  return s;
+}
+
+MCHMMSettings
+MCHMMSettings::v1()
+{
+  MCHMMSettings s = paper();
+  s.observations.rows[2] = geodesic::Observation::Zero;
+  return s;
+}
+
+bool
+MCHMMSettings::fromPreset (const std::string& name, MCHMMSettings& settings)
+{
+  if (name == "default")
+    settings = MCHMMSettings();
+  else if (name == "paper")
+    settings = paper();
+  else if (name == "v1")
+    settings = v1();
+  else
+    return false;
+  return true;
+}
 
 std::uint64_t
 keypointSeed (std::uint64_t seed, int vertex)
@@ -55,21 +120,40 @@ MCHMMDescriber::setMesh (std::shared_ptr<const mesh::TriangleMesh> mesh,
                  "(degenerate mesh?)");
 
   auto start = std::chrono::steady_clock::now();
+  std::string why;
+  // The surface the rings are traced on: the mesh itself or its smoothed copy.
+  std::shared_ptr<const mesh::TriangleMesh> surface = mesh;
+  smoothing_iterations_ = 0;
+  if (!(settings_.smoothing_scale >= 0.0) || !std::isfinite (settings_.smoothing_scale))
+    return fail (error, "MCHMMDescriber::setMesh: smoothing_scale must be >= 0");
+  if (settings_.smoothing_scale > 0.0) {
+    mesh::TaubinSettings taubin;
+    taubin.iterations = kMaxSmoothingIterations;
+    taubin.target_length = settings_.smoothing_scale * support_radius_ /
+                           std::max (1, settings_.rings.num_rings);
+    auto smoothed = std::make_shared<mesh::TriangleMesh>();
+    if (!mesh::smoothTaubin (*mesh, taubin, *smoothed, &why, &smoothing_iterations_))
+      return fail (error, "MCHMMDescriber::setMesh: " + why);
+    surface = std::move (smoothed);
+  }
   geometry::CurvatureSettings curvature_settings = settings_.curvature;
   curvature_settings.num_threads = settings_.num_threads;
-  std::string why;
-  if (!geometry::computeCurvature (*mesh, curvature_settings, curvature_, &why))
+  if (settings_.curvature_radius_ratio > 0.0)
+    curvature_settings.radius = settings_.curvature_radius_ratio * support_radius_;
+  else if (!(settings_.curvature_radius_ratio >= 0.0))
+    return fail (error, "MCHMMDescriber::setMesh: curvature_radius_ratio must be >= 0");
+  if (!geometry::computeCurvature (*surface, curvature_settings, curvature_, &why))
     return fail (error, "MCHMMDescriber::setMesh: curvature: " + why);
   timings_.curvature += seconds (start);
 
   saliency_ = keypoints::SaliencyResult();
   saliency_by_mean_.assign (mesh->numVertices(), 0.0);
   if (!settings_.compute_saliency) {
-    if (settings_.observations.use_saliency)
+    if (settings_.observations.usesSaliency())
       return fail (error,
-                   "MCHMMDescriber::setMesh: observations.use_saliency needs "
+                   "MCHMMDescriber::setMesh: an sv observation row needs "
                    "compute_saliency");
-    mesh_ = std::move (mesh);
+    mesh_ = std::move (surface);
     return true;
   }
   start = std::chrono::steady_clock::now();
@@ -85,7 +169,7 @@ MCHMMDescriber::setMesh (std::shared_ptr<const mesh::TriangleMesh> mesh,
   if (!geodesic::normalizeByMean (saliency_.saliency, saliency_by_mean_))
     saliency_by_mean_.assign (mesh->numVertices(), 0.0);
   timings_.saliency += seconds (start);
-  mesh_ = std::move (mesh);
+  mesh_ = std::move (surface);
   return true;
 }
 
@@ -117,7 +201,8 @@ MCHMMDescriber::describe (const std::vector<int>& vertices,
   geodesic::VertexFields fields;
   fields.shape_index = &curvature_.shape_index;
   fields.normals = &curvature_.normals;
-  fields.saliency = settings_.observations.use_saliency ? &saliency_by_mean_ : nullptr;
+  fields.saliency =
+      settings_.observations.usesSaliency() ? &saliency_by_mean_ : nullptr;
 
   const int n = static_cast<int> (vertices.size());
   const int threads = std::max (1, settings_.num_threads);

@@ -626,11 +626,9 @@ RecognitionByFitting::describeMesh (const mesh::TriangleMesh::ConstPtr& mesh,
     // ~4x coarser than a 275 mm model and their keypoints land on different spots.
     // One metric D for models and scene makes eps a shared length like d_K.
     s.saliency.diagonal = saliencyDiagonal();
-    if (settings_.curvature_radius_ratio > 0.0)
-      s.curvature.radius = settings_.curvature_radius_ratio * dk;
     const bool grid = is_scene ? settings_.scene_keypoint_spacing > 0.0
                                : settings_.model_keypoint_spacing > 0.0;
-    s.compute_saliency = !grid || s.observations.use_saliency;
+    s.compute_saliency = !grid || s.observations.usesSaliency();
     if (is_scene) {
       s.saliency.threshold = settings_.scene_saliency_threshold;
       s.saliency.nms_radius_ratio = settings_.scene_nms_radius_ratio;
@@ -694,8 +692,8 @@ RecognitionByFitting::describeMesh (const mesh::TriangleMesh::ConstPtr& mesh,
     auto cloud = toCloud (V);
     pcl::NormalEstimationOMP<pcl::PointXYZ, pcl::Normal> ne;
     ne.setNumberOfThreads (settings_.num_threads);
-    ne.setRadiusSearch ((settings_.curvature_radius_ratio > 0.0
-                             ? settings_.curvature_radius_ratio
+    ne.setRadiusSearch ((settings_.descriptor.curvature_radius_ratio > 0.0
+                             ? settings_.descriptor.curvature_radius_ratio
                              : 0.4) *
                         dk);
     ne.setInputCloud (cloud);
@@ -824,7 +822,7 @@ RecognitionByFitting::cacheSettings (const mesh::TriangleMesh& mesh) const
           {"vertices", mesh.numVertices()},
           {"diagonal", mesh.boundingBoxDiagonal()},
           {"saliency_diagonal", saliencyDiagonal()},
-          {"curvature_radius_ratio", settings_.curvature_radius_ratio},
+          {"curvature_radius_ratio", settings_.descriptor.curvature_radius_ratio},
           {"model_keypoint_spacing", settings_.model_keypoint_spacing},
           {"model_max_edge_ratio", settings_.model_max_edge_ratio},
           {"model_keypoints", settings_.model_keypoints},
@@ -838,7 +836,10 @@ RecognitionByFitting::cacheSettings (const mesh::TriangleMesh& mesh) const
           {"hmm_kmeans_restarts", settings_.descriptor.hmm.kmeans_restarts},
           {"rings", settings_.descriptor.rings.num_rings},
           {"ring_samples", settings_.descriptor.rings.samples_per_ring},
-          {"use_saliency", settings_.descriptor.observations.use_saliency ? 1.0 : 0.0},
+          {"observation_rows",
+           observationRowsCode (settings_.descriptor.observations.rows)},
+          {"tangent_span", settings_.descriptor.observations.tangent_span},
+          {"smoothing_scale", settings_.descriptor.smoothing_scale},
           {"seed", static_cast<double> (settings_.descriptor.seed)}};
 }
 

@@ -8,6 +8,8 @@
 
 #include <gtest/gtest.h>
 
+#include "geodesic/geodesic_test_utils.h"
+
 #include <cstdio>
 #include <cstring>
 
@@ -220,7 +222,7 @@ TEST (MCHMMDescriber, SkippingSaliencyLeavesTheDescriptionsUnchanged)
   }
   // The sv observation cannot be computed without the map: a clear error.
   s.compute_saliency = false;
-  s.observations.use_saliency = true;
+  s.observations.rows[2] = geodesic::Observation::Saliency;
   features::MCHMMDescriber describer (s);
   std::string error;
   EXPECT_FALSE (describer.setMesh (mesh, &error));
@@ -248,4 +250,215 @@ TEST (MCHMMEstimation, BadInputGivesEmptyOutput)
   pcl::Correspondences c;
   ce.determineCorrespondences (c);
   EXPECT_TRUE (c.empty());
+}
+
+namespace {
+
+/// JR distances of the HMM of `vertex` on `mesh` to the same vertex on a rigidly moved
+/// copy and on the mirror image x -> -x (faces re-wound, so normals stay outward).
+std::pair<double, double>
+rotatedAndMirroredDistance (const features::MCHMMSettings& settings, int vertex)
+{
+  const mesh::TriangleMesh m = mesh::makeBumpySphere (1.0, 4, 10, 0.25, 11);
+  mesh::TriangleMesh rotated = m;
+  Eigen::Isometry3d motion = Eigen::Isometry3d::Identity();
+  motion.linear() =
+      Eigen::AngleAxisd (1.1, Eigen::Vector3d (0.3, -1.0, 0.4).normalized())
+          .toRotationMatrix();
+  rotated.transform (motion);
+  const mesh::TriangleMesh mirrored = geodesic::test::mirrorX (m);
+  std::vector<features::KeypointDescription> d[3];
+  int k = 0;
+  for (const mesh::TriangleMesh* mesh :
+       std::initializer_list<const mesh::TriangleMesh*>{&m, &rotated, &mirrored}) {
+    features::MCHMMDescriber describer (settings);
+    EXPECT_TRUE (describer.setMesh (std::make_shared<mesh::TriangleMesh> (*mesh)));
+    describer.describe ({vertex}, d[k]);
+    EXPECT_TRUE (d[k][0].valid) << d[k][0].reason;
+    ++k;
+  }
+  const hmm::JuangRabinerDistance jr;
+  return {
+      jr (d[0][0].model, d[0][0].observations, d[1][0].model, d[1][0].observations),
+      jr (d[0][0].model, d[0][0].observations, d[2][0].model, d[2][0].observations)};
+}
+
+} // namespace
+
+TEST (MCHMMDescriber, DefaultObservationsTellAKeypointFromItsMirrorImage)
+{
+  // The paper's observations are reflection-invariant: the mirrored keypoint's rings
+  // are the same sequences reversed, and its HMM is mostly as close as a rotated
+  // copy's. The ring slope flips under a reflection.
+  features::MCHMMSettings paper = features::MCHMMSettings::paper(), chiral = paper;
+  chiral.observations.rows = {geodesic::Observation::ShapeIndex,
+                              geodesic::Observation::Height,
+                              geodesic::Observation::Slope,
+                              geodesic::Observation::NormalDisplacement};
+  paper.support_ratio = chiral.support_ratio = 0.12;
+  paper.compute_saliency = chiral.compute_saliency = false;
+  paper.observations.rows[2] = geodesic::Observation::Zero; // no saliency map here
+  // A vertex "tells" its mirror image when the JR distance to it exceeds 10x that to
+  // the rotated copy (the resampling noise of the same shape).
+  int paper_tells = 0, chiral_tells = 0, count = 0;
+  for (int vertex = 100; vertex < 2562; vertex += 300, ++count) {
+    const auto [paper_rotated, paper_mirrored] =
+        rotatedAndMirroredDistance (paper, vertex);
+    const auto [chiral_rotated, chiral_mirrored] =
+        rotatedAndMirroredDistance (chiral, vertex);
+    std::printf ("[ mirror ] vertex %d: JR to the rotated / mirrored copy: reflection-"
+                 "invariant rows %.4f / %.4f, with the slope %.4f / %.4f\n",
+                 vertex,
+                 paper_rotated,
+                 paper_mirrored,
+                 chiral_rotated,
+                 chiral_mirrored);
+    paper_tells += paper_mirrored > 10.0 * std::max (paper_rotated, 1e-3);
+    chiral_tells += chiral_mirrored > 10.0 * std::max (chiral_rotated, 1e-3);
+  }
+  // Measured: 1 of 9 with the paper's rows (vertex 1900, where the reversed order alone
+  // shows), 7 of 9 with the slope (100 and 2200 sit on near-symmetric spots).
+  EXPECT_LE (paper_tells, 1);
+  EXPECT_GE (chiral_tells, count - 2);
+}
+
+TEST (MCHMMSettings, Presets)
+{
+  features::MCHMMSettings s;
+  ASSERT_TRUE (features::MCHMMSettings::fromPreset ("paper", s));
+  EXPECT_EQ (geodesic::toString (s.observations.rows), "si,bv,sv,nd");
+  EXPECT_TRUE (s.observations.usesSaliency());
+  ASSERT_TRUE (features::MCHMMSettings::fromPreset ("default", s));
+  EXPECT_EQ (geodesic::toString (s.observations.rows),
+             geodesic::toString (features::MCHMMSettings().observations.rows));
+  ASSERT_TRUE (features::MCHMMSettings::fromPreset ("v1", s));
+  EXPECT_EQ (geodesic::toString (s.observations.rows), "si,bv,0,nd");
+  EXPECT_FALSE (features::MCHMMSettings::fromPreset ("v3", s));
+}
+
+TEST (MCHMMSettings, PaperPresetOutputIsPinned)
+{
+  // The paper preset reproduces the paper's observation set; its TOSCA figures are in
+  // docs/results.md. This pins its output on a small mesh, so that work on the default
+  // descriptor cannot move it unnoticed (values from this code at the v2 change, equal
+  // to v1's with saliency on).
+  features::MCHMMSettings s = features::MCHMMSettings::paper();
+  s.support_ratio = 0.12;
+  features::MCHMMDescriber describer (s);
+  ASSERT_TRUE (describer.setMesh (std::make_shared<mesh::TriangleMesh> (
+      mesh::makeBumpySphere (1.0, 4, 10, 0.25, 11))));
+  std::vector<features::KeypointDescription> d;
+  describer.describe ({100, 1500}, d);
+  ASSERT_TRUE (d[0].valid && d[1].valid);
+  const double pinned[2] = {9.2010779903, 6.8011118159};
+  for (int k = 0; k < 2; ++k) {
+    const double per_observation =
+        d[k].log_likelihood / (d[k].observations.size() * 150.0);
+    std::printf ("[ paper pin ] vertex %d: %.10f nats per observation\n",
+                 d[k].vertex,
+                 per_observation);
+    EXPECT_NEAR (per_observation, pinned[k], 1e-6 * std::abs (pinned[k]));
+    EXPECT_EQ (d[k].observations.front().rows(), 4);
+  }
+}
+
+TEST (MCHMMEstimation, SettingsTheSignatureCannotHoldGiveEmptyOutput)
+{
+  auto mesh = bumpySphere();
+  auto cloud = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+  pcl::fromPCLPointCloud2 (mesh->cloud, *cloud);
+  MCHMMEstimation<pcl::PointXYZ> estimation;
+  features::MCHMMSettings s = testSettings();
+  s.observations.rows.push_back (geodesic::Observation::Slope); // 5 rows
+  estimation.setSettings (s);
+  estimation.setInputCloud (cloud);
+  estimation.setIndices (spreadVertices (3, 100));
+  estimation.setInputMesh (mesh);
+  pcl::PointCloud<MCHMMSignature> out;
+  estimation.compute (out);
+  EXPECT_TRUE (out.empty());
+}
+
+TEST (MCHMMDescriber, SmoothedCopyKeepsKeypointsAndDenoisesTheRings)
+{
+  // Rings and observations come from a Taubin-smoothed copy; the keypoints (saliency of
+  // the mesh itself) do not move. On a noisy sphere (vertex noise of half an edge) the
+  // smoothed copy's rings lie at their geodesic radius, and bv and nd come closer to
+  // the closed forms of method.md §5 than on the raw noisy mesh.
+  const mesh::TriangleMesh clean = mesh::makeIcosphere (1.0, 5);
+  auto noisy = std::make_shared<mesh::TriangleMesh> (
+      mesh::addVertexNoise (clean, 0.5 * clean.meanEdgeLength(), 3));
+  features::MCHMMSettings raw = features::MCHMMSettings::paper(), smooth = raw;
+  raw.support_radius = smooth.support_radius = 0.6;
+  raw.observations.rows = smooth.observations.rows = {
+      geodesic::Observation::Height, geodesic::Observation::NormalDisplacement};
+  smooth.smoothing_scale = 6.0;
+  features::MCHMMDescriber a (raw), b (smooth);
+  ASSERT_TRUE (a.setMesh (noisy));
+  ASSERT_TRUE (b.setMesh (noisy));
+  EXPECT_EQ (a.smoothingIterations(), 0);
+  EXPECT_GT (b.smoothingIterations(), 0);
+  EXPECT_EQ (a.saliency().keypoints, b.saliency().keypoints);
+  std::vector<features::KeypointDescription> da, db;
+  a.describe ({0}, da);
+  b.describe ({0}, db);
+  ASSERT_TRUE (da[0].valid && db[0].valid);
+  auto error = [] (const features::KeypointDescription& d, int row) {
+    double sum = 0.0;
+    int n = 0;
+    for (std::size_t r = 0; r < d.observations.size(); ++r) {
+      // Ring r + 1 at geodesic distance (r + 1) d_K / 15 on the unit sphere.
+      const double dist = 0.6 * (r + 1) / 15.0;
+      const double truth =
+          row == 0 ? (std::cos (dist) - 1.0) / 0.6 : 2.0 * std::sin (dist / 2.0);
+      for (int t = 0; t < d.observations[r].cols(); ++t, ++n)
+        sum += std::pow (d.observations[r](row, t) - truth, 2);
+    }
+    return std::sqrt (sum / n);
+  };
+  std::printf ("[ smoothed copy ] %d Taubin iterations; RMS error against the sphere: "
+               "bv %.4f raw, %.4f smoothed; nd %.4f raw, %.4f smoothed\n",
+               b.smoothingIterations(),
+               error (da[0], 0),
+               error (db[0], 0),
+               error (da[0], 1),
+               error (db[0], 1));
+  // Where the rings lie: the true geodesic distance of each sample from the keypoint
+  // (great-circle angle on the unit sphere) against the ring's d_r. Fast marching on
+  // the rough copy measures zig-zag paths, so its rings sit too close to the keypoint.
+  auto ringBias = [&] (const features::MCHMMDescriber& describer) {
+    geodesic::KeypointRings rings;
+    EXPECT_TRUE (describer.rings (0, rings));
+    const Eigen::Vector3d key = clean.vertex (0).normalized();
+    double sum = 0.0;
+    int n = 0;
+    for (const auto& ring : rings.rings)
+      for (const auto& sample : ring.samples) {
+        // The sample's position on the clean sphere: same face and barycentric weights.
+        const Eigen::Vector3i& corners = noisy->face (sample.face);
+        const Eigen::Vector3d p = sample.barycentric[0] * clean.vertex (corners[0]) +
+                                  sample.barycentric[1] * clean.vertex (corners[1]) +
+                                  sample.barycentric[2] * clean.vertex (corners[2]);
+        sum += std::acos (std::min (1.0, p.normalized().dot (key))) / ring.radius - 1.0;
+        ++n;
+      }
+    return sum / n;
+  };
+  const double bias_raw = ringBias (a), bias_smoothed = ringBias (b);
+  std::printf ("[ smoothed copy ] mean relative ring radius error %.3f raw, %.3f "
+               "smoothed\n",
+               bias_raw,
+               bias_smoothed);
+  // Measured: -0.26 raw (the rings shrink by a quarter), -0.01 smoothed; bv and nd
+  // errors drop by ~30% (the rest is the noise left in the keypoint normal).
+  EXPECT_LT (bias_raw, -0.15);
+  EXPECT_LT (std::abs (bias_smoothed), 0.03);
+  EXPECT_LT (error (db[0], 0), 0.8 * error (da[0], 0));
+  EXPECT_LT (error (db[0], 1), 0.8 * error (da[0], 1));
+  features::MCHMMSettings bad = smooth;
+  bad.smoothing_scale = -1.0;
+  features::MCHMMDescriber c (bad);
+  std::string why;
+  EXPECT_FALSE (c.setMesh (noisy, &why));
+  EXPECT_NE (why.find ("smoothing_scale"), std::string::npos) << why;
 }

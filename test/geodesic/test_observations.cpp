@@ -173,7 +173,7 @@ TEST (Observations, SettingsAndBadInput)
   ASSERT_TRUE (computeObservations (m, kp, f, ObservationSettings(), obs));
   EXPECT_NEAR (obs[3](2, 7), 2.0, 1e-12);
   ObservationSettings off;
-  off.use_saliency = false;
+  off.rows[2] = Observation::Zero;
   ASSERT_TRUE (computeObservations (m, kp, f, off, obs));
   EXPECT_EQ (obs[3](2, 7), 0.0);
   // beta_scale: a tilted keypoint normal gives bv = n . (s - v) / beta_scale.
@@ -203,6 +203,152 @@ TEST (Observations, SettingsAndBadInput)
   ASSERT_TRUE (normalizeByMean ({1.0, 3.0}, out));
   EXPECT_DOUBLE_EQ (out[0], 0.5);
   EXPECT_DOUBLE_EQ (out[1], 1.5);
+}
+
+TEST (Observations, ChiralRowsOnATiltedPlaneMatchClosedForm)
+{
+  // Plane z = 0, keypoint at the origin, keypoint normal tilted to n = (0.6, 0, 0.8):
+  // the rings are circles of radius d (clockwise about +z), so the chord tangent is
+  // exactly the circle's clockwise tangent tau = (u_y, -u_x) at the sample's direction
+  // u. Then slope = n . tau = 0.6 u_y, rslope = u' . tau with u' the unit projection of
+  // u on the tilted tangent plane (0 for an untilted normal), and for the linear field
+  // si = x the chord difference quotient is exact: dsi = tau_x d_K / K = u_y d_K / K.
+  const mesh::TriangleMesh m = mesh::makeGridPlane (1.0, 40, 0.3, 7);
+  RingSettings rs;
+  rs.support_radius = 0.6;
+  GeodesicRingExtractor ex (m, rs);
+  KeypointRings kp;
+  const int v = test::closestVertex (m, Eigen::Vector3d::Zero());
+  ASSERT_TRUE (ex.compute (v, kp));
+  kp.normal = Eigen::Vector3d (0.6, 0.0, 0.8);
+  std::vector<double> si (m.numVertices());
+  for (int i = 0; i < m.numVertices(); ++i)
+    si[i] = m.vertex (i).x();
+  VertexFields fields;
+  fields.shape_index = &si;
+  ObservationSettings settings;
+  settings.rows = {Observation::Slope,
+                   Observation::RadialSlope,
+                   Observation::ShapeIndexSlope,
+                   Observation::Height};
+  std::vector<Eigen::MatrixXd> obs;
+  std::string error;
+  ASSERT_TRUE (computeObservations (m, kp, fields, settings, obs, &error)) << error;
+  ASSERT_EQ (obs.size(), 15u);
+  const double spacing = 0.6 / 15;
+  // The two innermost rings lie in the keypoint's first faces, where the linearly
+  // interpolated distance makes polygons rather than circles (see the ring tests).
+  double worst[3] = {0, 0, 0};
+  for (int r = 2; r < 15; ++r) {
+    ASSERT_EQ (obs[r].rows(), 4);
+    for (int t = 0; t < 150; ++t) {
+      const Eigen::Vector3d u =
+          (kp.rings[r].samples[t].position - m.vertex (v)).normalized();
+      const Eigen::Vector3d tau (u.y(), -u.x(), 0.0);
+      // rslope projects the radial direction on the TILTED tangent plane.
+      const Eigen::Vector3d radial = u - kp.normal.dot (u) * kp.normal;
+      worst[0] = std::max (worst[0], std::abs (obs[r](0, t) - 0.6 * u.y()));
+      worst[1] = std::max (worst[1],
+                           std::abs (obs[r](1, t) - radial.dot (tau) / radial.norm()));
+      worst[2] = std::max (worst[2], std::abs (obs[r](2, t) - u.y() * spacing));
+    }
+  }
+  std::printf ("[ tilted plane ] max error slope %.2e, rslope %.2e, dsi %.2e (d_K/K)\n",
+               worst[0],
+               worst[1],
+               worst[2] / spacing);
+  // Rings are fast-marching contours, not exact circles: the residue is their
+  // wobble (a few % of a ring spacing in radius).
+  EXPECT_LT (worst[0], 0.05);
+  EXPECT_LT (worst[1], 0.05);
+  EXPECT_LT (worst[2], 0.05 * spacing);
+}
+
+TEST (Observations, ChiralRowsFlipUnderAReflection)
+{
+  // A reflection maps the rings of a vertex to the mirrored rings read backwards (the
+  // clockwise order reverses). Every row but the chiral ones is then the same sequence
+  // reversed; slope, rslope and dsi are that sequence reversed AND negated.
+  const mesh::TriangleMesh m = mesh::makeBumpySphere (1.0, 4, 6, 0.15, 21);
+  const mesh::TriangleMesh mirrored = test::mirrorX (m);
+  std::vector<double> si (m.numVertices());
+  for (int i = 0; i < m.numVertices(); ++i) {
+    const Eigen::Vector3d& p = m.vertex (i);
+    si[i] = std::tanh (2.0 * p.x() - p.y() + 0.5 * p.z());
+  }
+  ObservationSettings settings;
+  settings.rows = {Observation::ShapeIndex,
+                   Observation::Height,
+                   Observation::NormalDisplacement,
+                   Observation::Slope,
+                   Observation::RadialSlope,
+                   Observation::ShapeIndexSlope};
+  const std::vector<double> sign = {1, 1, 1, -1, -1, -1};
+  RingSettings rs;
+  rs.support_radius = 0.5;
+  GeodesicRingExtractor ex (m, rs), ex_mirrored (mirrored, rs);
+  double worst = 0.0, worst_unflipped = 0.0;
+  for (int v : {0, 100, 777}) {
+    KeypointRings a, b;
+    ASSERT_TRUE (ex.compute (v, a));
+    ASSERT_TRUE (ex_mirrored.compute (v, b));
+    VertexFields f{&si, nullptr, nullptr};
+    std::vector<Eigen::MatrixXd> oa, ob;
+    ASSERT_TRUE (computeObservations (m, a, f, settings, oa));
+    ASSERT_TRUE (computeObservations (mirrored, b, f, settings, ob));
+    ASSERT_EQ (oa.size(), ob.size());
+    for (std::size_t r = 0; r < oa.size(); ++r) {
+      const int T = static_cast<int> (oa[r].cols());
+      Eigen::MatrixXd na = oa[r], reversed (na.rows(), T), unflipped (na.rows(), T);
+      for (int t = 0; t < T; ++t)
+        unflipped.col (t) = ob[r].col (T - 1 - t);
+      for (int row = 0; row < na.rows(); ++row) {
+        const double range =
+            std::max (1e-3, na.row (row).maxCoeff() - na.row (row).minCoeff());
+        na.row (row) /= range;
+        unflipped.row (row) /= range;
+        reversed.row (row) = sign[row] * unflipped.row (row);
+      }
+      const double err = test::bestFractionalCircularMatch (na, reversed);
+      worst = std::max (worst, err);
+      // Without the sign flip the chiral rows do not fit: they carry the handedness.
+      worst_unflipped = std::max (worst_unflipped,
+                                  test::bestFractionalCircularMatch (
+                                      na.bottomRows (3), unflipped.bottomRows (3)));
+    }
+  }
+  std::printf ("[ reflection ] worst max-abs difference in row ranges: %.4f flipped, "
+               "%.4f unflipped\n",
+               worst,
+               worst_unflipped);
+  EXPECT_LT (worst, 0.2);
+  EXPECT_GT (worst_unflipped, 3 * worst);
+}
+
+TEST (Observations, RowNames)
+{
+  std::vector<Observation> rows;
+  ASSERT_TRUE (parseObservationList ("si,bv,slope,nd", rows));
+  ASSERT_EQ (rows.size(), 4u);
+  EXPECT_EQ (rows[2], Observation::Slope);
+  EXPECT_EQ (toString (rows), "si,bv,slope,nd");
+  for (const char* name :
+       {"0", "si", "bv", "sv", "nd", "slope", "rslope", "dsi", "rho"}) {
+    Observation o;
+    ASSERT_TRUE (parseObservation (name, o)) << name;
+    EXPECT_EQ (toString (o), name);
+  }
+  std::string error;
+  EXPECT_FALSE (parseObservationList ("si,,nd", rows, &error));
+  EXPECT_FALSE (parseObservationList ("si,curl", rows, &error));
+  EXPECT_NE (error.find ("curl"), std::string::npos);
+  EXPECT_EQ (rows.size(), 4u); // unchanged on failure
+  EXPECT_NE (observationRowsCode ({Observation::Slope, Observation::Height}),
+             observationRowsCode ({Observation::Height, Observation::Slope}));
+  ObservationSettings s;
+  EXPECT_TRUE (s.usesSaliency());
+  s.rows = {Observation::ShapeIndex};
+  EXPECT_FALSE (s.usesSaliency());
 }
 
 } // namespace

@@ -103,7 +103,8 @@ testSettings ()
   s.model_keypoint_spacing = 0.0;
   s.scene_keypoint_spacing = 0.0;
   s.model_keypoints = 80;
-  s.curvature_radius_ratio = 0.0; // the descriptor's 4 mean edge lengths per mesh
+  s.descriptor.curvature_radius_ratio =
+      0.0; // the descriptor's 4 mean edge lengths per mesh
   s.descriptor.saliency.nms_radius_ratio = 0.25;
   s.scene_keypoints = 150;
   s.scene_saliency_threshold = 0.0;
@@ -400,7 +401,7 @@ TEST (RecognitionByFitting, ModelCacheRoundTripsAndRejectsOtherSettings)
   }
   // A cache of other settings is refused, so a changed default never reuses stale
   // descriptors.
-  s.curvature_radius_ratio = 0.3;
+  s.descriptor.curvature_radius_ratio = 0.3;
   RecognitionByFitting other;
   other.setSettings (s);
   EXPECT_FALSE (other.loadModel ("a", f.models[0], path, &error));

@@ -90,7 +90,7 @@ describe (const mesh::TriangleMesh& m,
           double diagonal,
           const std::vector<Eigen::Vector3d>* given = nullptr)
 {
-  features::MCHMMSettings s;
+  features::MCHMMSettings s = features::MCHMMSettings::v1(); // mchmm_register's
   s.support_radius =
       0.12 * diagonal; // the coarse test sphere needs a larger support than 5%
   s.saliency.diagonal = diagonal;

@@ -24,24 +24,27 @@ namespace features {
  * (the paper's 5%).
  */
 struct MCHMMSettings {
-  /// Three defaults differ from the stage structs', chosen on TOSCA with
-  /// `mchmm_eval_tosca --descriptor mchmm` (4 classes, JR score, full resolution; the
-  /// README's ablation table):
-  ///  - quadric-fit radius 4 mean edge lengths instead of 2: mean P@1 / P@15 0.512 /
-  ///    0.960 against 0.542 / 0.965 on clean poses, but 0.21 / 0.66 against 0.12 / 0.58
-  ///    over the david0 noise levels;
-  ///  - one EM restart instead of three: identical rankings on cat + dog (P@1 0.516),
-  ///    for less training;
-  ///  - no saliency feature: with sv 0.446 / 0.941. sv is max- and Itti-weight-
-  ///    normalised per mesh, so it shifts between poses of one shape. The paper's full
-  ///    [si, bv, sv, nd] set is `observations.use_saliency = true`; without it the sv
-  ///    row is 0.
-  MCHMMSettings()
-  {
-    curvature.radius_factor = 4.0;
-    hmm.restarts = 1;
-    observations.use_saliency = false;
-  }
+  /// The module's default descriptor ("default" preset, v2): observations [si, slope,
+  /// rslope, nd], rings on a copy smoothed over 6 ring spacings, quadric-fit radius
+  /// 0.3 d_K, one EM restart. See paper() for the paper's; the choice is explained at
+  /// the definition (mchmm_describer.cpp) and measured in docs/results.md.
+  MCHMMSettings();
+
+  /// The paper's descriptor, for reproduction: observations [si, bv, sv, nd], the
+  /// quadric fit over 4 mean edge lengths, one EM restart.
+  static MCHMMSettings
+  paper ();
+
+  /// The first wave's default (v1): the paper's preset without the saliency row
+  /// (observations [si, bv, 0, nd]). Registration and recognition keep it, since v2 did
+  /// not help there (measured in docs/results.md).
+  static MCHMMSettings
+  v1 ();
+
+  /// Settings by preset name: "default", "paper" or "v1". \return false on another
+  /// name.
+  static bool
+  fromPreset (const std::string& name, MCHMMSettings& settings);
 
   /// d_K in mesh units; <= 0 means support_ratio x bounding-box diagonal (default 0).
   double support_radius = 0.0;
@@ -49,13 +52,26 @@ struct MCHMMSettings {
   /// 0.05, the paper's).
   double support_ratio = 0.05;
   geometry::CurvatureSettings curvature;
+  /// Quadric-fit radius as a fraction of d_K; when > 0 it overrides
+  /// curvature.radius and curvature.radius_factor (default 0.3; 0 = those apply, as in
+  /// paper(), whose radius is 4 mean edge lengths). A radius tied to the support
+  /// belongs to the shape, one tied to the mesh resolution does not.
+  double curvature_radius_ratio = 0.0;
+  /// Rings and observations are computed on a Taubin-smoothed copy of the mesh (same
+  /// vertices and faces; keypoints and saliency stay those of the mesh itself) whose
+  /// smoothing length is this many ring spacings d_K / K: Taubin steps until sqrt(n)
+  /// times the smoothed copy's mean edge length reaches it, at most 400 (default 6; 0 =
+  /// none, as in paper(); mesh::TaubinSettings::target_length). Fast marching on a
+  /// rough surface measures zig-zag paths, and normals and curvature from rough facets
+  /// are noise.
+  double smoothing_scale = 0.0;
   keypoints::SaliencySettings saliency;
   geodesic::RingSettings rings;
   geodesic::ObservationSettings observations;
   hmm::HMMTrainingSettings hmm;
   /// Compute the saliency map and keypoints in setMesh (default true). false skips the
   /// detector for callers that bring their own keypoints and do not use sv (e.g. the
-  /// recognition grids); saliency() is then empty and use_saliency is an error.
+  /// recognition grids); saliency() is then empty and an sv row is an error.
   bool compute_saliency = true;
   /// Seed of the per-keypoint HMM initialisation; keypoint v trains with hash(seed, v)
   /// (default 0).
@@ -74,7 +90,7 @@ struct KeypointDescription {
   std::string reason; ///< why the keypoint is invalid
   hmm::CircularGaussianHMM model;
   hmm::MultiSequence
-      observations; ///< one 4 x T matrix per valid ring, rows [si, bv, sv, nd]
+      observations; ///< one D x T matrix per valid ring (rows: observations.rows)
   double log_likelihood = 0.0; ///< training log-likelihood (unnormalised, Eq. 3)
   int iterations = 0;          ///< EM iterations of the kept restart
 };
@@ -116,9 +132,9 @@ public:
     return settings_;
   }
 
-  /** \brief Prepares a mesh: curvature (shape index, refined normals) and the saliency
-   * map and keypoints. \return false with a message on an empty mesh or a failing
-   * stage. */
+  /** \brief Prepares a mesh: the smoothed copy (if any), curvature (shape index,
+   * refined normals) and the saliency map and keypoints. \return false with a message
+   * on an empty mesh or a failing stage. */
   bool
   setMesh (std::shared_ptr<const mesh::TriangleMesh> mesh,
            std::string* error = nullptr);
@@ -129,10 +145,18 @@ public:
   {
     return support_radius_;
   }
+  /// The surface the rings and observations are computed on: the mesh given to
+  /// setMesh, or its smoothed copy when smoothing_scale > 0 (same vertex indices).
   const mesh::TriangleMesh&
   mesh () const
   {
     return *mesh_;
+  }
+  /// Taubin iterations used for the current mesh (0 = none).
+  int
+  smoothingIterations () const
+  {
+    return smoothing_iterations_;
   }
   const geometry::CurvatureField&
   curvature () const
@@ -169,6 +193,7 @@ private:
   keypoints::SaliencyResult saliency_;
   std::vector<double> saliency_by_mean_;
   double support_radius_ = 0.0;
+  int smoothing_iterations_ = 0;
   DescriberTimings timings_;
 };
 

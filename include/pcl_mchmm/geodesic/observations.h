@@ -11,16 +11,79 @@
 namespace pcl_mchmm {
 namespace geodesic {
 
-/** \brief Settings of the per-sample observations o = [si, bv, sv, nd] (method.md §5).
+/** \brief What one row of a ring's observation matrix holds.
+ *
+ * The paper's four (method.md §5) are invariant under a reflection of the surface, and
+ * a reflected neighbourhood only reverses the ring order, which a circular HMM
+ * dominated by self-transitions barely sees: so a keypoint and its left/right mirror
+ * twin look alike. The `chiral` rows change sign under a reflection. They are first
+ * derivatives along the clockwise ring direction tau_t (the unit chord s_{t+w} -
+ * s_{t-w}, w chosen per ring so the chord spans `tangent_span` ring spacings), so a
+ * reflection, which reverses the clockwise order, flips them.
+ */
+enum class Observation {
+  Zero,               ///< "0": constant 0 (keeps the 4-row layout in ablations)
+  ShapeIndex,         ///< "si": interpolated shape index, [-1, 1]
+  Height,             ///< "bv": n_i . (s - v_i) / beta_scale
+  Saliency,           ///< "sv": interpolated (normalised) saliency
+  NormalDisplacement, ///< "nd": ||n_s - n_i||, [0, 2]
+  Slope,              ///< "slope": n_i . tau_t, [-1, 1] (chiral): the ring climbing or
+                      ///< falling along the clockwise direction
+  RadialSlope,        ///< "rslope": u_t . tau_t, [-1, 1] (chiral), u_t the unit
+                      ///< tangent-plane direction from v_i to s: the ring moving away
+                      ///< from or towards the keypoint
+  ShapeIndexSlope,    ///< "dsi": d si / ds x d_K / K (chiral): the shape-index change
+                      ///< per ring spacing along the clockwise direction
+  RingRadius          ///< "rho": d_r / d_K, constant along a ring: lets the states tell
+                      ///< inner from outer rings (the rings are otherwise i.i.d.)
+};
+
+/** \brief Short name of an observation ("si", "bv", "sv", "nd", "slope", "rslope",
+ * "dsi", "rho", "0"). */
+std::string
+toString (Observation observation);
+
+/** \brief Parses one short name (see toString). \return false on an unknown name. */
+bool
+parseObservation (const std::string& name, Observation& observation);
+
+/** \brief Parses a comma-separated list of short names, e.g. "si,bv,slope,nd".
+ * \return false (with `error`) on an empty list or an unknown name. */
+bool
+parseObservationList (const std::string& text,
+                      std::vector<Observation>& rows,
+                      std::string* error = nullptr);
+
+/** \brief The comma-separated short names of `rows`. */
+std::string
+toString (const std::vector<Observation>& rows);
+
+/** \brief One number that identifies a row list (digit k, base 16, = row k + 1), for
+ * cache keys. */
+double
+observationRowsCode (const std::vector<Observation>& rows);
+
+/** \brief Settings of the per-sample observations (method.md §5).
  */
 struct ObservationSettings {
-  /// Fill the sv row from VertexFields::saliency (default true). When false, or when no
-  /// saliency field is given, the sv row is 0 (the ablation "without sv" keeps the
-  /// 4-row layout).
-  bool use_saliency = true;
+  /// One matrix row per entry, in this order (default the paper's [si, bv, sv, nd]).
+  std::vector<Observation> rows = {Observation::ShapeIndex,
+                                   Observation::Height,
+                                   Observation::Saliency,
+                                   Observation::NormalDisplacement};
   /// bv = n_i . (s - v_i) / beta_scale; when <= 0 (default 0), beta_scale = d_K of the
   /// rings (scale-free bv).
   double beta_scale = 0.0;
+  /// Length of the chord that defines the ring tangent tau_t of the chiral rows, in
+  /// ring spacings d_K / K (default 1; unitless, > 0). Each ring uses the half-width w
+  /// >= 1 samples whose chord is closest to it, so inner rings (few units long) do not
+  /// differentiate over a few hundredths of a ring spacing, where a noisy surface's
+  /// facets dominate.
+  double tangent_span = 1.0;
+
+  /// True when a row holds the saliency (the describer must then compute it).
+  bool
+  usesSaliency () const;
 };
 
 /** \brief Per-vertex fields of the ORIGINAL mesh, interpolated barycentrically at the
@@ -45,14 +108,13 @@ struct VertexFields {
 bool
 normalizeByMean (const std::vector<double>& in, std::vector<double>& out);
 
-/** \brief One 4 x T matrix per VALID ring of `rings`, in ring order (same layout as
- * pcl_mchmm::hmm::Ring: column t = sample t), rows: 0. si = interpolated shape index;
- *  1. bv = n_i . (s - v_i) / beta_scale (signed height above the keypoint's tangent
- * plane; n_i = rings.normal);
- *  2. sv = interpolated (normalised) saliency;
- *  3. nd = ||n_s - n_i|| in [0, 2].
+/** \brief One D x T matrix per VALID ring of `rings` (D = settings.rows.size()), in
+ * ring order (same layout as pcl_mchmm::hmm::Ring: column t = sample t); row k holds
+ * settings.rows[k] (see Observation; n_i = rings.normal). A field the rows need but
+ * `fields` lacks gives zeros (shape index, saliency) or the mesh normals.
  * \return false with `error` (and `observations` empty) when the rings are invalid /
- * from another mesh, a field has the wrong size, or a value comes out NaN / infinite.
+ * from another mesh, a field has the wrong size, the row list is empty, or a value
+ * comes out NaN / infinite.
  */
 bool
 computeObservations (const mesh::TriangleMesh& mesh,

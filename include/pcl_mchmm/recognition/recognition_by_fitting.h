@@ -193,13 +193,12 @@ struct RecognitionSettings {
   /// BM_SceneHmmTraining). On the 50 seed-1 scenes: describing 3.34 -> 2.60 s per
   /// scene, 5 scenes changed, 2 instances more and both false positives gone; on the 12
   /// seed-2 scenes the same rates (3 scenes changed) and no false positive.
+  /// The quadric-fit radius of the curvature (shape index, saliency; SHOT's normals
+  /// too) is descriptor.curvature_radius_ratio = 0.4 d_K: one metric length for models
+  /// and scene. The descriptor's 4 mean edge lengths gave 13.6 mm on the coarse dino
+  /// model (3.4 mm edges) and 4.8 mm on the 1.2 mm scans, so the same surface had
+  /// different shape indices.
   features::MCHMMSettings descriptor = defaultDescriptor();
-  /// Quadric-fit radius of the curvature (shape index, saliency) as a fraction of d_K
-  /// (default 0.4). It must be one metric length for models and scene: the descriptor
-  /// default (4 mean edge lengths) gave 13.6 mm on the coarse dino model (3.4 mm edges)
-  /// and 4.8 mm on the 1.2 mm scans, so the same surface had different shape indices.
-  /// <= 0 keeps descriptor.curvature as it is.
-  double curvature_radius_ratio = 0.4;
   /// Model keypoints: every vertex of a voxel grid of this pitch, as a fraction of d_K
   /// (default 0.5). The saliency detector does not repeat between a full model and a
   /// cluttered partial scan: with saliency keypoints on both sides (`--model-spacing 0
@@ -218,8 +217,8 @@ struct RecognitionSettings {
   /// the ground truth. Over the 50 seed-1 scenes: 4 more instances (7 gained, 3 lost)
   /// and one false positive more; on the 12 seed-2 scenes one false positive fewer.
   /// The model's ICP / verification samples come from the split mesh too. Meant with
-  /// the metric curvature radius (curvature_radius_ratio > 0): a per-mesh radius would
-  /// shrink with the edges.
+  /// the metric curvature radius (descriptor.curvature_radius_ratio > 0): a per-mesh
+  /// radius would shrink with the edges.
   double model_max_edge_ratio = 0.1;
   /// Scene keypoints: a voxel grid of this pitch (fraction of d_K, default 0.6) off
   /// the support plane and away from depth-jump borders. The saliency detector left
@@ -324,9 +323,15 @@ struct RecognitionSettings {
   static features::MCHMMSettings
   defaultDescriptor ()
   {
-    features::MCHMMSettings s;
+    // The first wave's observations on the scans themselves: the v2 default set
+    // ([si, slope, rslope, nd] on a smoothed copy) recognised 0.897 instead of 0.931 at
+    // <= 84% occlusion on the first 15 seed-1 scenes, with 2 false positives instead of
+    // 0 (mchmm_eval_recognition --max-scenes 15 --no-baseline, --preset default against
+    // the defaults), so recognition keeps v1.
+    features::MCHMMSettings s = features::MCHMMSettings::v1();
     s.hmm.tolerance = 1e-4;
     s.hmm.kmeans_restarts = 3;
+    s.curvature_radius_ratio = 0.4;
     return s;
   }
   static registration::RigidRANSACSettings

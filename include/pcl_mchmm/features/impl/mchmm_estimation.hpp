@@ -11,6 +11,18 @@ MCHMMEstimation<PointInT, PointOutT>::initCompute()
 {
   if (!Base::initCompute())
     return false;
+  // The registered signature holds N = 6 states and D = 4 observation rows.
+  if (static_cast<int> (settings_.observations.rows.size()) != MCHMM_FEATURE_DIM ||
+      settings_.hmm.num_states != MCHMM_NUM_STATES) {
+    PCL_ERROR ("[pcl_mchmm::%s::initCompute] MCHMMSignature needs %d observation rows "
+               "and %d HMM states (settings: %zu rows, %d states)\n",
+               this->getClassName().c_str(),
+               MCHMM_FEATURE_DIM,
+               MCHMM_NUM_STATES,
+               settings_.observations.rows.size(),
+               settings_.hmm.num_states);
+    return false;
+  }
   const double support_radius =
       this->search_radius_ > 0.0 ? this->search_radius_ : settings_.support_radius;
   if (describer_ && describer_->getSettings().support_radius == support_radius &&

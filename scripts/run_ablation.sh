@@ -1,0 +1,106 @@
+#!/usr/bin/env bash
+# Regenerates the MC-HMM observation ablation (docs/results.md, "Descriptor v2"): mchmm_eval_tosca on the four
+# TOSCA classes and on the david0 noise experiment for each named configuration below, one after the other in one
+# process tree on the same machine state. Writes results/ablation/<name>/{tosca,noise}.json and
+# results/ablation/ABLATION.md (mean P@1 / P@15 clean, mean P@1 / P@15 over the four noise levels, P@1 at
+# sigma 0.5, the share of rank-1 misses that land on the mirror twin, describe ms per keypoint).
+#   PCL_MCHMM_BUILD_DIR  build directory with mchmm_eval_tosca (default ./build)
+#   THREADS              OpenMP threads (default: nproc)
+#   ONLY                 space-separated configuration names to run (default: all); the table lists every
+#                        configuration with results on disk
+# Usage: bash scripts/run_ablation.sh [--report-only]
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+export PCL_MCHMM_DATA_DIR="${PCL_MCHMM_DATA_DIR:-$ROOT/../shared/data}"
+BUILD_DIR="${PCL_MCHMM_BUILD_DIR:-$ROOT/build}"
+THREADS="${THREADS:-$(nproc)}"
+OUT="${ABLATION_OUT:-$ROOT/results/ablation}"
+APP="$BUILD_DIR/apps/mchmm_eval_tosca"
+NOISE=0.25,0.5,0.75,1.0
+
+# name | mchmm_eval_tosca options. "v1" is the first wave's default (the paper's set without sv). The rows are
+# in the order they were run; "default" is the chosen set, the v2 default preset.
+CONFIGS=(
+  "paper|--preset paper"
+  "v1|--preset paper --observations si,bv,0,nd"
+  "v1+slope|--preset paper --observations si,bv,slope,nd"
+  "v1+rslope|--preset paper --observations si,bv,rslope,nd"
+  "v1+dsi|--preset paper --observations si,bv,dsi,nd"
+  "slope+qr0.3|--preset paper --observations si,bv,slope,nd --curvature-radius-ratio 0.3"
+  "slope+span2|--preset paper --observations si,bv,slope,nd --tangent-span 2"
+  "slope+rslope5|--preset paper --observations si,bv,slope,rslope,nd"
+  "slope+sm2|--preset paper --observations si,bv,slope,nd --smoothing-scale 2"
+  "slope+sm4|--preset paper --observations si,bv,slope,nd --smoothing-scale 4"
+  "slope+sm6|--preset paper --observations si,bv,slope,nd --smoothing-scale 6"
+  "slope+sm4+qr0.3|--preset paper --observations si,bv,slope,nd --smoothing-scale 4 --curvature-radius-ratio 0.3"
+  "slope+sm6+qr0.3|--preset paper --observations si,bv,slope,nd --smoothing-scale 6 --curvature-radius-ratio 0.3"
+  "slope+sm8|--preset paper --observations si,bv,slope,nd --smoothing-scale 8"
+  "slope+sm6+span2|--preset paper --observations si,bv,slope,nd --smoothing-scale 6 --tangent-span 2"
+  "slope+rslope5+sm6|--preset paper --observations si,bv,slope,rslope,nd --smoothing-scale 6"
+  "bv,slope,rslope,nd+sm6|--preset paper --observations bv,slope,rslope,nd --smoothing-scale 6"
+  "slope+rho5+sm6|--preset paper --observations si,bv,slope,nd,rho --smoothing-scale 6"
+  "si,bv,slope,rho+sm6|--preset paper --observations si,bv,slope,rho --smoothing-scale 6"
+  "si,slope,rslope,nd+sm6+qr0.3|--preset paper --observations si,slope,rslope,nd --smoothing-scale 6 --curvature-radius-ratio 0.3"
+  "si,bv,slope,rslope+sm6+qr0.3|--preset paper --observations si,bv,slope,rslope --smoothing-scale 6 --curvature-radius-ratio 0.3"
+  "si,bv,slope,dsi+sm6+qr0.3|--preset paper --observations si,bv,slope,dsi --smoothing-scale 6 --curvature-radius-ratio 0.3"
+  "slope+sm6+qr0.3+restarts3|--preset paper --observations si,bv,slope,nd --smoothing-scale 6 --curvature-radius-ratio 0.3 --hmm-restarts 3"
+  "si,slope,rslope,nd+sm6|--preset paper --observations si,slope,rslope,nd --smoothing-scale 6"
+  "si,slope,rslope,nd+sm6+qr0.2|--preset paper --observations si,slope,rslope,nd --smoothing-scale 6 --curvature-radius-ratio 0.2"
+  "si,slope,rslope,nd+sm6+qr0.4|--preset paper --observations si,slope,rslope,nd --smoothing-scale 6 --curvature-radius-ratio 0.4"
+  "si,slope,rslope,nd+sm8+qr0.3|--preset paper --observations si,slope,rslope,nd --smoothing-scale 8 --curvature-radius-ratio 0.3"
+  "si,slope,rslope,nd+sm6+qr0.3+span2|--preset paper --observations si,slope,rslope,nd --smoothing-scale 6 --curvature-radius-ratio 0.3 --tangent-span 2"
+  "si,slope,dsi,nd+sm6+qr0.3|--preset paper --observations si,slope,dsi,nd --smoothing-scale 6 --curvature-radius-ratio 0.3"
+  "si,slope,rslope,dsi+sm6+qr0.3|--preset paper --observations si,slope,rslope,dsi --smoothing-scale 6 --curvature-radius-ratio 0.3"
+  "default|--preset default"
+  "default-no-smoothing|--preset default --smoothing-scale 0"
+)
+
+run_one() {
+  local name="$1" opts="$2" dir="$OUT/$1"
+  mkdir -p "$dir"
+  echo "== $name: $opts" >&2
+  # shellcheck disable=SC2086
+  "$APP" --out "$dir/tosca.json" --threads "$THREADS" $opts 2> "$dir/tosca.log"
+  # shellcheck disable=SC2086
+  "$APP" --out "$dir/noise.json" --noise "$NOISE" --threads "$THREADS" $opts 2> "$dir/noise.log"
+  echo "$opts" > "$dir/options.txt"
+}
+
+if [ "${1:-}" != "--report-only" ]; then
+  [ -x "$APP" ] || { echo "error: $APP not built (bash scripts/build.sh)" >&2; exit 1; }
+  for entry in "${CONFIGS[@]}"; do
+    name="${entry%%|*}"; opts="${entry#*|}"
+    if [ -n "${ONLY:-}" ] && [[ " $ONLY " != *" $name "* ]]; then continue; fi
+    run_one "$name" "$opts"
+  done
+fi
+
+python3 - "$OUT" "${CONFIGS[@]}" <<'PY'
+import json, pathlib, sys
+out = pathlib.Path(sys.argv[1])
+names = [c.split("|", 1)[0] for c in sys.argv[2:]]
+rows = ["| configuration | options | clean P@1 | clean P@15 | twin share of rank-1 misses | noise P@1 (mean) "
+        "| noise P@15 (mean) | P@1 at sigma 0.5 | describe ms / keypoint |", "|---" * 9 + "|"]
+for name in names:
+    d = out / name
+    if not (d / "tosca.json").exists() or not (d / "noise.json").exists():
+        continue
+    t = json.loads((d / "tosca.json").read_text()); n = json.loads((d / "noise.json").read_text())
+    misses = sum(c.get("rank1_misses", 0) for c in t["classes"].values())
+    twins = sum(c.get("rank1_misses_to_mirror_twin", 0) for c in t["classes"].values())
+    levels = n["noise_levels"]
+    np1 = sum(l["mean"]["p1"] for l in levels) / len(levels)
+    np15 = sum(l["mean"]["p15"] for l in levels) / len(levels)
+    s05 = [l["mean"]["p1"] for l in levels if abs(l["sigma"] - 0.5) < 1e-9]
+    opts = (d / "options.txt").read_text().strip()
+    rows.append(f"| {name} | `{opts}` | {t['mean']['p1']:.3f} | {t['mean']['p15']:.3f} | "
+                f"{twins}/{misses} | {np1:.3f} | {np15:.3f} | {s05[0] if s05 else float('nan'):.3f} | "
+                f"{t['seconds']['describe_ms_per_keypoint']:.1f} |")
+table = "\n".join(rows) + "\n"
+(out / "ABLATION.md").write_text(table)
+print(table)
+PY
+# The table in docs/results.md, between its markers (only when it was written to the default folder).
+if [ "$OUT" = "$ROOT/results/ablation" ] && [ -f "$ROOT/docs/results.md" ]; then
+  python3 "$ROOT/scripts/update_doc_block.py" "$ROOT/docs/results.md" ablation "$OUT/ABLATION.md" scripts/run_ablation.sh
+fi

@@ -53,6 +53,9 @@ CONFIGS=(
   "si,slope,rslope,dsi+sm6+qr0.3|--preset paper --observations si,slope,rslope,dsi --smoothing-scale 6 --curvature-radius-ratio 0.3"
   "default|--preset default"
   "default-no-smoothing|--preset default --smoothing-scale 0"
+  "v1+pdir|--preset paper --observations si,bv,pdir,nd"
+  "si,slope,pdir,nd+sm6+qr0.3|--preset default --observations si,slope,pdir,nd"
+  "si,slope,rslope,pdir+sm6+qr0.3|--preset default --observations si,slope,rslope,pdir"
 )
 
 run_one() {

@@ -98,7 +98,7 @@ descriptorSettingsHelp (const features::MCHMMSettings& d)
   h << "  --preset NAME        descriptor preset: default (v2), paper (observations "
     << geodesic::toString (p.observations.rows) << ") or v1 (the first wave's)\n"
     << "  --observations LIST  observation rows, comma-separated from si, bv, sv, nd, "
-       "slope, rslope, dsi, rho, 0\n"
+       "slope, rslope, dsi, rho, pdir, 0\n"
     << "                       (default " << geodesic::toString (d.observations.rows)
     << "; signatures need 4 rows)\n"
     << "  --support-ratio F    support radius d_K as a fraction of the bounding-box "

@@ -201,6 +201,7 @@ MCHMMDescriber::describe (const std::vector<int>& vertices,
   geodesic::VertexFields fields;
   fields.shape_index = &curvature_.shape_index;
   fields.normals = &curvature_.normals;
+  fields.directions = &curvature_.directions;
   fields.saliency =
       settings_.observations.usesSaliency() ? &saliency_by_mean_ : nullptr;
 

@@ -51,13 +51,37 @@ constexpr ObservationName kObservationNames[] = {
     {Observation::RadialSlope, "rslope"},
     {Observation::ShapeIndexSlope, "dsi"},
     {Observation::RingRadius, "rho"},
+    {Observation::PrincipalAngle, "pdir"},
 };
+
+/// sin 2 theta between each corner's principal direction and the ring tangent (about
+/// the corner normal; invariant to the direction's sign), interpolated at the sample.
+double
+principalAngle (const Eigen::Vector3i& corners,
+                const Eigen::Vector3d& barycentric,
+                const std::vector<Eigen::Vector3d>& directions,
+                const std::vector<Eigen::Vector3d>& normals,
+                const Eigen::Vector3d& tangent)
+{
+  double value = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    const Eigen::Vector3d& d = directions[corners[k]];
+    const Eigen::Vector3d& n = normals[corners[k]];
+    Eigen::Vector3d t = tangent - tangent.dot (n) * n;
+    const double len = t.norm();
+    if (d.isZero() || !(len > 1e-12))
+      continue;
+    t /= len;
+    value += barycentric[k] * 2.0 * d.dot (t) * d.cross (t).dot (n);
+  }
+  return value;
+}
 
 bool
 isChiral (Observation o)
 {
   return o == Observation::Slope || o == Observation::RadialSlope ||
-         o == Observation::ShapeIndexSlope;
+         o == Observation::ShapeIndexSlope || o == Observation::PrincipalAngle;
 }
 
 } // namespace
@@ -96,7 +120,7 @@ parseObservationList (const std::string& text,
     if (!parseObservation (name, o)) {
       setError (error,
                 "unknown observation '" + name +
-                    "' (si, bv, sv, nd, slope, rslope, dsi, rho, 0)");
+                    "' (si, bv, sv, nd, slope, rslope, dsi, rho, pdir, 0)");
       return false;
     }
     out.push_back (o);
@@ -176,7 +200,8 @@ computeObservations (const mesh::TriangleMesh& mesh,
   }
   if ((fields.shape_index != nullptr && fields.shape_index->size() != nv) ||
       (fields.normals != nullptr && fields.normals->size() != nv) ||
-      (fields.saliency != nullptr && fields.saliency->size() != nv)) {
+      (fields.saliency != nullptr && fields.saliency->size() != nv) ||
+      (fields.directions != nullptr && fields.directions->size() != nv)) {
     setError (
         error,
         "observations: a per-vertex field does not have one value per mesh vertex (" +
@@ -290,6 +315,15 @@ computeObservations (const mesh::TriangleMesh& mesh,
         }
         case Observation::RingRadius:
           value = ring.radius / rings.support_radius;
+          break;
+        case Observation::PrincipalAngle:
+          value = fields.directions != nullptr
+                      ? principalAngle (mesh.face (ring.samples[t].face),
+                                        ring.samples[t].barycentric,
+                                        *fields.directions,
+                                        normals,
+                                        tangent)
+                      : 0.0;
           break;
         case Observation::ShapeIndexSlope:
           value = chord > 1e-12 * spacing

@@ -69,6 +69,8 @@ struct QuadricResult {
       Eigen::Vector3d::Zero(); ///< fitted quadric normal at the seed, world frame
   double gradient =
       0.0; ///< |(d, e)|: tilt of the fitted normal against the frame normal
+  /// Unit tangent direction of k1 (world frame), zero at an umbilic.
+  Eigen::Vector3d direction = Eigen::Vector3d::Zero();
 };
 
 /// Solves the leading M x M block of the normal equations (the solver reads the upper
@@ -223,6 +225,22 @@ fitQuadric (const BallMoments& ball,
   result.k2 = -(mean + disc);
   result.normal = (n - qd * e1 - qe * e2).normalized();
   result.gradient = std::hypot (qd, qe);
+  // Principal direction of k1: the eigenvector of W = I^-1 II for its eigenvalue
+  // mean - disc, in the parameter plane, mapped to the surface tangent (1, 0, d),
+  // (0, 1, e). Undefined at an umbilic (disc ~ 0).
+  result.direction.setZero();
+  if (disc > 1e-6 * (std::abs (mean) + disc)) {
+    const double w11 = (big_g * big_l - big_f * big_m) / det_i;
+    const double w12 = (big_g * big_m - big_f * big_n) / det_i;
+    const double w21 = (big_e * big_m - big_f * big_l) / det_i;
+    const double w22 = (big_e * big_n - big_f * big_m) / det_i;
+    const double lambda = mean - disc;
+    Eigen::Vector2d a (w12, lambda - w11), b (lambda - w22, w21);
+    const Eigen::Vector2d uv = a.squaredNorm() >= b.squaredNorm() ? a : b;
+    const Eigen::Vector3d t = uv[0] * (e1 + qd * n) + uv[1] * (e2 + qe * n);
+    if (t.norm() > 0.0)
+      result.direction = t.normalized();
+  }
   return std::isfinite (result.k1) && std::isfinite (result.k2) &&
          result.normal.allFinite();
 }
@@ -230,6 +248,7 @@ fitQuadric (const BallMoments& ball,
 struct VertexEstimate {
   double k1 = 0.0, k2 = 0.0;
   Eigen::Vector3d normal = Eigen::Vector3d::Zero();
+  Eigen::Vector3d direction = Eigen::Vector3d::Zero(); ///< k1's; quadric only
   bool ok = false;
 };
 
@@ -300,6 +319,7 @@ public:
     // by construction, so they also refer to the (outward) mesh normal.
     out.k1 = fit.k1;
     out.k2 = fit.k2;
+    out.direction = fit.direction;
     out.ok = true;
     return out;
   }
@@ -641,6 +661,7 @@ computeCurvature (const mesh::TriangleMesh& mesh,
   out.k1.resize (nv);
   out.k2.resize (nv);
   out.normals.resize (nv);
+  out.directions.assign (nv, Eigen::Vector3d::Zero());
   out.shape_index.resize (nv);
   out.valid.resize (nv);
   out.radius = radius;
@@ -658,9 +679,10 @@ computeCurvature (const mesh::TriangleMesh& mesh,
     out.k2[v] = e.k2;
     out.normals[v] = e.normal;
     out.valid[v] = 1;
-    out.shape_index[v] = std::max (std::abs (e.k1), std::abs (e.k2)) < kappa_min
-                             ? 0.0
-                             : shapeIndex (e.k1, e.k2);
+    const bool planar = std::max (std::abs (e.k1), std::abs (e.k2)) < kappa_min;
+    out.shape_index[v] = planar ? 0.0 : shapeIndex (e.k1, e.k2);
+    if (!planar)
+      out.directions[v] = e.direction;
   }
   return true;
 }

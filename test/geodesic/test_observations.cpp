@@ -1,5 +1,6 @@
 #include <pcl_mchmm/geodesic/observations.h>
 #include <pcl_mchmm/geodesic/rings.h>
+#include <pcl_mchmm/geometry/curvature.h>
 #include <pcl_mchmm/mesh/primitives.h>
 
 #include <gtest/gtest.h>
@@ -268,7 +269,7 @@ TEST (Observations, ChiralRowsFlipUnderAReflection)
 {
   // A reflection maps the rings of a vertex to the mirrored rings read backwards (the
   // clockwise order reverses). Every row but the chiral ones is then the same sequence
-  // reversed; slope, rslope and dsi are that sequence reversed AND negated.
+  // reversed; slope, rslope, dsi and pdir are that sequence reversed AND negated.
   const mesh::TriangleMesh m = mesh::makeBumpySphere (1.0, 4, 6, 0.15, 21);
   const mesh::TriangleMesh mirrored = test::mirrorX (m);
   std::vector<double> si (m.numVertices());
@@ -276,14 +277,21 @@ TEST (Observations, ChiralRowsFlipUnderAReflection)
     const Eigen::Vector3d& p = m.vertex (i);
     si[i] = std::tanh (2.0 * p.x() - p.y() + 0.5 * p.z());
   }
+  // Principal directions and normals from each mesh's own quadric fit.
+  geometry::CurvatureField curvature, curvature_mirrored;
+  ASSERT_TRUE (
+      geometry::computeCurvature (m, geometry::CurvatureSettings(), curvature));
+  ASSERT_TRUE (geometry::computeCurvature (
+      mirrored, geometry::CurvatureSettings(), curvature_mirrored));
   ObservationSettings settings;
   settings.rows = {Observation::ShapeIndex,
                    Observation::Height,
                    Observation::NormalDisplacement,
                    Observation::Slope,
                    Observation::RadialSlope,
-                   Observation::ShapeIndexSlope};
-  const std::vector<double> sign = {1, 1, 1, -1, -1, -1};
+                   Observation::ShapeIndexSlope,
+                   Observation::PrincipalAngle};
+  const std::vector<double> sign = {1, 1, 1, -1, -1, -1, -1};
   RingSettings rs;
   rs.support_radius = 0.5;
   GeodesicRingExtractor ex (m, rs), ex_mirrored (mirrored, rs);
@@ -292,10 +300,12 @@ TEST (Observations, ChiralRowsFlipUnderAReflection)
     KeypointRings a, b;
     ASSERT_TRUE (ex.compute (v, a));
     ASSERT_TRUE (ex_mirrored.compute (v, b));
-    VertexFields f{&si, nullptr, nullptr};
+    VertexFields f{&si, &curvature.normals, nullptr, &curvature.directions};
+    VertexFields fm{
+        &si, &curvature_mirrored.normals, nullptr, &curvature_mirrored.directions};
     std::vector<Eigen::MatrixXd> oa, ob;
     ASSERT_TRUE (computeObservations (m, a, f, settings, oa));
-    ASSERT_TRUE (computeObservations (mirrored, b, f, settings, ob));
+    ASSERT_TRUE (computeObservations (mirrored, b, fm, settings, ob));
     ASSERT_EQ (oa.size(), ob.size());
     for (std::size_t r = 0; r < oa.size(); ++r) {
       const int T = static_cast<int> (oa[r].cols());
@@ -314,7 +324,7 @@ TEST (Observations, ChiralRowsFlipUnderAReflection)
       // Without the sign flip the chiral rows do not fit: they carry the handedness.
       worst_unflipped = std::max (worst_unflipped,
                                   test::bestFractionalCircularMatch (
-                                      na.bottomRows (3), unflipped.bottomRows (3)));
+                                      na.bottomRows (4), unflipped.bottomRows (4)));
     }
   }
   std::printf ("[ reflection ] worst max-abs difference in row ranges: %.4f flipped, "
@@ -333,7 +343,7 @@ TEST (Observations, RowNames)
   EXPECT_EQ (rows[2], Observation::Slope);
   EXPECT_EQ (toString (rows), "si,bv,slope,nd");
   for (const char* name :
-       {"0", "si", "bv", "sv", "nd", "slope", "rslope", "dsi", "rho"}) {
+       {"0", "si", "bv", "sv", "nd", "slope", "rslope", "dsi", "rho", "pdir"}) {
     Observation o;
     ASSERT_TRUE (parseObservation (name, o)) << name;
     EXPECT_EQ (toString (o), name);

@@ -296,6 +296,36 @@ TEST (Curvature, CylinderRidge)
   }
 }
 
+TEST (Curvature, PrincipalDirectionsOfCylinderAndSaddle)
+{
+  // Quadric fit: k1's direction is the circumferential one on a convex cylinder about
+  // z, and y on the saddle z = (x^2 - y^2) / 2 at the origin (k1 = +1, convex-positive:
+  // along y the surface bends away from its +z normal).
+  const Surface cyl = cylinder();
+  const CurvatureField f = run (cyl.mesh, CurvatureMethod::Quadric);
+  ASSERT_EQ (f.directions.size(), static_cast<std::size_t> (cyl.mesh.numVertices()));
+  double worst = 0.0;
+  for (int v = 0; v < cyl.mesh.numVertices(); ++v) {
+    const Eigen::Vector3d& p = cyl.mesh.vertex (v);
+    if (!cyl.interior (p))
+      continue;
+    const Eigen::Vector3d around = Eigen::Vector3d (-p.y(), p.x(), 0.0).normalized();
+    ASSERT_NEAR (f.directions[v].norm(), 1.0, 1e-9);
+    worst = std::max (worst, 1.0 - std::abs (f.directions[v].dot (around)));
+  }
+  EXPECT_LT (worst, 1e-4); // |cos| > 0.9999: within 0.8 degrees
+  const Surface sad = saddle();
+  const CurvatureField g = run (sad.mesh, CurvatureMethod::Quadric);
+  int origin = 0;
+  for (int v = 0; v < sad.mesh.numVertices(); ++v)
+    if (sad.mesh.vertex (v).norm() < sad.mesh.vertex (origin).norm())
+      origin = v;
+  EXPECT_GT (std::abs (g.directions[origin].y()), 0.99);
+  // The 1-ring methods give none.
+  for (const auto& d : run (cyl.mesh, CurvatureMethod::Rusinkiewicz).directions)
+    ASSERT_TRUE (d.isZero());
+}
+
 TEST (Curvature, SaddleAtOrigin)
 {
   const Surface s = saddle();

@@ -34,12 +34,15 @@ enum class Observation {
                       ///< from or towards the keypoint
   ShapeIndexSlope,    ///< "dsi": d si / ds x d_K / K (chiral): the shape-index change
                       ///< per ring spacing along the clockwise direction
-  RingRadius          ///< "rho": d_r / d_K, constant along a ring: lets the states tell
+  RingRadius,         ///< "rho": d_r / d_K, constant along a ring: lets the states tell
                       ///< inner from outer rings (the rings are otherwise i.i.d.)
+  PrincipalAngle      ///< "pdir": sin 2 theta, theta the angle from the k1 principal
+                 ///< direction to tau_t about the sample normal (chiral; 0 where the
+                 ///< direction is undefined; needs VertexFields::directions)
 };
 
 /** \brief Short name of an observation ("si", "bv", "sv", "nd", "slope", "rslope",
- * "dsi", "rho", "0"). */
+ * "dsi", "rho", "pdir", "0"). */
 std::string
 toString (Observation observation);
 
@@ -101,6 +104,8 @@ struct VertexFields {
   const std::vector<double>* shape_index = nullptr;
   const std::vector<Eigen::Vector3d>* normals = nullptr;
   const std::vector<double>* saliency = nullptr;
+  /// Unit k1 principal directions (zero = undefined); null => the pdir row is 0.
+  const std::vector<Eigen::Vector3d>* directions = nullptr;
 };
 
 /** \brief out[v] = in[v] / mean(in). \return false (out = in) when the mean is not

@@ -87,6 +87,9 @@ struct CurvatureField {
   /// Unit normals the curvature signs refer to: the fitted quadric's normal for Quadric
   /// with refine_normals, otherwise the mesh vertex normal.
   std::vector<Eigen::Vector3d> normals;
+  /// Unit tangent direction of k1 (Quadric only); zero at umbilics, at near-planar
+  /// vertices (planar guard), at failed vertices and for the other methods.
+  std::vector<Eigen::Vector3d> directions;
   /// Shape index (2/pi) atan2(k1 + k2, k1 - k2) in [-1, 1], planar guard applied.
   std::vector<double> shape_index;
   /// 1 where an estimate was computed, 0 where it failed (isolated vertex, singular

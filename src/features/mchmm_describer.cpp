@@ -35,9 +35,12 @@ fail (std::string* error, const std::string& message)
 // The v2 default, chosen with scripts/run_ablation.sh on TOSCA (4 classes, clean) and
 // the david0 noise experiment together, then checked on 7 held-out models
 // (scripts/run_heldout.sh); docs/results.md has the tables. Against the paper's set:
-//  - [si, slope, rslope, nd]: the two chiral rows tell a keypoint from its mirror twin;
-//    bv (height over the tangent plane) goes, since it follows the pose of the
-//    neighbourhood (TOSCA mean P@1 0.709 without bv, 0.667 with it in place of rslope);
+//  - [si, slope, pdir, nd]: the two chiral rows (the ring's climb along the clockwise
+//    direction, and the angle between the principal direction and the ring) tell a
+//    keypoint from its mirror twin; bv (height over the tangent plane) goes, since it
+//    follows the pose of the neighbourhood. [si, slope, rslope, nd] was the first
+//    choice; pdir in place of rslope was better on clean TOSCA (0.719 vs 0.709), under
+//    noise (0.828 vs 0.816) and on all three held-out noise levels;
 //  - rings and observations on a Taubin-smoothed copy, smoothing length 6 ring
 //  spacings:
 //    under noise fast marching measures zig-zag paths and the shape index is noise;
@@ -52,7 +55,7 @@ MCHMMSettings::MCHMMSettings()
   hmm.restarts = 1;
   observations.rows = {geodesic::Observation::ShapeIndex,
                        geodesic::Observation::Slope,
-                       geodesic::Observation::RadialSlope,
+                       geodesic::Observation::PrincipalAngle,
                        geodesic::Observation::NormalDisplacement};
 }
 

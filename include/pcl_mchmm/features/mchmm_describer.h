@@ -25,7 +25,7 @@ namespace features {
  */
 struct MCHMMSettings {
   /// The module's default descriptor ("default" preset, v2): observations [si, slope,
-  /// rslope, nd], rings on a copy smoothed over 6 ring spacings, quadric-fit radius
+  /// pdir, nd], rings on a copy smoothed over 6 ring spacings, quadric-fit radius
   /// 0.3 d_K, one EM restart. See paper() for the paper's; the choice is explained at
   /// the definition (mchmm_describer.cpp) and measured in docs/results.md.
   MCHMMSettings();

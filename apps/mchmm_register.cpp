@@ -513,7 +513,9 @@ main (int argc, char** argv)
   // --observations says otherwise. With the v2 default on the 10 bunny scans
   // (--grid-stride 2 --icp): the same 20 of 20 overlapping pairs under 5 deg, but 495
   // instead of 604 true candidate pairs on them and one confident wrong pose
-  // (bun090-bun270, 0.07% overlap, 5 inliers, 167 deg; outside the spanning tree).
+  // (bun090-bun270, 0.07% overlap, 5 inliers, 167 deg; outside the spanning tree). With
+  // pdir in place of rslope (the final v2): 572 true candidates, all views within 0.30
+  // deg, but again one confident wrong pose (bun045-top2, 10% overlap, 127 deg).
   features::MCHMMSettings dsettings =
       apps::parseDescriptorSettings (argc, argv, features::MCHMMSettings::v1());
   // Partial views need more keypoints than the detector's TOSCA calibration gives (a

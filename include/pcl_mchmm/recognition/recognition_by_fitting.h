@@ -327,7 +327,8 @@ struct RecognitionSettings {
     // ([si, slope, rslope, nd] on a smoothed copy) recognised 0.897 instead of 0.931 at
     // <= 84% occlusion on the first 15 seed-1 scenes, with 2 false positives instead of
     // 0 (mchmm_eval_recognition --max-scenes 15 --no-baseline, --preset default against
-    // the defaults), so recognition keeps v1.
+    // the defaults); the final v2 (pdir in place of rslope) 0.914 with 4 false
+    // positives. So recognition keeps v1.
     features::MCHMMSettings s = features::MCHMMSettings::v1();
     s.hmm.tolerance = 1e-4;
     s.hmm.kmeans_restarts = 3;

@@ -8,7 +8,6 @@
 #include <pcl_mchmm/features/mchmm_signature.h>
 #include <pcl_mchmm/features/pcl_descriptors.h>
 #include <pcl_mchmm/mesh/primitives.h>
-#include <pcl_mchmm/mesh/smoothing.h>
 
 #include <pcl/console/parse.h>
 #include <pcl/console/print.h>
@@ -133,13 +132,21 @@ baselineContext (const MeshContext& ctx, double smoothing, int num_rings)
 {
   if (!(smoothing > 0.0))
     return ctx;
-  mesh::TaubinSettings taubin;
-  taubin.iterations = 400;
-  taubin.target_length = smoothing * ctx.support_radius / std::max (1, num_rings);
   auto smoothed = std::make_shared<mesh::TriangleMesh>();
   int done = 0;
-  if (!mesh::smoothTaubin (*ctx.mesh, taubin, *smoothed, nullptr, &done))
+  std::string error;
+  if (!features::smoothForDescription (*ctx.mesh,
+                                       smoothing,
+                                       ctx.support_radius,
+                                       num_rings,
+                                       *smoothed,
+                                       &done,
+                                       &error)) {
+    pcl::console::print_warn ("warning: %s: baselines on the raw mesh (%s)\n",
+                              ctx.name.c_str(),
+                              error.c_str());
     return ctx;
+  }
   std::cerr << "  " << ctx.name << ": baselines on a copy smoothed by " << done
             << " Taubin iterations\n";
   return {ctx.name, smoothed, ctx.support_radius, nullptr};

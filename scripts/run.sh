@@ -3,11 +3,8 @@
 # data: describes a TOSCA mesh (printing the geodesic rings of a few keypoints) and runs the TOSCA
 # matching benchmark. Results go to ./results (override with PCL_MCHMM_RESULTS_DIR).
 set -euo pipefail
-ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-export PCL_MCHMM_DATA_DIR="${PCL_MCHMM_DATA_DIR:-$ROOT/../shared/data}"
+source "$(dirname "${BASH_SOURCE[0]}")/env.sh"
 RESULTS="${PCL_MCHMM_RESULTS_DIR:-$ROOT/results}"
-BUILD_DIR="${PCL_MCHMM_BUILD_DIR:-$ROOT/build}"
-THREADS="$(nproc)"
 "$ROOT/scripts/install_dependencies.sh"
 "$ROOT/scripts/build.sh"
 mkdir -p "$RESULTS"

@@ -10,10 +10,7 @@
 #                        configuration with results on disk
 # Usage: bash scripts/run_ablation.sh [--report-only]
 set -euo pipefail
-ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-export PCL_MCHMM_DATA_DIR="${PCL_MCHMM_DATA_DIR:-$ROOT/../shared/data}"
-BUILD_DIR="${PCL_MCHMM_BUILD_DIR:-$ROOT/build}"
-THREADS="${THREADS:-$(nproc)}"
+source "$(dirname "${BASH_SOURCE[0]}")/env.sh"
 OUT="${ABLATION_OUT:-$ROOT/results/ablation}"
 APP="$BUILD_DIR/apps/mchmm_eval_tosca"
 NOISE=0.25,0.5,0.75,1.0

@@ -9,10 +9,7 @@
 # Usage: bash scripts/run_heldout.sh [NAME "OPTIONS"]...   (default: v1 and the default preset)
 # Writes results/heldout/<NAME>/<model>.json and results/heldout/HELDOUT.md (mean P@1 / P@15 per noise level).
 set -euo pipefail
-ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-export PCL_MCHMM_DATA_DIR="${PCL_MCHMM_DATA_DIR:-$ROOT/../shared/data}"
-BUILD_DIR="${PCL_MCHMM_BUILD_DIR:-$ROOT/build}"
-THREADS="${THREADS:-$(nproc)}"
+source "$(dirname "${BASH_SOURCE[0]}")/env.sh"
 OUT="${HELDOUT_OUT:-$ROOT/results/heldout}"
 APP="$BUILD_DIR/apps/mchmm_eval_tosca"
 MODELS=(armadillo camel diplodocus lion man mannequin-devil ChineseDragon-10kv)

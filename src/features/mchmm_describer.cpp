@@ -96,6 +96,21 @@ MCHMMSettings::fromPreset (const std::string& name, MCHMMSettings& settings)
   return true;
 }
 
+bool
+smoothForDescription (const mesh::TriangleMesh& mesh,
+                      double smoothing_scale,
+                      double support_radius,
+                      int num_rings,
+                      mesh::TriangleMesh& out,
+                      int* iterations,
+                      std::string* error)
+{
+  mesh::TaubinSettings taubin;
+  taubin.iterations = kMaxSmoothingIterations;
+  taubin.target_length = smoothing_scale * support_radius / std::max (1, num_rings);
+  return mesh::smoothTaubin (mesh, taubin, out, error, iterations);
+}
+
 std::uint64_t
 keypointSeed (std::uint64_t seed, int vertex)
 {
@@ -130,12 +145,14 @@ MCHMMDescriber::setMesh (std::shared_ptr<const mesh::TriangleMesh> mesh,
   if (!(settings_.smoothing_scale >= 0.0) || !std::isfinite (settings_.smoothing_scale))
     return fail (error, "MCHMMDescriber::setMesh: smoothing_scale must be >= 0");
   if (settings_.smoothing_scale > 0.0) {
-    mesh::TaubinSettings taubin;
-    taubin.iterations = kMaxSmoothingIterations;
-    taubin.target_length = settings_.smoothing_scale * support_radius_ /
-                           std::max (1, settings_.rings.num_rings);
     auto smoothed = std::make_shared<mesh::TriangleMesh>();
-    if (!mesh::smoothTaubin (*mesh, taubin, *smoothed, &why, &smoothing_iterations_))
+    if (!smoothForDescription (*mesh,
+                               settings_.smoothing_scale,
+                               support_radius_,
+                               settings_.rings.num_rings,
+                               *smoothed,
+                               &smoothing_iterations_,
+                               &why))
       return fail (error, "MCHMMDescriber::setMesh: " + why);
     surface = std::move (smoothed);
   }

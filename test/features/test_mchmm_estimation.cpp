@@ -329,8 +329,10 @@ TEST (MCHMMSettings, Presets)
   EXPECT_EQ (geodesic::toString (s.observations.rows), "si,bv,sv,nd");
   EXPECT_TRUE (s.observations.usesSaliency());
   ASSERT_TRUE (features::MCHMMSettings::fromPreset ("default", s));
-  EXPECT_EQ (geodesic::toString (s.observations.rows),
-             geodesic::toString (features::MCHMMSettings().observations.rows));
+  // The documented v2 default (README, docs/results.md).
+  EXPECT_EQ (geodesic::toString (s.observations.rows), "si,slope,pdir,nd");
+  EXPECT_EQ (s.smoothing_scale, 6.0);
+  EXPECT_EQ (s.curvature_radius_ratio, 0.3);
   ASSERT_TRUE (features::MCHMMSettings::fromPreset ("v1", s));
   EXPECT_EQ (geodesic::toString (s.observations.rows), "si,bv,0,nd");
   EXPECT_FALSE (features::MCHMMSettings::fromPreset ("v3", s));

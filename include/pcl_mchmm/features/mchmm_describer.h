@@ -197,6 +197,19 @@ private:
   DescriberTimings timings_;
 };
 
+/** \brief The smoothed copy MCHMMDescriber describes (MCHMMSettings::smoothing_scale):
+ * Taubin steps until sqrt(n) x the copy's mean edge reaches smoothing_scale x
+ * support_radius / num_rings, at most 400. Also gives baselines the same surface.
+ * \return false with a message on an empty mesh or bad lengths. */
+bool
+smoothForDescription (const mesh::TriangleMesh& mesh,
+                      double smoothing_scale,
+                      double support_radius,
+                      int num_rings,
+                      mesh::TriangleMesh& out,
+                      int* iterations = nullptr,
+                      std::string* error = nullptr);
+
 /** \brief The per-keypoint seed used by MCHMMDescriber (splitmix64 of seed and vertex).
  */
 std::uint64_t

@@ -75,6 +75,10 @@ printHelp (const char* program)
          "smoothed copy of each\n"
       << "                     mesh, smoothing length S ring spacings (the rule of "
          "--smoothing-scale; default 0 = none)\n"
+      << "  --radius-scale LIST  support radius per descriptor in units of d_K, "
+         "\"shot:0.5,emd:0.5\", or one\n"
+      << "                     number for every descriptor but MC-HMM (default 1: all "
+         "at d_K; keypoints stay)\n"
       << apps::descriptorSettingsHelp() << "  -h, --help         this text\n";
 }
 
@@ -124,11 +128,64 @@ struct MeshContext {
   features::MCHMMDescriber::Ptr prepared;
 };
 
-/// The context the baselines see: `ctx` itself, or (smoothing > 0) a Taubin-smoothed
+/// Support radius of each descriptor in units of d_K (default 1): each one may be run
+/// at its own best radius on the same keypoints ("shot:0.5,emd:0.5" or one number for
+/// every descriptor but MC-HMM).
+struct RadiusScales {
+  std::map<std::string, double> scale;
+
+  double
+  of (const std::string& descriptor) const
+  {
+    const auto it = scale.find (descriptor);
+    return it == scale.end() ? 1.0 : it->second;
+  }
+};
+
+/// Parses "F" (every descriptor in `names` but mchmm) or "name:F,name:F".
+bool
+parseRadiusScales (const std::string& text,
+                   const std::vector<std::string>& names,
+                   RadiusScales& out,
+                   std::string& error)
+{
+  for (const std::string& item : splitList (text)) {
+    const std::size_t colon = item.find (':');
+    const std::string name = colon == std::string::npos ? "" : item.substr (0, colon);
+    if (!name.empty() && std::find (names.begin(), names.end(), name) == names.end()) {
+      error = "unknown descriptor '" + name + "' in --radius-scale";
+      return false;
+    }
+    double f = 0.0;
+    try {
+      std::size_t used = 0;
+      const std::string number =
+          colon == std::string::npos ? item : item.substr (colon + 1);
+      f = std::stod (number, &used);
+      if (used != number.size())
+        f = 0.0;
+    }
+    catch (const std::exception&) {
+    }
+    if (!(f > 0.0) || !std::isfinite (f)) {
+      error = "--radius-scale: '" + item + "' is not NAME:F or F with F > 0";
+      return false;
+    }
+    if (!name.empty())
+      out.scale[name] = f;
+    else
+      for (const std::string& n : names)
+        if (n != "mchmm")
+          out.scale[n] = f;
+  }
+  return true;
+}
+
+/// The surface the baselines see: `ctx` itself, or (smoothing > 0) a Taubin-smoothed
 /// copy of its mesh with MCHMMSettings::smoothing_scale's rule, so that a baseline can
 /// be given the same denoised surface as MC-HMM.
 MeshContext
-baselineContext (const MeshContext& ctx, double smoothing, int num_rings)
+baselineSurface (const MeshContext& ctx, double smoothing, int num_rings)
 {
   if (!(smoothing > 0.0))
     return ctx;
@@ -150,6 +207,23 @@ baselineContext (const MeshContext& ctx, double smoothing, int num_rings)
   std::cerr << "  " << ctx.name << ": baselines on a copy smoothed by " << done
             << " Taubin iterations\n";
   return {ctx.name, smoothed, ctx.support_radius, nullptr};
+}
+
+/// What `descriptor` describes: MC-HMM the mesh itself, the others `baseline` (the mesh
+/// or its smoothed copy), each at its own radius scale. A describer prepared at d_K is
+/// only reused at scale 1 (the keypoints stay the detector's either way).
+MeshContext
+viewFor (const std::string& descriptor,
+         const MeshContext& mesh,
+         const MeshContext& baseline,
+         const RadiusScales& scales)
+{
+  const MeshContext& base = descriptor == "mchmm" ? mesh : baseline;
+  const double f = scales.of (descriptor);
+  return {base.name,
+          base.mesh,
+          f * base.support_radius,
+          f == 1.0 ? base.prepared : features::MCHMMDescriber::Ptr()};
 }
 
 /// Opaque descriptors of one mesh; valid[i] = 0 for keypoints the descriptor could not
@@ -959,8 +1033,11 @@ main (int argc, char** argv)
   std::string data_dir = dataPath ("tosca"), out_path, out_dir, plot_path,
               classes_arg = "cat,centaur,david,dog";
   std::string descriptor_arg = "mchmm", noise_arg, noise_class = "david";
-  double gsi_lambda = 3.0, baseline_smoothing = 0.0;
+  double gsi_lambda = 3.0;
+  double baseline_smoothing = 0.0;
+  std::string radius_scale_arg;
   pcl::console::parse_argument (argc, argv, "--baseline-smoothing", baseline_smoothing);
+  pcl::console::parse_argument (argc, argv, "--radius-scale", radius_scale_arg);
   if (!(baseline_smoothing >= 0.0) || !std::isfinite (baseline_smoothing)) {
     pcl::console::print_error ("error: --baseline-smoothing must be >= 0\n");
     return 1;
@@ -989,6 +1066,15 @@ main (int argc, char** argv)
                                  n.c_str());
       return 1;
     }
+  RadiusScales radius_scales;
+  {
+    std::string error;
+    if (!radius_scale_arg.empty() &&
+        !parseRadiusScales (radius_scale_arg, kAllDescriptors, radius_scales, error)) {
+      pcl::console::print_error ("error: %s\n", error.c_str());
+      return 1;
+    }
+  }
   if (names.size() > 1 && out_dir.empty()) {
     pcl::console::print_error (
         "error: several descriptors need --out-dir DIR (see --help)\n");
@@ -1062,11 +1148,12 @@ main (int argc, char** argv)
 
     const MeshContext ref_ctx{poses[0].second, ref_mesh, d_k, detector};
     const MeshContext ref_baseline =
-        baselineContext (ref_ctx, baseline_smoothing, settings.rings.num_rings);
+        baselineSurface (ref_ctx, baseline_smoothing, settings.rings.num_rings);
     for (auto& run : runs) {
       apps::Stopwatch w;
       run.ref = run.engine->describe (
-          run.engine->name() == "mchmm" ? ref_ctx : ref_baseline, keypoints);
+          viewFor (run.engine->name(), ref_ctx, ref_baseline, radius_scales),
+          keypoints);
       if (!run.ref)
         return 1;
       const double s =
@@ -1122,11 +1209,11 @@ main (int argc, char** argv)
       }
       const MeshContext ctx{noise_mode ? key : what, m, d_k, nullptr};
       const MeshContext baseline =
-          baselineContext (ctx, baseline_smoothing, settings.rings.num_rings);
+          baselineSurface (ctx, baseline_smoothing, settings.rings.num_rings);
       for (auto& run : runs) {
         apps::Stopwatch w;
         const auto test = run.engine->describe (
-            run.engine->name() == "mchmm" ? ctx : baseline, keypoints);
+            viewFor (run.engine->name(), ctx, baseline, radius_scales), keypoints);
         if (!test)
           return 1;
         const double s = w.seconds();
@@ -1172,6 +1259,7 @@ main (int argc, char** argv)
   // Report: one JSON per descriptor (the MC-HMM shape), the table, the plots.
   for (const auto& run : runs) {
     json out = resultJson (run, settings, noise_mode);
+    out["settings"]["radius_scale"] = radius_scales.of (run.engine->name());
     if (run.engine->name() != "mchmm")
       out["settings"]["baseline_smoothing"] = baseline_smoothing;
     std::printf ("\n== %s (%s)\n%-14s %5s %7s %7s %7s %9s\n",

@@ -51,14 +51,14 @@ fixture ()
 }
 
 void
-BM_MCHMM_Describe (benchmark::State& state)
+describeAll (benchmark::State& state, const features::MCHMMSettings& settings_in)
 {
   Fixture& f = fixture();
   if (!f.ok) {
     state.SkipWithError ("tosca/david0.off not found (set PCL_MCHMM_DATA_DIR)");
     return;
   }
-  features::MCHMMSettings settings;
+  features::MCHMMSettings settings = settings_in;
   settings.num_threads = static_cast<int> (state.range (0));
   features::DescriberTimings t;
   for (auto _ : state) {
@@ -75,9 +75,32 @@ BM_MCHMM_Describe (benchmark::State& state)
   state.counters["rings_cpu_s"] = t.rings;
   state.counters["hmm_cpu_s"] = t.hmm;
 }
+
+/// The default descriptor (v2).
+void
+BM_MCHMM_Describe (benchmark::State& state)
+{
+  describeAll (state, features::MCHMMSettings());
+}
 BENCHMARK (BM_MCHMM_Describe)
     ->Arg (1)
     ->Arg (2)
+    ->Unit (benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations (2);
+
+/// The default descriptor with the training it had before issue #19 (10 k-means++
+/// runs, EM tolerance 1e-6), for the A/B of the training time in one process.
+void
+BM_MCHMM_Describe_SlowTraining (benchmark::State& state)
+{
+  features::MCHMMSettings settings;
+  settings.hmm.kmeans_restarts = 10;
+  settings.hmm.tolerance = 1e-6;
+  describeAll (state, settings);
+}
+BENCHMARK (BM_MCHMM_Describe_SlowTraining)
+    ->Arg (1)
     ->Unit (benchmark::kMillisecond)
     ->UseRealTime()
     ->Iterations (2);

@@ -53,6 +53,19 @@ CONFIGS=(
   "v1+pdir|--preset paper --observations si,bv,pdir,nd"
   "si,slope,pdir,nd+sm6+qr0.3|--preset default --observations si,slope,pdir,nd"
   "si,slope,rslope,pdir+sm6+qr0.3|--preset default --observations si,slope,rslope,pdir"
+  "default+qr0.2|--preset default --curvature-radius-ratio 0.2"
+  "default+qr0.25|--preset default --curvature-radius-ratio 0.25"
+  "si,slope,pdir,dsi+sm6+qr0.3|--preset default --observations si,slope,pdir,dsi"
+  "si,slope,dsi,nd+sm6+qr0.2|--preset default --observations si,slope,dsi,nd --curvature-radius-ratio 0.2"
+  "si,slope,pdir,er+sm6+qr0.3|--preset default --observations si,slope,pdir,er"
+  "si,slope,er,nd+sm6+qr0.3|--preset default --observations si,slope,er,nd"
+  "er,slope,pdir,nd+sm6+qr0.3|--preset default --observations er,slope,pdir,nd"
+  "si,er,slope,pdir+sm6+qr0.3|--preset default --observations si,er,slope,pdir"
+  "si,er,slope,nd+sm6+qr0.3|--preset default --observations si,er,slope,nd"
+  "el,slope,pdir,nd+sm6+qr0.3|--preset default --observations el,slope,pdir,nd"
+  "si,slope,pdir,el+sm6+qr0.3|--preset default --observations si,slope,pdir,el"
+  "default+km3+tol1e-4|--preset default --kmeans-restarts 3 --hmm-tolerance 1e-4"
+  "default+km1+tol1e-4|--preset default --kmeans-restarts 1 --hmm-tolerance 1e-4"
 )
 
 run_one() {

@@ -1,19 +1,28 @@
 #!/usr/bin/env bash
 # Regenerates the "Baselines" results of docs/experiments.md: every descriptor (MC-HMM, geodesic spin images, exponential
-# map descriptor, PCL SHOT / FPFH / spin images / RoPS) through mchmm_eval_tosca on the same keypoints and
-# support radius, in four runs: TOSCA (4 classes), the david0 noise experiment, and both again with the
-# baselines (all but FPFH) given the same Taubin-smoothed meshes as MC-HMM's default (--baseline-smoothing), since
-# a user of those descriptors could smooth too. Writes results/baselines/{tosca,noise,tosca_smoothed,
-# noise_smoothed}/ (RESULT_<name>.json, RESULTS.md, one PNG per class / noise level), validates every JSON
-# against docs/tosca_result.schema.json, copies the figures to docs/baselines/ and rewrites the block between the
-# "baselines:begin/end" markers of docs/experiments.md. About 35 minutes on 2 cores (FPFH takes half of it).
+# map descriptor, PCL SHOT / FPFH / spin images / RoPS) through mchmm_eval_tosca on the same keypoints, in six runs:
+#   tosca, noise                 TOSCA (4 classes) and the david0 noise experiment, every descriptor at d_K (the
+#                                paper's protocol);
+#   tosca_smoothed, noise_smoothed  the same with the baselines (all but FPFH) given the same Taubin-smoothed meshes
+#                                as MC-HMM's default (--baseline-smoothing), since a user of those descriptors could
+#                                smooth too;
+#   tosca_tuned, noise_tuned     every descriptor at its own best support radius (TUNED, chosen on clean TOSCA by
+#                                scripts/run_radius_scan.sh), the noise run also on the smoothed copies: the
+#                                baselines as their best users would run them.
+# Writes results/baselines/<run>/ (RESULT_<name>.json, RESULTS.md, one PNG per class / noise level), validates every
+# JSON against docs/tosca_result.schema.json, copies the figures to docs/baselines/ and rewrites the block between the
+# "baselines:begin/end" markers of docs/experiments.md. About 45 minutes on 2 cores (FPFH at d_K takes a third).
 #   PCL_MCHMM_BUILD_DIR  build directory with mchmm_eval_tosca (default ./build; built if missing)
 #   THREADS              OpenMP threads (default: nproc)
+#   RUNS                 which runs to (re)do (default all six; the report needs all on disk)
 # `--report-only` skips the runs and only validates, copies the figures and rewrites the block.
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/env.sh"
 # The smoothing length the MC-HMM default uses (MCHMMSettings::smoothing_scale), given to the baselines.
 SMOOTHING="${SMOOTHING:-6}"
+# Each descriptor's best support radius in units of d_K on clean TOSCA (docs/results.md, radius_scan block; MC-HMM's
+# is d_K itself).
+TUNED="${TUNED:-gsi:0.75,emd:0.6,shot:0.6,fpfh:0.6,spin:0.5,rops:0.6}"
 OUT="$ROOT/results/baselines"
 APP="$BUILD_DIR/apps/mchmm_eval_tosca"
 if [ ! -x "$APP" ]; then
@@ -22,7 +31,7 @@ if [ ! -x "$APP" ]; then
 fi
 mkdir -p "$OUT"
 # RUNS: which of the four runs to (re)do (default all; the report needs all four on disk).
-RUNS="${RUNS:-tosca noise noise_smoothed tosca_smoothed}"
+RUNS="${RUNS:-tosca noise noise_smoothed tosca_smoothed tosca_tuned noise_tuned}"
 run() { [[ " $RUNS " == *" $1 "* ]]; }
 if [ "${1:-}" != "--report-only" ]; then
   if run tosca; then
@@ -41,12 +50,21 @@ if [ "${1:-}" != "--report-only" ]; then
     "$APP" --descriptor mchmm,gsi,emd,shot,rops,spin --out-dir "$OUT/tosca_smoothed" \
       --baseline-smoothing "$SMOOTHING" --threads "$THREADS" 2>&1 | tee "$OUT/tosca_smoothed.log"
   fi
+  if run tosca_tuned; then
+    "$APP" --descriptor all --out-dir "$OUT/tosca_tuned" --radius-scale "$TUNED" --threads "$THREADS" 2>&1 |
+      tee "$OUT/tosca_tuned.log"
+  fi
+  if run noise_tuned; then
+    "$APP" --descriptor all --out-dir "$OUT/noise_tuned" --noise 0.25,0.5,0.75,1.0 --radius-scale "$TUNED" \
+      --baseline-smoothing "$SMOOTHING" --threads "$THREADS" 2>&1 | tee "$OUT/noise_tuned.log"
+  fi
 fi
 python3 "$ROOT/scripts/validate_results.py" "$OUT"/tosca/RESULT_*.json "$OUT"/noise/RESULT_*.json \
-  "$OUT"/noise_smoothed/RESULT_*.json "$OUT"/tosca_smoothed/RESULT_*.json
+  "$OUT"/noise_smoothed/RESULT_*.json "$OUT"/tosca_smoothed/RESULT_*.json "$OUT"/tosca_tuned/RESULT_*.json \
+  "$OUT"/noise_tuned/RESULT_*.json
 mkdir -p "$ROOT/docs/baselines"
 cp "$OUT"/tosca/*.png "$OUT"/noise/*.png "$ROOT/docs/baselines/"
-python3 - "$OUT" > "$OUT/BLOCK.md" <<'PY'
+python3 - "$OUT" "$TUNED" > "$OUT/BLOCK.md" <<'PY'
 import pathlib, sys
 out = pathlib.Path(sys.argv[1])
 read = lambda run: (out / run / "RESULTS.md").read_text()
@@ -74,7 +92,17 @@ weakest). TOSCA, cells P@1 / P@5 / P@15:
 {read("tosca_smoothed")}
 david0 + noise, cells P@1 / P@15:
 
-{read("noise_smoothed")}""")
+{read("noise_smoothed")}
+## Every descriptor at its own best support radius (`--radius-scale $TUNED`)
+
+Each baseline at the support radius that gave it the best mean P@1 on clean TOSCA (docs/results.md, "radius
+scan"; MC-HMM stays at d_K, its best); the keypoints stay the same. TOSCA, cells P@1 / P@5 / P@15:
+
+{read("tosca_tuned")}
+david0 + noise, the baselines also on MC-HMM's smoothed copies (their strongest setting under noise), cells P@1 /
+P@15:
+
+{read("noise_tuned")}""".replace("$TUNED", sys.argv[2]))
 PY
 python3 "$ROOT/scripts/update_doc_block.py" "$ROOT/docs/experiments.md" baselines "$OUT/BLOCK.md" \
   scripts/run_baselines.sh

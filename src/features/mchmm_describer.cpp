@@ -53,6 +53,11 @@ MCHMMSettings::MCHMMSettings()
   curvature_radius_ratio = 0.3;
   smoothing_scale = 6.0;
   hmm.restarts = 1;
+  // One k-means++ run and a gain of 1e-4 nats per observation: the TOSCA ranking stays
+  // within 0.002 of 10 runs at 1e-6 (clean mean P@1 0.717 vs 0.719, P@15 0.977 both,
+  // noise 0.828 both; docs/results.md), for a fraction of the training time (#19).
+  hmm.kmeans_restarts = 1;
+  hmm.tolerance = 1e-4;
   observations.rows = {geodesic::Observation::ShapeIndex,
                        geodesic::Observation::Slope,
                        geodesic::Observation::PrincipalAngle,
@@ -71,6 +76,8 @@ MCHMMSettings::paper()
   s.curvature_radius_ratio = 0.0;
   s.smoothing_scale = 0.0;
   s.hmm.restarts = 1;
+  s.hmm.kmeans_restarts = 10;
+  s.hmm.tolerance = 1e-6;
   return s;
 }
 

@@ -52,6 +52,8 @@ constexpr ObservationName kObservationNames[] = {
     {Observation::ShapeIndexSlope, "dsi"},
     {Observation::RingRadius, "rho"},
     {Observation::PrincipalAngle, "pdir"},
+    {Observation::EuclideanRatio, "er"},
+    {Observation::Elevation, "el"},
 };
 
 /// sin 2 theta between each corner's principal direction and the ring tangent (about
@@ -120,7 +122,7 @@ parseObservationList (const std::string& text,
     if (!parseObservation (name, o)) {
       setError (error,
                 "unknown observation '" + name +
-                    "' (si, bv, sv, nd, slope, rslope, dsi, rho, pdir, 0)");
+                    "' (si, bv, sv, nd, slope, rslope, dsi, rho, pdir, er, el, 0)");
       return false;
     }
     out.push_back (o);
@@ -315,6 +317,12 @@ computeObservations (const mesh::TriangleMesh& mesh,
         }
         case Observation::RingRadius:
           value = ring.radius / rings.support_radius;
+          break;
+        case Observation::EuclideanRatio:
+          value = ring.radius > 0.0 ? (p - vi).norm() / ring.radius : 1.0;
+          break;
+        case Observation::Elevation:
+          value = ring.radius > 0.0 ? ni.dot (p - vi) / ring.radius : 0.0;
           break;
         case Observation::PrincipalAngle:
           value = fields.directions != nullptr

@@ -73,6 +73,55 @@ TEST (Observations, SphereMatchesClosedForm)
   EXPECT_LT (worst_nd, 1e-2);
 }
 
+TEST (Observations, RadialRowsOnASphereMatchClosedForm)
+{
+  // On a sphere of radius R, a sample at geodesic distance d from the keypoint lies at
+  // chord 2 R sin(d / 2R) and height R (cos(d/R) - 1) over the keypoint's tangent
+  // plane: er = 2 R sin(d / 2R) / d_r, el = R (cos(d/R) - 1) / d_r, rho = r / K.
+  const double R = 1.0;
+  const mesh::TriangleMesh m = mesh::makeIcosphere (R, 4);
+  RingSettings rs;
+  rs.support_radius = 0.6;
+  GeodesicRingExtractor ex (m, rs);
+  KeypointRings kp;
+  ASSERT_TRUE (ex.compute (0, m.vertex (0).normalized(), kp));
+  std::vector<Eigen::Vector3d> normals (m.numVertices());
+  for (int i = 0; i < m.numVertices(); ++i)
+    normals[i] = m.vertex (i).normalized();
+  VertexFields fields;
+  fields.normals = &normals;
+  ObservationSettings os;
+  os.rows = {
+      Observation::EuclideanRatio, Observation::RingRadius, Observation::Elevation};
+  std::vector<Eigen::MatrixXd> obs;
+  std::string error;
+  ASSERT_TRUE (computeObservations (m, kp, fields, os, obs, &error)) << error;
+  // Errors as lengths (row x d_r) over their bound 1e-3 + 1e-2 d_r: the faces of the
+  // polyhedral sphere lie up to ~1e-3 inside it, and fast marching adds up to ~1 % of
+  // the distance.
+  double worst_er = 0.0, worst_el = 0.0;
+  for (int r = 0; r < 15; ++r) {
+    const double d = kp.rings[r].radius;
+    for (int t = 0; t < 150; ++t) {
+      EXPECT_NEAR (obs[r](1, t), (r + 1) / 15.0, 1e-12);
+      EXPECT_LE (obs[r](0, t), 1.0 + 1e-3); // a chord is never longer than its arc
+      EXPECT_LT (obs[r](2, t), 0.0);        // a cap falls away from its tangent plane
+      const double bound = 1e-3 + 1e-2 * d;
+      worst_er = std::max (
+          worst_er,
+          std::abs (obs[r](0, t) * d - 2.0 * R * std::sin (d / (2 * R))) / bound);
+      worst_el = std::max (
+          worst_el, std::abs (obs[r](2, t) * d - R * (std::cos (d / R) - 1.0)) / bound);
+    }
+  }
+  std::printf ("[ sphere observations ] max |er - closed form| d_r / bound %.2f, |el - "
+               "closed form| d_r / bound %.2f\n",
+               worst_er,
+               worst_el);
+  EXPECT_LT (worst_er, 1.0);
+  EXPECT_LT (worst_el, 1.0);
+}
+
 TEST (Observations, InvariantToRigidMotionUpToCyclicShift)
 {
   const mesh::TriangleMesh m = mesh::makeBumpySphere (1.0, 4, 6, 0.15, 21);
@@ -342,8 +391,18 @@ TEST (Observations, RowNames)
   ASSERT_EQ (rows.size(), 4u);
   EXPECT_EQ (rows[2], Observation::Slope);
   EXPECT_EQ (toString (rows), "si,bv,slope,nd");
-  for (const char* name :
-       {"0", "si", "bv", "sv", "nd", "slope", "rslope", "dsi", "rho", "pdir"}) {
+  for (const char* name : {"0",
+                           "si",
+                           "bv",
+                           "sv",
+                           "nd",
+                           "slope",
+                           "rslope",
+                           "dsi",
+                           "rho",
+                           "pdir",
+                           "er",
+                           "el"}) {
     Observation o;
     ASSERT_TRUE (parseObservation (name, o)) << name;
     EXPECT_EQ (toString (o), name);

@@ -26,12 +26,14 @@ namespace features {
 struct MCHMMSettings {
   /// The module's default descriptor ("default" preset, v2): observations [si, slope,
   /// pdir, nd], rings on a copy smoothed over 6 ring spacings, quadric-fit radius
-  /// 0.3 d_K, one EM restart. See paper() for the paper's; the choice is explained at
-  /// the definition (mchmm_describer.cpp) and measured in docs/results.md.
+  /// 0.3 d_K, one EM restart from one k-means++ run, EM tolerance 1e-4 nats per
+  /// observation. See paper() for the paper's; the choice is explained at the
+  /// definition (mchmm_describer.cpp) and measured in docs/results.md.
   MCHMMSettings();
 
   /// The paper's descriptor, for reproduction: observations [si, bv, sv, nd], the
-  /// quadric fit over 4 mean edge lengths, one EM restart.
+  /// quadric fit over 4 mean edge lengths, one EM restart from the best of 10 k-means++
+  /// runs, EM tolerance 1e-6.
   static MCHMMSettings
   paper ();
 

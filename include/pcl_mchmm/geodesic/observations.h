@@ -36,13 +36,19 @@ enum class Observation {
                       ///< per ring spacing along the clockwise direction
   RingRadius,         ///< "rho": d_r / d_K, constant along a ring: lets the states tell
                       ///< inner from outer rings (the rings are otherwise i.i.d.)
-  PrincipalAngle      ///< "pdir": sin 2 theta, theta the angle from the k1 principal
-                 ///< direction to tau_t about the sample normal (chiral; 0 where the
-                 ///< direction is undefined; needs VertexFields::directions)
+  PrincipalAngle,     ///< "pdir": sin 2 theta, theta the angle from the k1 principal
+                      ///< direction to tau_t about the sample normal (chiral; 0 where
+                      ///< the direction is undefined; needs VertexFields::directions)
+  EuclideanRatio,     ///< "er": |s - v_i| / d_r, (0, 1]: how much the surface folds
+                      ///< between the keypoint and the sample (1 on a plane; a position
+                      ///< feature, so it integrates instead of differentiating)
+  Elevation           ///< "el": n_i . (s - v_i) / d_r, [-1, 1]: bv per ring radius, the
+                      ///< sine of the sample's elevation over the tangent plane (every
+                      ///< ring weighs alike, where bv's outer rings dominate)
 };
 
 /** \brief Short name of an observation ("si", "bv", "sv", "nd", "slope", "rslope",
- * "dsi", "rho", "pdir", "0"). */
+ * "dsi", "rho", "pdir", "er", "el", "0"). */
 std::string
 toString (Observation observation);
 

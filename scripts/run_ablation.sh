@@ -16,7 +16,9 @@ APP="$BUILD_DIR/apps/mchmm_eval_tosca"
 NOISE=0.25,0.5,0.75,1.0
 
 # name | mchmm_eval_tosca options. "v1" is the first wave's default (the paper's set without sv). The rows are
-# in the order they were run; "default" is the chosen set, the v2 default preset.
+# in the order they were run; "default" is the chosen set, the v2 default preset. Rows run before the default's
+# training became one k-means++ run to 1e-4 nats (the two "default+km" rows measured that change) pin the
+# training they ran with (--kmeans-restarts 10 --hmm-tolerance 1e-6), so every row reproduces as written.
 CONFIGS=(
   "paper|--preset paper"
   "v1|--preset paper --observations si,bv,0,nd"
@@ -49,21 +51,19 @@ CONFIGS=(
   "si,slope,dsi,nd+sm6+qr0.3|--preset paper --observations si,slope,dsi,nd --smoothing-scale 6 --curvature-radius-ratio 0.3"
   "si,slope,rslope,dsi+sm6+qr0.3|--preset paper --observations si,slope,rslope,dsi --smoothing-scale 6 --curvature-radius-ratio 0.3"
   "default|--preset default"
-  "default-no-smoothing|--preset default --smoothing-scale 0"
+  "default-no-smoothing|--preset default --smoothing-scale 0 --kmeans-restarts 10 --hmm-tolerance 1e-6"
   "v1+pdir|--preset paper --observations si,bv,pdir,nd"
-  "si,slope,pdir,nd+sm6+qr0.3|--preset default --observations si,slope,pdir,nd"
-  "si,slope,rslope,pdir+sm6+qr0.3|--preset default --observations si,slope,rslope,pdir"
-  "default+qr0.2|--preset default --curvature-radius-ratio 0.2"
-  "default+qr0.25|--preset default --curvature-radius-ratio 0.25"
-  "si,slope,pdir,dsi+sm6+qr0.3|--preset default --observations si,slope,pdir,dsi"
-  "si,slope,dsi,nd+sm6+qr0.2|--preset default --observations si,slope,dsi,nd --curvature-radius-ratio 0.2"
-  "si,slope,pdir,er+sm6+qr0.3|--preset default --observations si,slope,pdir,er"
-  "si,slope,er,nd+sm6+qr0.3|--preset default --observations si,slope,er,nd"
-  "er,slope,pdir,nd+sm6+qr0.3|--preset default --observations er,slope,pdir,nd"
-  "si,er,slope,pdir+sm6+qr0.3|--preset default --observations si,er,slope,pdir"
-  "si,er,slope,nd+sm6+qr0.3|--preset default --observations si,er,slope,nd"
-  "el,slope,pdir,nd+sm6+qr0.3|--preset default --observations el,slope,pdir,nd"
-  "si,slope,pdir,el+sm6+qr0.3|--preset default --observations si,slope,pdir,el"
+  "si,slope,pdir,nd+sm6+qr0.3|--preset default --observations si,slope,pdir,nd --kmeans-restarts 10 --hmm-tolerance 1e-6"
+  "si,slope,rslope,pdir+sm6+qr0.3|--preset default --observations si,slope,rslope,pdir --kmeans-restarts 10 --hmm-tolerance 1e-6"
+  "default+qr0.2|--preset default --curvature-radius-ratio 0.2 --kmeans-restarts 10 --hmm-tolerance 1e-6"
+  "default+qr0.25|--preset default --curvature-radius-ratio 0.25 --kmeans-restarts 10 --hmm-tolerance 1e-6"
+  "si,slope,pdir,dsi+sm6+qr0.3|--preset default --observations si,slope,pdir,dsi --kmeans-restarts 10 --hmm-tolerance 1e-6"
+  "si,slope,dsi,nd+sm6+qr0.2|--preset default --observations si,slope,dsi,nd --curvature-radius-ratio 0.2 --kmeans-restarts 10 --hmm-tolerance 1e-6"
+  "si,slope,pdir,er+sm6+qr0.3|--preset default --observations si,slope,pdir,er --kmeans-restarts 10 --hmm-tolerance 1e-6"
+  "si,slope,er,nd+sm6+qr0.3|--preset default --observations si,slope,er,nd --kmeans-restarts 10 --hmm-tolerance 1e-6"
+  "er,slope,pdir,nd+sm6+qr0.3|--preset default --observations er,slope,pdir,nd --kmeans-restarts 10 --hmm-tolerance 1e-6"
+  "el,slope,pdir,nd+sm6+qr0.3|--preset default --observations el,slope,pdir,nd --kmeans-restarts 10 --hmm-tolerance 1e-6"
+  "si,slope,pdir,el+sm6+qr0.3|--preset default --observations si,slope,pdir,el --kmeans-restarts 10 --hmm-tolerance 1e-6"
   "default+km3+tol1e-4|--preset default --kmeans-restarts 3 --hmm-tolerance 1e-4"
   "default+km1+tol1e-4|--preset default --kmeans-restarts 1 --hmm-tolerance 1e-4"
 )

@@ -22,7 +22,7 @@ source "$(dirname "${BASH_SOURCE[0]}")/env.sh"
 SMOOTHING="${SMOOTHING:-6}"
 # Each descriptor's best support radius in units of d_K on clean TOSCA (docs/results.md, radius_scan block; MC-HMM's
 # is d_K itself).
-TUNED="${TUNED:-gsi:0.75,emd:0.6,shot:0.6,fpfh:0.6,spin:0.5,rops:0.6}"
+TUNED="${TUNED:-gsi:0.75,emd:0.6,shot:0.6,fpfh:0.25,spin:0.25,rops:0.35}"
 OUT="$ROOT/results/baselines"
 APP="$BUILD_DIR/apps/mchmm_eval_tosca"
 if [ ! -x "$APP" ]; then

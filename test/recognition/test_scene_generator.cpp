@@ -453,6 +453,10 @@ TEST (SceneGenerator, PlacesDistinctScaledNonIntersectingModelsOnThePlane)
   // Icospheres: exact non-intersection truth (centre distance >= sum of inradii) and
   // exact contact truth.
   SceneSettings settings;
+  EXPECT_EQ (settings.min_diagonal, kDefaultModelDiagonal); // one size by default
+  EXPECT_EQ (settings.max_diagonal, kDefaultModelDiagonal);
+  settings.min_diagonal = 150.0; // UWA's size range, to test the sampling
+  settings.max_diagonal = 400.0;
   SceneGenerator g (settings);
   const mesh::TriangleMesh sphere = mesh::makeIcosphere (1.0, 3);
   for (int i = 0; i < 5; ++i)

@@ -37,8 +37,8 @@ struct MCHMMSignature {
   /// distance, cached).
   float self_score[2];
   float num_rings; ///< valid rings stored (0 = invalid keypoint)
-  /// Ring-major, then sample, then feature [si, bv, sv, nd]; rings past num_rings are
-  /// NaN.
+  /// Ring-major, then sample, then feature (the 4 observation rows of the describing
+  /// settings, by default [si, slope, pdir, nd]); rings past num_rings are NaN.
   float observations[MCHMM_OBSERVATION_FLOATS];
 
   static constexpr int

@@ -23,9 +23,10 @@ enum class PCLDescriptorType {
   FPFH, ///< pcl::FPFHEstimationOMP<PointNormal, PointNormal, FPFHSignature33> (33
         ///< floats)
   SpinImage, ///< pcl::SpinImageEstimation<PointNormal, PointNormal, Histogram<153>>
-             ///< (PCL defaults: width 8, no support angle, radial images)
-  RoPS ///< pcl::ROPSEstimation<PointXYZ, Histogram<135>> (5 partition bins, 3
-       ///< rotations, the mesh's triangles)
+             ///< (PCL defaults: width 8, no support angle, (alpha, beta)
+             ///< images, not radial ones)
+  RoPS       ///< pcl::ROPSEstimation<PointXYZ, Histogram<135>> (5 partition bins, 3
+             ///< rotations, the mesh's triangles)
 };
 
 /** \brief "shot", "fpfh", "spin", "rops". */

@@ -46,9 +46,9 @@ struct RingSettings {
   /// (default 200000: about 20 ms of fast marching, bounding the worst case on dense
   /// scans with large supports).
   int max_patch_faces = 200000;
-  /// An open ring (arcs cut by a border or hole) whose angular coverage (fraction of polar angles about the keypoint spanned
-  /// by the ring) is below this is invalid (default 0.5, method.md §4.5: heavily
-  /// truncated rings near scan borders).
+  /// An open ring (arcs cut by a border or hole) whose angular coverage (fraction of
+  /// polar angles about the keypoint spanned by the ring) is below this is invalid
+  /// (default 0.5, method.md §4.5: heavily truncated rings near scan borders).
   double min_coverage = 0.5;
   /// A keypoint with fewer valid rings is invalid (default 8, method.md §4.5).
   int min_valid_rings = 8;
@@ -73,7 +73,7 @@ struct RingSample {
 struct GeodesicRing {
   double radius = 0.0;             ///< d_r (mesh units)
   std::vector<RingSample> samples; ///< T samples (empty when no level set was found)
-  bool valid = false;              ///< (closed or coverage >= min_coverage) and length > 1e-6 d_K
+  bool valid = false;  ///< (closed or coverage >= min_coverage) and length > 1e-6 d_K
   int components = 0;  ///< level-set components kept (closed loops and open arcs)
   bool closed = false; ///< true when every kept component is a closed loop
   double coverage =
@@ -107,11 +107,14 @@ struct KeypointRings {
 };
 
 /** \brief Geodesic rings of keypoints (method.md §4.3-4.5): local patch (BFS-connected
- * Euclidean ball of radius d_K + 2 l_max), 1->4 refinement until edges <= d_K/(2K),
+ * Euclidean ball of radius d_K + 2 l_max, l_max the longer of the keypoint's edges and
+ * the mean edge), 1->4 refinement until the patch's `refinement_quantile` edge length
+ * is <= refinement_target d_K / K (at most max_refinement_levels and max_patch_faces),
  * KS98 fast marching from the keypoint (exact values in its star) stopped at d_K +
- * l'_max, iso-contours at d_r = r d_K / K oriented by rule (*) (clockwise about the
- * outward normal), components chained clockwise starting at the crossing whose polar
- * angle is closest to 0 from below, and equal-arc-length resampling to T samples.
+ * min(l'_max, 2 l'_ref), iso-contours at d_r = r d_K / K oriented by rule (*)
+ * (clockwise about the outward normal), components chained clockwise starting at the
+ * crossing whose polar angle is closest to 0 from below, and equal-arc-length
+ * resampling to T samples.
  *
  * One instance per thread (it holds scratch buffers); the mesh must outlive it.
  * Deterministic.

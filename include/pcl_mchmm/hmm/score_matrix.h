@@ -26,8 +26,10 @@ toString (ScoreType type);
 struct ScoreMatrixSettings {
   ScoreType type = ScoreType::JuangRabiner; ///< default: the self-normalised distance
                                             ///< (method.md §7.1)
-  bool normalized =
-      true; ///< divide each ring likelihood by tr(A^T) (default true, method.md §6.1)
+  /// Divide each ring likelihood by tr(A^T) (default true, method.md §6.1). It changes
+  /// a ranking only between keypoints with different numbers of valid rings: with
+  /// equal counts the terms cancel in JR and are constant per source otherwise.
+  bool normalized = true;
   /// Keep only the `prefilter_top_k` targets per source with the lowest model-only
   /// dissimilarity before the exact likelihoods (0 = exact for every pair, the
   /// default). Skipped pairs cost +inf.

@@ -31,6 +31,10 @@
 namespace pcl_mchmm {
 namespace recognition {
 
+/// The physical size (bounding-box diagonal, mm) of every model, in generated scenes
+/// and in the recognizer's library, unless set otherwise (both sides must agree).
+constexpr double kDefaultModelDiagonal = 275.0;
+
 /** \brief Pinhole intrinsics in pixels: u = fx x / z + cx, v = fy y / z + cy (pixel
  * centres at integers). */
 struct CameraIntrinsics {
@@ -73,10 +77,12 @@ struct SceneSettings {
   /// Most models per scene (default 5).
   int max_models = 5;
   /// Each model is scaled so that the diagonal of its own axis-aligned bounding box is
-  /// uniform in [min_diagonal, max_diagonal] (defaults 150 and 400 mm, the size range
-  /// of UWA's objects).
-  double min_diagonal = 150.0;
-  double max_diagonal = 400.0;
+  /// uniform in [min_diagonal, max_diagonal] (mm). Default 275 for both: a model has
+  /// one physical size, the kDefaultModelDiagonal the recognizer scales its library to,
+  /// so the documented generate-then-recognise commands agree (UWA's objects span
+  /// 150-400 mm; a range is for studies of scale, with a library scaled to match).
+  double min_diagonal = kDefaultModelDiagonal;
+  double max_diagonal = kDefaultModelDiagonal;
   /// Orientation sampling (default Uniform).
   RotationMode rotation_mode = RotationMode::Uniform;
   /// Model "up" axis for UprightYaw (default +y, the usual graphics convention).

@@ -5,7 +5,6 @@
 #include <pcl_mchmm/io/mesh_io.h>
 
 #include <pcl/common/point_tests.h>
-#include <pcl/console/parse.h>
 #include <pcl/console/print.h>
 #include <pcl/io/pcd_io.h>
 #include <pcl/io/ply_io.h>
@@ -20,36 +19,6 @@
 using namespace pcl_mchmm;
 
 namespace {
-
-void
-printHelp (const char* program)
-{
-  std::cout
-      << "Usage: " << program << " MESH -o SIGNATURES.pcd [options]\n\n"
-      << "Detects salient keypoints on MESH (.off, .ply, .obj, or a Stanford "
-         "range-scan .ply / organized\n"
-      << ".pcd, which is triangulated) and writes one MC-HMM signature per keypoint "
-         "(binary PCD).\n\n"
-      << "Options:\n"
-      << "  -o FILE              output signatures (required)\n"
-      << "  --keypoints-out FILE also write the keypoints (PointNormal PCD; default "
-         "SIGNATURES_keypoints.pcd)\n"
-      << "  --keypoints FILE     describe these points (PCD, snapped to the nearest "
-         "vertex) instead of\n"
-      << "                       detecting keypoints\n"
-      << "  --print-rings N      print the geodesic rings of the first N keypoints\n"
-      << "  --inspect K          write what a person wants to see of keypoint number K "
-         "(0-based, in the\n"
-      << "                       output order): PREFIX_shape_index.ply (neighbourhood "
-         "coloured by shape\n"
-      << "                       index), PREFIX_viterbi.ply (ring samples coloured by "
-         "Viterbi state),\n"
-      << "                       PREFIX_viterbi.png (state path per ring) and "
-         "PREFIX_states.png (state means)\n"
-      << "  --inspect-out PREFIX output prefix for --inspect (default: SIGNATURES "
-         "without extension)\n"
-      << apps::descriptorSettingsHelp() << "  -h, --help           this text\n";
-}
 
 template <typename CloudT>
 bool
@@ -205,25 +174,45 @@ writeInspection (const features::MCHMMDescriber& describer,
 } // namespace
 
 int
-main (int argc, char** argv)
+run (int argc, char** argv)
 {
-  if (apps::wantsHelp (argc, argv) || argc < 2) {
-    printHelp (argv[0]);
-    return argc < 2 ? 1 : 0;
-  }
-  std::string out_path, keypoints_in, keypoints_out;
-  pcl::console::parse_argument (argc, argv, "-o", out_path);
-  pcl::console::parse_argument (argc, argv, "--keypoints", keypoints_in);
-  pcl::console::parse_argument (argc, argv, "--keypoints-out", keypoints_out);
+  apps::CommandLine cli (
+      "MESH -o SIGNATURES.pcd [options]",
+      "Detects salient keypoints on MESH (.off, .ply, .obj, or a Stanford range-scan "
+      ".ply / organized .pcd,\nwhich is triangulated) and writes one MC-HMM signature "
+      "per keypoint (binary PCD).");
+  std::vector<std::string> mesh_paths;
+  std::string out_path, keypoints_in, keypoints_out, inspect_prefix;
   int print_rings = 0, inspect = -1;
-  std::string inspect_prefix;
-  pcl::console::parse_argument (argc, argv, "--print-rings", print_rings);
-  pcl::console::parse_argument (argc, argv, "--inspect", inspect);
-  pcl::console::parse_argument (argc, argv, "--inspect-out", inspect_prefix);
-  const std::string mesh_path = argv[1];
+  features::MCHMMSettings settings;
+  cli.setPositionals ("MESH", mesh_paths, 1, 1);
+  cli.add() (
+      "out,o", apps::optional (out_path, "FILE"), "output signatures (required)") (
+      "keypoints-out",
+      apps::optional (keypoints_out, "FILE"),
+      "also write the keypoints (PointNormal PCD; default SIGNATURES_keypoints.pcd)") (
+      "keypoints",
+      apps::optional (keypoints_in, "FILE"),
+      "describe these points (PCD, snapped to the nearest vertex) instead of detecting "
+      "keypoints") ("print-rings",
+                    apps::bound (print_rings, "N"),
+                    "print the geodesic rings of the first N keypoints") (
+      "inspect",
+      apps::optional (inspect, "K"),
+      "write what a person wants to see of keypoint number K (0-based, in the output "
+      "order): PREFIX_shape_index.ply (neighbourhood coloured by shape index), "
+      "PREFIX_viterbi.ply (ring samples coloured by Viterbi state), PREFIX_viterbi.png "
+      "(state path per ring) and PREFIX_states.png (state means)") (
+      "inspect-out",
+      apps::optional (inspect_prefix, "PREFIX"),
+      "output prefix for --inspect (default: SIGNATURES without extension)");
+  apps::addDescriptorOptions (cli, settings);
+  if (const auto status = cli.parse (argc, argv))
+    return *status;
+  const std::string mesh_path = mesh_paths.front();
   if (out_path.empty()) {
     pcl::console::print_error ("error: -o SIGNATURES.pcd is required (see --help)\n");
-    return 1;
+    return 2;
   }
   if (keypoints_out.empty())
     keypoints_out = out_path.substr (0, out_path.rfind ('.')) + "_keypoints.pcd";
@@ -252,7 +241,6 @@ main (int argc, char** argv)
             << tri_mesh->numFaces() << " faces; " << tri_mesh->diagnostics().summary()
             << "\n";
 
-  const features::MCHMMSettings settings = apps::parseDescriptorSettings (argc, argv);
   auto describer = std::make_shared<features::MCHMMDescriber> (settings);
   std::cerr << "[1/3] curvature and saliency...\n";
   if (!describer->setMesh (tri_mesh, &error)) {
@@ -376,5 +364,15 @@ main (int argc, char** argv)
             << "  curvature " << t.curvature << " s, saliency " << t.saliency
             << " s (wall); rings " << t.rings << " s, observations " << t.observations
             << " s, HMM " << t.hmm << " s (CPU, summed over threads)\n";
+  if (estimation.getNumberOfInvalid() == signatures.size()) {
+    pcl::console::print_error ("error: no keypoint could be described\n");
+    return 1;
+  }
   return 0;
+}
+
+int
+main (int argc, char** argv)
+{
+  return apps::guardedMain (argc, argv, run);
 }

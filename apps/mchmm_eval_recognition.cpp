@@ -12,42 +12,11 @@
 #include <memory>
 
 using namespace pcl_mchmm;
+namespace po = boost::program_options;
 using recognition::DescriptorType;
 using recognition::GroupingType;
 
 namespace {
-
-void
-printHelp (const char* program)
-{
-  std::cout
-      << "Usage: " << program
-      << " --scenes DIR --models M... --out RESULT.json [options]\n\n"
-         "Runs recognition on every DIR/scene_*.ply with its ground truth "
-         "DIR/scene_*.json\n"
-         "(from mchmm_make_scenes) and writes rates per 5% occlusion bin, the rate at "
-         "<= 84%\n"
-         "occlusion, false positives and timings, plus RESULT.png (rate vs "
-         "occlusion).\n"
-         "Correct = right model, rotation error < 7.5 deg, translation error < 10% of "
-         "its\n"
-         "bounding-box diagonal. A reported model absent from the scene or in a wrong "
-         "pose is a\n"
-         "false positive.\n\n"
-         "Options:\n"
-         "  --descriptor mchmm|shot   main method (default mchmm)\n"
-         "  --grouping fitting|gc|hough  (default fitting for mchmm, gc for shot)\n"
-         "  --no-baseline             skip the SHOT + GC baseline\n"
-         "  --max-scenes N            first N scenes only (default all)\n"
-         "  --diagnose                per instance, where the pipeline loses it: is "
-         "the\n"
-         "                            true pose accepted by verification (before/after "
-         "ICP),\n"
-         "                            how many model keypoints repeat in the scene, "
-         "how many\n"
-         "                            correspondences are geometrically right\n"
-      << apps::recognitionHelp() << "  -h, --help\n";
-}
 
 struct Instance {
   std::string scene, name;
@@ -356,47 +325,59 @@ private:
 } // namespace
 
 int
-main (int argc, char** argv)
+run (int argc, char** argv)
 {
-  if (apps::wantsHelp (argc, argv) || argc < 2) {
-    printHelp (argv[0]);
-    return argc < 2 ? 1 : 0;
-  }
+  apps::CommandLine cli (
+      "--scenes DIR --models M... -o RESULT.json [options]",
+      "Runs recognition on every DIR/scene_*.ply with its ground truth "
+      "DIR/scene_*.json "
+      "(from mchmm_make_scenes)\nand writes rates per 5% occlusion bin, the rate at <= "
+      "84% occlusion, false positives and timings, plus\nRESULT.png (rate vs "
+      "occlusion). Correct = right model, rotation error < 7.5 deg, translation error "
+      "<\n10% of its bounding-box diagonal. A reported model absent from the scene or "
+      "in a wrong pose is a false\npositive.");
   std::string dir, out, desc_name = "mchmm", group_name,
-                        cache = "/tmp/mchmm_model_cache";
+                        cache = apps::defaultCacheDir();
   std::vector<std::string> models;
   int max_scenes = -1;
   double model_size = 275.0;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--models")
-      while (i + 1 < argc && argv[i + 1][0] != '-')
-        models.push_back (argv[++i]);
-  }
-  pcl::console::parse_argument (argc, argv, "--scenes", dir);
-  pcl::console::parse_argument (argc, argv, "--out", out);
-  pcl::console::parse_argument (argc, argv, "--descriptor", desc_name);
-  pcl::console::parse_argument (argc, argv, "--grouping", group_name);
-  pcl::console::parse_argument (argc, argv, "--max-scenes", max_scenes);
-  pcl::console::parse_argument (argc, argv, "--model-size", model_size);
-  pcl::console::parse_argument (argc, argv, "--cache", cache);
-  const bool baseline = !pcl::console::find_switch (argc, argv, "--no-baseline");
-  const bool diagnose = pcl::console::find_switch (argc, argv, "--diagnose");
+  bool no_baseline = false, diagnose = false;
+  recognition::RecognitionSettings settings;
+  cli.add() ("scenes",
+             po::value (&dir)->required()->value_name ("DIR"),
+             "folder of mchmm_make_scenes (required)") (
+      "models",
+      po::value (&models)->multitoken()->required()->value_name ("M..."),
+      "model files or bare names looked up in $PCL_MCHMM_DATA_DIR/models and /uwa "
+      "(required)") ("out,o",
+                     po::value (&out)->required()->value_name ("FILE"),
+                     "result JSON (required)") (
+      "descriptor", apps::bound (desc_name, "mchmm|shot"), "main method") (
+      "grouping",
+      apps::optional (group_name, "fitting|gc|hough"),
+      "grouping (default fitting for mchmm, gc for shot)") (
+      "no-baseline", po::bool_switch (&no_baseline), "skip the SHOT + GC baseline") (
+      "max-scenes", apps::bound (max_scenes, "N"), "first N scenes only (-1 = all)") (
+      "diagnose",
+      po::bool_switch (&diagnose),
+      "per instance, where the pipeline loses it: is the true pose accepted by "
+      "verification (before/after ICP), how many model keypoints repeat in the scene, "
+      "how many correspondences are geometrically right");
+  apps::addRecognitionOptions (cli, settings, model_size, cache);
+  if (const auto status = cli.parse (argc, argv))
+    return *status;
+  const bool baseline = !no_baseline;
   DescriptorType descriptor;
   GroupingType grouping = GroupingType::Fitting;
   if (!recognition::parseDescriptorType (desc_name, descriptor)) {
     std::cerr << "error: --descriptor must be mchmm or shot\n";
-    return 1;
+    return 2;
   }
   if (descriptor == DescriptorType::SHOT)
     grouping = GroupingType::GC;
   if (!group_name.empty() && !recognition::parseGroupingType (group_name, grouping)) {
     std::cerr << "error: --grouping must be fitting, gc or hough\n";
-    return 1;
-  }
-  if (dir.empty() || out.empty() || models.empty()) {
-    std::cerr << "error: --scenes, --models and --out are required (see --help)\n";
-    return 1;
+    return 2;
   }
   if (!apps::prepareOutputPath (out))
     return 1;
@@ -412,8 +393,6 @@ main (int argc, char** argv)
     std::cerr << "error: no scene_*.json in " << dir << "\n";
     return 1;
   }
-  const recognition::RecognitionSettings settings =
-      apps::parseRecognitionSettings (argc, argv);
   // The method and, unless --no-baseline, PCL's SHOT + GC, interleaved scene by scene.
   std::vector<std::unique_ptr<MethodRun>> runs;
   runs.push_back (
@@ -472,4 +451,10 @@ main (int argc, char** argv)
       "set yrange [0:105]\nset xrange [55:95]\nset key bottom left\nset grid");
   std::cerr << "wrote " << out << " and " << png << "\n";
   return 0;
+}
+
+int
+main (int argc, char** argv)
+{
+  return apps::guardedMain (argc, argv, run);
 }

@@ -9,7 +9,6 @@
 #include <pcl_mchmm/features/pcl_descriptors.h>
 #include <pcl_mchmm/mesh/primitives.h>
 
-#include <pcl/console/parse.h>
 #include <pcl/console/print.h>
 
 #include "app_common.h"
@@ -31,52 +30,6 @@ namespace {
 
 const std::vector<std::string> kAllDescriptors = {
     "mchmm", "gsi", "emd", "shot", "fpfh", "spin", "rops"};
-
-void
-printHelp (const char* program)
-{
-  std::cout
-      << "Usage: " << program << " --out RESULT.json [options]\n"
-      << "       " << program << " --descriptor all --out-dir DIR [options]\n\n"
-      << "TOSCA point-to-point matching (Castellani et al. 2011, §4.1): keypoints are "
-         "the MC-HMM saliency\n"
-      << "keypoints of each class's pose 0; their correspondents on the other poses "
-         "are the same vertex\n"
-      << "indices. Every descriptor describes the same keypoints with the same support "
-         "radius d_K (5% of the\n"
-      << "reference's bounding-box diagonal, or --support-radius); each reference "
-         "keypoint ranks all test\n"
-      << "keypoints by the descriptor's cost; precision(P) is the fraction whose true "
-         "correspondent ranks\n"
-      << "within the first P, averaged over the test poses.\n\n"
-      << "Options:\n"
-      << "  --data DIR         TOSCA folder (default $PCL_MCHMM_DATA_DIR/tosca)\n"
-      << "  --descriptor NAME  mchmm (default), gsi, emd, shot, fpfh, spin, rops, a "
-         "comma-separated list, or all\n"
-      << "  --out FILE         result JSON (one descriptor)\n"
-      << "  --out-dir DIR      several descriptors: DIR/RESULT_<name>.json, "
-         "DIR/RESULTS.md (table) and one PNG\n"
-      << "                     of all precision curves per class (or per noise level)\n"
-      << "  --classes LIST     comma-separated classes (default "
-         "cat,centaur,david,dog)\n"
-      << "  --score NAME       MC-HMM score: jr (default), smyth or one-sided (all six "
-         "variants are reported\n"
-      << "                     in the JSON's ablation)\n"
-      << "  --unnormalized     MC-HMM: rank by Eq. 3 as printed (no tr(A^T) "
-         "normalisation)\n"
-      << "  --plot FILE.png    precision curves, one per class (one descriptor)\n"
-      << "  --noise LIST       noise experiment instead: david0 against seeded noisy "
-         "copies, sigma in\n"
-      << "                     TOSCA units (e.g. 0.25,0.5,0.75,1.0)\n"
-      << "  --noise-class C    class of the noise experiment (default david)\n"
-      << "  --gsi-lambda L     GSI: lambda of C = atanh(R)^2 - lambda/(N-3) (default "
-         "3)\n"
-      << "  --baseline-smoothing S  every descriptor but MC-HMM describes a Taubin-"
-         "smoothed copy of each\n"
-      << "                     mesh, smoothing length S ring spacings (the rule of "
-         "--smoothing-scale; default 0 = none)\n"
-      << apps::descriptorSettingsHelp() << "  -h, --help         this text\n";
-}
 
 std::vector<std::string>
 splitList (const std::string& text)
@@ -950,36 +903,67 @@ curveOf (const std::string& label, const std::vector<double>& y)
 } // namespace
 
 int
-main (int argc, char** argv)
+run (int argc, char** argv)
 {
-  if (apps::wantsHelp (argc, argv) || argc < 2) {
-    printHelp (argv[0]);
-    return argc < 2 ? 1 : 0;
-  }
+  apps::CommandLine cli (
+      "--out RESULT.json [options]\n       mchmm_eval_tosca --descriptor all --out-dir "
+      "DIR [options]",
+      "TOSCA point-to-point matching (Castellani et al. 2011, \u00a74.1): keypoints "
+      "are the "
+      "MC-HMM saliency keypoints\nof each class's pose 0; their correspondents on the "
+      "other poses are the same vertex indices. Every\ndescriptor describes the same "
+      "keypoints with the same support radius d_K (5% of the reference's\nbounding-box "
+      "diagonal, or --support-radius); each reference keypoint ranks all test "
+      "keypoints "
+      "by the\ndescriptor's cost; precision(P) is the fraction whose true "
+      "correspondent "
+      "ranks within the first P,\naveraged over the test poses.");
   std::string data_dir = dataPath ("tosca"), out_path, out_dir, plot_path,
               classes_arg = "cat,centaur,david,dog";
   std::string descriptor_arg = "mchmm", noise_arg, noise_class = "david";
   double gsi_lambda = 3.0, baseline_smoothing = 0.0;
-  pcl::console::parse_argument (argc, argv, "--baseline-smoothing", baseline_smoothing);
+  features::MCHMMSettings settings;
+  hmm::ScoreMatrixSettings score;
+  cli.add() ("data", apps::bound (data_dir, "DIR"), "TOSCA folder") (
+      "descriptor",
+      apps::bound (descriptor_arg, "NAME"),
+      "mchmm, gsi, emd, shot, fpfh, spin, rops, a comma-separated list, or all") (
+      "out,o", apps::optional (out_path, "FILE"), "result JSON (one descriptor)") (
+      "out-dir",
+      apps::optional (out_dir, "DIR"),
+      "several descriptors: DIR/RESULT_<name>.json, DIR/RESULTS.md (table) and one PNG "
+      "of all precision curves per class (or per noise level)") (
+      "classes", apps::bound (classes_arg, "LIST"), "comma-separated classes") (
+      "plot",
+      apps::optional (plot_path, "FILE.png"),
+      "precision curves, one per class (one descriptor)") (
+      "noise",
+      apps::optional (noise_arg, "LIST"),
+      "noise experiment instead: david0 against seeded noisy copies, sigma in TOSCA "
+      "units (e.g. 0.25,0.5,0.75,1.0)") (
+      "noise-class", apps::bound (noise_class, "C"), "class of the noise experiment") (
+      "gsi-lambda",
+      apps::bound (gsi_lambda, "L"),
+      "GSI: lambda of C = atanh(R)^2 - lambda/(N-3)") (
+      "baseline-smoothing",
+      apps::bound (baseline_smoothing, "S"),
+      "every descriptor but MC-HMM describes a Taubin-smoothed copy of each mesh, "
+      "smoothing length S ring spacings (the rule of --smoothing-scale; 0 = none)");
+  apps::addDescriptorOptions (cli, settings);
+  apps::addScoreOptions (cli, score);
+  if (const auto status = cli.parse (argc, argv))
+    return *status;
+  score.num_threads = settings.num_threads;
   if (!(baseline_smoothing >= 0.0) || !std::isfinite (baseline_smoothing)) {
     pcl::console::print_error ("error: --baseline-smoothing must be >= 0\n");
-    return 1;
+    return 2;
   }
-  pcl::console::parse_argument (argc, argv, "--data", data_dir);
-  pcl::console::parse_argument (argc, argv, "--out", out_path);
-  pcl::console::parse_argument (argc, argv, "--out-dir", out_dir);
-  pcl::console::parse_argument (argc, argv, "--plot", plot_path);
-  pcl::console::parse_argument (argc, argv, "--classes", classes_arg);
-  pcl::console::parse_argument (argc, argv, "--descriptor", descriptor_arg);
-  pcl::console::parse_argument (argc, argv, "--noise", noise_arg);
-  pcl::console::parse_argument (argc, argv, "--noise-class", noise_class);
-  pcl::console::parse_argument (argc, argv, "--gsi-lambda", gsi_lambda);
 
   const std::vector<std::string> names =
       descriptor_arg == "all" ? kAllDescriptors : splitList (descriptor_arg);
   if (names.empty()) {
     pcl::console::print_error ("error: --descriptor needs a name (see --help)\n");
-    return 1;
+    return 2;
   }
   for (const auto& n : names)
     if (std::find (kAllDescriptors.begin(), kAllDescriptors.end(), n) ==
@@ -987,27 +971,23 @@ main (int argc, char** argv)
       pcl::console::print_error ("error: unknown --descriptor %s (mchmm, gsi, emd, "
                                  "shot, fpfh, spin, rops, all)\n",
                                  n.c_str());
-      return 1;
+      return 2;
     }
   if (names.size() > 1 && out_dir.empty()) {
     pcl::console::print_error (
         "error: several descriptors need --out-dir DIR (see --help)\n");
-    return 1;
+    return 2;
   }
   if (names.size() == 1 && out_path.empty() && out_dir.empty()) {
     pcl::console::print_error (
         "error: --out RESULT.json (or --out-dir DIR) is required (see --help)\n");
-    return 1;
+    return 2;
   }
   if (!out_dir.empty() && !makeDirectory (out_dir)) {
     pcl::console::print_error ("error: cannot create %s\n", out_dir.c_str());
     return 1;
   }
   if (!apps::prepareOutputPath (out_path) || !apps::prepareOutputPath (plot_path))
-    return 1;
-  const features::MCHMMSettings settings = apps::parseDescriptorSettings (argc, argv);
-  hmm::ScoreMatrixSettings score;
-  if (!apps::parseScoreSettings (argc, argv, score))
     return 1;
 
   std::vector<EngineRun> runs;
@@ -1280,4 +1260,10 @@ main (int argc, char** argv)
       return 1;
   }
   return 0;
+}
+
+int
+main (int argc, char** argv)
+{
+  return apps::guardedMain (argc, argv, run);
 }

@@ -23,62 +23,10 @@
 #include <sstream>
 
 using namespace pcl_mchmm;
+namespace po = boost::program_options;
 using recognition::SceneSettings;
 
 namespace {
-
-void
-printHelp (const char* program)
-{
-  const SceneSettings d;
-  std::cout
-      << "Usage: " << program << " --models M1 M2 ... -o DIR [options]\n\n"
-      << "Generates UWA-like cluttered range scenes with exact ground truth. Each "
-         "scene places\n"
-      << "min..max distinct library models, scaled to a physical size, in random "
-         "non-intersecting poses on a\n"
-      << "support plane, packed in front of and against one another; a virtual range "
-         "scanner (z-buffer,\n"
-      << "pinhole) renders it with depth noise and the range image is triangulated "
-         "(depth jumps skipped).\n\n"
-      << "Writes DIR/scene_XXX.ply (binary PLY, scene frame = camera frame, mm), "
-         "DIR/scene_XXX.json (ground\n"
-      << "truth: per model name, file, scale, 4x4 row-major pose of the scaled model, "
-         "occlusion, areas; scene\n"
-      << "clutter; camera intrinsics) and DIR/scenes.json (index + occlusion "
-         "histogram). The same seed gives\n"
-      << "byte-identical files.\n\n"
-      << "Options:\n"
-      << "  --models M...         model files (.off, .ply, .obj) or bare names looked "
-         "up in\n"
-      << "                        $PCL_MCHMM_DATA_DIR/models and /uwa (required)\n"
-      << "  -o DIR                output folder (required; created)\n"
-      << "  --count N             number of scenes (default 50)\n"
-      << "  --seed S              master seed (default " << d.seed << ")\n"
-      << "  --size-range A,B      bounding-box diagonal range of placed models, mm "
-         "(default "
-      << d.min_diagonal << "," << d.max_diagonal << ")\n"
-      << "  --models-per-scene A,B  (default " << d.min_models << "," << d.max_models
-      << ")\n"
-      << "  --width W --height H  image size (default " << d.width << "x" << d.height
-      << ")\n"
-      << "  --focal F             focal length, pixels (default " << d.focal_length_px
-      << ")\n"
-      << "  --standoff D          camera distance to the scene centre, mm (default "
-      << d.standoff << ")\n"
-      << "  --elevation E         camera elevation above the table, degrees (default "
-      << d.elevation_deg << ")\n"
-      << "  --noise S             depth noise sigma along the rays, mm (default "
-      << d.noise_sigma << ")\n"
-      << "  --max-incidence A     no return beyond this incidence angle, degrees "
-         "(default "
-      << d.max_incidence_deg << ")\n"
-      << "  --front-probability P --lean-probability P  placement mix (defaults "
-      << d.front_probability << ", " << d.lean_probability << ")\n"
-      << "  --rotation uniform|upright  orientation sampling (default uniform; upright "
-         "uses +y as up)\n"
-      << "  -h, --help            this text\n";
-}
 
 bool
 parsePair (const std::string& text, double& a, double& b)
@@ -93,14 +41,6 @@ parsePair (const std::string& text, double& a, double& b)
   const char* second = text.c_str() + comma + 1;
   b = std::strtod (second, &end);
   return end != second && *end == '\0';
-}
-
-bool
-parseNumber (const std::string& text, double& value)
-{
-  char* end = nullptr;
-  value = std::strtod (text.c_str(), &end);
-  return !text.empty() && *end == '\0' && std::isfinite (value);
 }
 
 /** A file path as given, or a bare name looked up in the data folder. Empty when
@@ -158,107 +98,94 @@ polygonMeshArea (const pcl::PolygonMesh& mesh)
 } // namespace
 
 int
-main (int argc, char** argv)
+run (int argc, char** argv)
 {
-  if (apps::wantsHelp (argc, argv) || argc < 2) {
-    printHelp (argv[0]);
-    return argc < 2 ? 1 : 0;
-  }
   SceneSettings settings;
   std::vector<std::string> model_args;
-  std::string out_dir;
+  std::string out_dir, rotation = "uniform";
+  std::string size_range = apps::formatDefault (settings.min_diagonal) + "," +
+                           apps::formatDefault (settings.max_diagonal);
+  std::string models_per_scene =
+      std::to_string (settings.min_models) + "," + std::to_string (settings.max_models);
   int count = 50;
-  auto bad = [&] (const std::string& message) {
-    pcl::console::print_error ("error: %s (see --help)\n", message.c_str());
-    return 1;
-  };
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    auto value = [&] (std::string& out) {
-      if (i + 1 >= argc)
-        return false;
-      out = argv[++i];
-      return true;
-    };
-    std::string v;
+  apps::CommandLine cli (
+      "--models M1 M2 ... -o DIR [options]",
+      "Generates UWA-like cluttered range scenes with exact ground truth. Each scene "
+      "places min..max distinct\nlibrary models, scaled to a physical size, in random "
+      "non-intersecting poses on a support plane, packed in\nfront of and against one "
+      "another; a virtual range scanner (z-buffer, pinhole) renders it with depth\n"
+      "noise and the range image is triangulated (depth jumps skipped).\n\n"
+      "Writes DIR/scene_XXX.ply (binary PLY, scene frame = camera frame, mm), "
+      "DIR/scene_XXX.json (ground truth:\nper model name, file, scale, 4x4 row-major "
+      "pose of the scaled model, occlusion, areas; scene clutter;\ncamera intrinsics) "
+      "and DIR/scenes.json (index + occlusion histogram). The same seed gives\n"
+      "byte-identical files.");
+  cli.add() ("models",
+             po::value (&model_args)->multitoken()->required()->value_name ("M..."),
+             "model files (.off, .ply, .obj) or bare names looked up in "
+             "$PCL_MCHMM_DATA_DIR/models and /uwa (required)") (
+      "out,o",
+      po::value (&out_dir)->required()->value_name ("DIR"),
+      "output folder (required; created)") (
+      "count", apps::bound (count, "N"), "number of scenes (1..100000)") (
+      "seed", apps::bound (settings.seed, "S"), "master seed") (
+      "size-range",
+      apps::bound (size_range, "A,B"),
+      "bounding-box diagonal range of placed models, mm") (
+      "models-per-scene", apps::bound (models_per_scene, "A,B"), "models per scene") (
+      "width", apps::bound (settings.width, "W"), "image width, pixels (2..16384)") (
+      "height", apps::bound (settings.height, "H"), "image height, pixels (2..16384)") (
+      "focal", apps::bound (settings.focal_length_px, "F"), "focal length, pixels") (
+      "standoff",
+      apps::bound (settings.standoff, "D"),
+      "camera distance to the scene centre, mm") (
+      "elevation",
+      apps::bound (settings.elevation_deg, "E"),
+      "camera elevation above the table, degrees") (
+      "noise",
+      apps::bound (settings.noise_sigma, "S"),
+      "depth noise sigma along the rays, mm") (
+      "max-incidence",
+      apps::bound (settings.max_incidence_deg, "A"),
+      "no return beyond this incidence angle, degrees") (
+      "front-probability",
+      apps::bound (settings.front_probability, "P"),
+      "placement mix: probability of a model in front of another") (
+      "lean-probability",
+      apps::bound (settings.lean_probability, "P"),
+      "placement mix: probability of a model leaning against another") (
+      "rotation",
+      apps::bound (rotation, "uniform|upright"),
+      "orientation sampling (upright uses +y as up)");
+  cli.addCheck ([&] (const po::variables_map&) -> std::string {
     double x = 0.0, y = 0.0;
-    if (arg == "--models") {
-      while (i + 1 < argc && !(argv[i + 1][0] == '-' && argv[i + 1][1] != '\0'))
-        model_args.push_back (argv[++i]);
-    }
-    else if (arg == "-o") {
-      if (!value (out_dir))
-        return bad ("-o needs a folder");
-    }
-    else if (arg == "--count") {
-      if (!value (v) || !parseNumber (v, x) || x != std::floor (x))
-        return bad ("--count needs an integer");
-      if (x <= 0 || x > 100000)
-        return bad ("--count must be in 1..100000 (got " + v + ")");
-      count = static_cast<int> (x);
-    }
-    else if (arg == "--seed") {
-      if (!value (v) || !parseNumber (v, x) || x < 0 || x != std::floor (x) || x > 9e15)
-        return bad ("--seed needs a non-negative integer");
-      settings.seed = static_cast<std::uint64_t> (x);
-    }
-    else if (arg == "--size-range") {
-      if (!value (v) || !parsePair (v, x, y))
-        return bad ("--size-range needs MIN,MAX in mm");
-      settings.min_diagonal = x;
-      settings.max_diagonal = y;
-    }
-    else if (arg == "--models-per-scene") {
-      if (!value (v) || !parsePair (v, x, y) || x != std::floor (x) ||
-          y != std::floor (y))
-        return bad ("--models-per-scene needs MIN,MAX integers");
-      settings.min_models = static_cast<int> (x);
-      settings.max_models = static_cast<int> (y);
-    }
-    else if (arg == "--rotation") {
-      if (!value (v) || (v != "uniform" && v != "upright"))
-        return bad ("--rotation must be uniform or upright");
-      settings.rotation_mode = v == "uniform" ? recognition::RotationMode::Uniform
-                                              : recognition::RotationMode::UprightYaw;
-    }
-    else {
-      double* target = nullptr;
-      int* int_target = nullptr;
-      if (arg == "--width")
-        int_target = &settings.width;
-      else if (arg == "--height")
-        int_target = &settings.height;
-      else if (arg == "--focal")
-        target = &settings.focal_length_px;
-      else if (arg == "--standoff")
-        target = &settings.standoff;
-      else if (arg == "--elevation")
-        target = &settings.elevation_deg;
-      else if (arg == "--noise")
-        target = &settings.noise_sigma;
-      else if (arg == "--max-incidence")
-        target = &settings.max_incidence_deg;
-      else if (arg == "--front-probability")
-        target = &settings.front_probability;
-      else if (arg == "--lean-probability")
-        target = &settings.lean_probability;
-      else
-        return bad ("unknown argument '" + arg + "'");
-      if (!value (v) || !parseNumber (v, x))
-        return bad (arg + " needs a number");
-      if (int_target != nullptr) {
-        if (x != std::floor (x) || x < 2 || x > 16384)
-          return bad (arg + " needs an integer in 2..16384");
-        *int_target = static_cast<int> (x);
-      }
-      else
-        *target = x;
-    }
-  }
-  if (model_args.empty())
-    return bad ("--models needs at least one model");
-  if (out_dir.empty())
-    return bad ("-o DIR is required");
+    if (count <= 0 || count > 100000)
+      return "--count must be in 1..100000 (got " + std::to_string (count) + ")";
+    if (!parsePair (size_range, x, y))
+      return "--size-range needs MIN,MAX in mm";
+    settings.min_diagonal = x;
+    settings.max_diagonal = y;
+    if (!parsePair (models_per_scene, x, y) || x != std::floor (x) ||
+        y != std::floor (y))
+      return "--models-per-scene needs MIN,MAX integers";
+    settings.min_models = static_cast<int> (x);
+    settings.max_models = static_cast<int> (y);
+    for (const int side : {settings.width, settings.height})
+      if (side < 2 || side > 16384)
+        return "--width and --height need an integer in 2..16384";
+    if (rotation != "uniform" && rotation != "upright")
+      return "--rotation must be uniform or upright";
+    settings.rotation_mode = rotation == "uniform"
+                                 ? recognition::RotationMode::Uniform
+                                 : recognition::RotationMode::UprightYaw;
+    return "";
+  });
+  if (const auto status = cli.parse (argc, argv))
+    return *status;
+  const auto bad = [] (const std::string& message) {
+    pcl::console::print_error ("error: %s (see --help)\n", message.c_str());
+    return 2;
+  };
   std::string error;
   if (!settings.validate (&error))
     return bad (error);
@@ -463,4 +390,10 @@ main (int argc, char** argv)
             << total.seconds() / count << " s/scene), mean " << total_vertices / count
             << " vertices\n";
   return 0;
+}
+
+int
+main (int argc, char** argv)
+{
+  return apps::guardedMain (argc, argv, run);
 }

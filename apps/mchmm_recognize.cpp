@@ -17,29 +17,9 @@
 #include <filesystem>
 
 using namespace pcl_mchmm;
+namespace po = boost::program_options;
 
 namespace {
-
-void
-printHelp (const char* program)
-{
-  std::cout << "Usage: " << program
-            << " --models M... --scene SCENE -o RESULT.json [options]\n\n"
-               "Options:\n"
-               "  --descriptor mchmm|shot       (default mchmm)\n"
-               "  --grouping fitting|gc|hough   (default fitting)\n"
-               "  --screenshot FILE.png         overlay of the recognised models on "
-               "the scene\n"
-               "  --triangulate-voxel V         voxel size for clouds without faces "
-               "(default 0 =\n"
-               "                                0.5 x support radius)\n"
-               "  --viewpoint X,Y,Z             scanner position in the scene frame "
-               "(default 0,0,0)\n"
-            << apps::recognitionHelp()
-            << "  Use --model-size 0 to keep the models' own size (e.g. UWA files in "
-               "metres).\n"
-               "  -h, --help\n";
-}
 
 /** Triangulates an unorganized cloud (PCD without faces): voxel grid, normals oriented
  * towards the viewpoint, greedy projection triangulation. */
@@ -122,42 +102,52 @@ isUnorganizedCloud (const std::string& path)
 } // namespace
 
 int
-main (int argc, char** argv)
+run (int argc, char** argv)
 {
-  if (apps::wantsHelp (argc, argv) || argc < 2) {
-    printHelp (argv[0]);
-    return argc < 2 ? 1 : 0;
-  }
+  apps::CommandLine cli (
+      "--models M... --scene SCENE -o RESULT.json [options]",
+      "Recognises library models in one cluttered scene (mesh, range PLY, or a point "
+      "cloud without faces,\nwhich is triangulated first); prints and writes each "
+      "recognised model with its pose and verification\nscores. Exit status 1 when no "
+      "model is recognised.");
   std::string scene_path, out, shot, desc_name = "mchmm", group_name = "fitting",
-                                     cache = "/tmp/mchmm_model_cache", vp_text;
+                                     cache = apps::defaultCacheDir(), vp_text = "0,0,0";
   std::vector<std::string> models;
   double model_size = 275.0, voxel = 0.0;
-  for (int i = 1; i < argc; ++i)
-    if (std::string (argv[i]) == "--models")
-      while (i + 1 < argc && argv[i + 1][0] != '-')
-        models.push_back (argv[++i]);
-  pcl::console::parse_argument (argc, argv, "--scene", scene_path);
-  pcl::console::parse_argument (argc, argv, "-o", out);
-  pcl::console::parse_argument (argc, argv, "--screenshot", shot);
-  pcl::console::parse_argument (argc, argv, "--descriptor", desc_name);
-  pcl::console::parse_argument (argc, argv, "--grouping", group_name);
-  pcl::console::parse_argument (argc, argv, "--model-size", model_size);
-  pcl::console::parse_argument (argc, argv, "--cache", cache);
-  pcl::console::parse_argument (argc, argv, "--triangulate-voxel", voxel);
-  pcl::console::parse_argument (argc, argv, "--viewpoint", vp_text);
-  if (models.empty() || scene_path.empty() || out.empty()) {
-    std::cerr << "error: --models, --scene and -o are required (see --help)\n";
-    return 1;
-  }
+  recognition::RecognitionSettings settings;
+  cli.add() ("models",
+             po::value (&models)->multitoken()->required()->value_name ("M..."),
+             "model files (.off, .ply, .obj, .pcd) or bare names looked up in "
+             "$PCL_MCHMM_DATA_DIR/models and /uwa (required)") (
+      "scene",
+      po::value (&scene_path)->required()->value_name ("SCENE"),
+      "the scene "
+      "(required)") ("out,o",
+                     po::value (&out)->required()->value_name ("FILE"),
+                     "result JSON (required)") (
+      "descriptor", apps::bound (desc_name, "mchmm|shot"), "descriptor") (
+      "grouping",
+      apps::bound (group_name, "fitting|gc|hough"),
+      "correspondence grouping") ("screenshot",
+                                  apps::optional (shot, "FILE.png"),
+                                  "overlay of the recognised models on the scene") (
+      "triangulate-voxel",
+      apps::bound (voxel, "V"),
+      "voxel size for clouds without faces (0 = 0.5 x support radius)") (
+      "viewpoint",
+      apps::bound (vp_text, "X,Y,Z"),
+      "scanner position in the scene frame");
+  apps::addRecognitionOptions (cli, settings, model_size, cache);
+  if (const auto status = cli.parse (argc, argv))
+    return *status;
   if (!apps::prepareOutputPath (out) || !apps::prepareOutputPath (shot))
     return 1;
-  recognition::RecognitionSettings settings =
-      apps::parseRecognitionSettings (argc, argv);
-  if (!vp_text.empty()) {
+  {
     double x, y, z;
-    if (std::sscanf (vp_text.c_str(), "%lf,%lf,%lf", &x, &y, &z) != 3) {
+    char rest = 0;
+    if (std::sscanf (vp_text.c_str(), "%lf,%lf,%lf%c", &x, &y, &z, &rest) != 3) {
       std::cerr << "error: --viewpoint needs X,Y,Z\n";
-      return 1;
+      return 2;
     }
     settings.verification.viewpoint = Eigen::Vector3d (x, y, z);
   }
@@ -166,7 +156,7 @@ main (int argc, char** argv)
   if (!recognition::parseDescriptorType (desc_name, descriptor) ||
       !recognition::parseGroupingType (group_name, grouping)) {
     std::cerr << "error: bad --descriptor or --grouping\n";
-    return 1;
+    return 2;
   }
   if (voxel <= 0.0)
     voxel = 0.5 * settings.support_radius;
@@ -204,7 +194,7 @@ main (int argc, char** argv)
   // splitting its facets would make it finer than the scene it is matched against (the
   // default split is for library meshes coarser than the scans).
   if (cloud_models && settings.model_max_edge_ratio > 0.0 &&
-      !pcl::console::find_switch (argc, argv, "--model-max-edge")) {
+      !cli.given ("model-max-edge")) {
     settings.model_max_edge_ratio = 0.0;
     std::cerr << "models triangulated from point clouds are described as "
                  "triangulated (--model-max-edge 0)\n";
@@ -338,5 +328,15 @@ main (int argc, char** argv)
     return 1;
 #endif
   }
+  if (found.empty()) {
+    std::cerr << "no model recognised in " << scene_path << "\n";
+    return 1;
+  }
   return 0;
+}
+
+int
+main (int argc, char** argv)
+{
+  return apps::guardedMain (argc, argv, run);
 }

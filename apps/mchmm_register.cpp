@@ -15,7 +15,6 @@
 #include <pcl_mchmm/registration/view_graph.h>
 
 #include <pcl/common/transforms.h>
-#include <pcl/console/parse.h>
 #include <pcl/console/print.h>
 #include <pcl/features/fpfh_omp.h>
 #include <pcl/features/normal_3d_omp.h>
@@ -42,74 +41,12 @@
 #include <sstream>
 
 using namespace pcl_mchmm;
+namespace po = boost::program_options;
 namespace fs = std::filesystem;
 
 namespace {
 
 using Cloud = pcl::PointCloud<pcl::PointXYZ>;
-
-void
-printHelp (const char* program)
-{
-  std::cout
-      << "Usage: " << program << " VIEW... -o OUT_DIR [options]\n\n"
-      << "Registers partially overlapping views (meshes .off/.ply/.obj, Stanford "
-         "range-scan .ply, organized\n"
-      << ".pcd) into the frame of the first view: keypoints + descriptors -> "
-         "one-to-one assignment -> rigid\n"
-      << "RANSAC per pair, poses chained along the maximum spanning tree of the "
-         "inlier-weighted view graph.\n\n"
-      << "Options:\n"
-      << "  -o DIR                 output folder (required): poses.conf, merged.ply, "
-         "pairs.csv, summary.json\n"
-      << "                         (one sub-folder per method when several are run)\n"
-      << "  --conf GT.conf         ground truth (Stanford .conf): errors per pair and "
-         "per view\n"
-      << "  --pairs all|sequential candidate pairs (default all)\n"
-      << "  --descriptor LIST      comma-separated: mchmm, fpfh, shot (default mchmm); "
-         "FPFH and SHOT run on the\n"
-      << "                         same keypoints, assignment, RANSAC and graph\n"
-      << "  --baseline prerejective also run PCL's SampleConsensusPrerejective with "
-         "FPFH (dense, voxelized)\n"
-      << "  --icp                  refine every registered pair and then all views "
-         "jointly by ICP\n"
-      << "  --inlier-ratio F       RANSAC inlier threshold tau_in as a fraction of d_K "
-         "(default 0.25)\n"
-      << "  --normal-lever F       keypoint normals join the final RANSAC "
-         "least-squares fit, "
-         "each weighing\n                         like a point pair F d_K from the "
-         "centroid "
-         "(default 1; 0 = points only)\n"
-      << "  --top-k K              also propose each keypoint's K best targets after "
-         "the assignment (default 0)\n"
-      << "  --dummy-quantile Q     assignment dummy cost quantile (default 0.5)\n"
-      << "  --saliency-threshold T keypoint saliency threshold tau (default 0.02 here; "
-         "the detector's own 0.15)\n"
-      << "  --nms-ratio R          keypoint NMS radius as a fraction of d_K (default "
-         "0.2; --max-keypoints defaults to 200 here)\n"
-      << "  --grid-stride S        keep every S-th row/column of range scans before "
-         "meshing (default 1)\n"
-      << "  --voxel-mm V           ICP / merged-cloud voxel in mm of the data unit "
-         "(default 1; metres assumed)\n"
-      << "  --unit-mm U            millimetres per data unit (default 1000: metres)\n"
-      << "  --screenshot FILE.png  render the registered views, one colour each (needs "
-         "VTK + a display,\n"
-      << "                         e.g. xvfb-run)\n"
-      << "  --cache DIR            signature cache (default OUT_DIR/cache); --no-cache "
-         "disables it\n"
-      << "  (registration's descriptor default: preset v1, the first wave's; --preset "
-         "default for v2)\n"
-      << apps::descriptorSettingsHelp (features::MCHMMSettings::v1())
-      << "  --score NAME           MC-HMM score one-sided|smyth|jr (default jr)\n"
-      << "  --prefilter K          exact MC-HMM scores only for each keypoint's K "
-         "model-closest targets (default 10\n"
-      << "                         here, 0 = all); also here: --kmeans-restarts 3, "
-         "--hmm-iterations 40 by default\n"
-      << "  --min-verified-overlap F with --icp, drop a pair whose refined pose leaves "
-         "less than F of its source\n"
-      << "                         within the last gate of the target (default 0.05)\n"
-      << "  -h, --help             this text\n";
-}
 
 // ------------------------------------------------------------------------------------------------
 struct View {
@@ -419,66 +356,109 @@ renderScreenshot (const std::string& path,
 
 // ================================================================================================
 int
-main (int argc, char** argv)
+run (int argc, char** argv)
 {
-  if (apps::wantsHelp (argc, argv) || argc < 2) {
-    printHelp (argv[0]);
-    return argc < 2 ? 1 : 0;
-  }
+  apps::CommandLine cli (
+      "VIEW... -o OUT_DIR [options]",
+      "Registers partially overlapping views (meshes .off/.ply/.obj, Stanford "
+      "range-scan .ply, organized .pcd)\ninto the frame of the first view: keypoints + "
+      "descriptors -> one-to-one assignment -> rigid RANSAC per\npair, poses chained "
+      "along the maximum spanning tree of the inlier-weighted view graph.\n"
+      "Registration's descriptor default is preset v1 (the first wave's); --preset "
+      "default for v2.");
   apps::Stopwatch total_watch;
-  // Positional arguments = views; every option below takes one value except the
-  // switches.
-  const std::vector<std::string> switches = {"--icp", "--no-cache", "--unnormalized"};
   std::vector<std::string> view_paths;
-  for (int a = 1; a < argc; ++a) {
-    const std::string arg = argv[a];
-    if (arg.size() > 1 && arg[0] == '-') {
-      if (std::find (switches.begin(), switches.end(), arg) == switches.end())
-        ++a;
-      continue;
-    }
-    view_paths.push_back (arg);
-  }
   std::string out_dir, conf_path, pairs_mode = "all", descriptor_list = "mchmm",
                                   baseline, screenshot, cache_dir;
-  pcl::console::parse_argument (argc, argv, "-o", out_dir);
-  pcl::console::parse_argument (argc, argv, "--conf", conf_path);
-  pcl::console::parse_argument (argc, argv, "--pairs", pairs_mode);
-  pcl::console::parse_argument (argc, argv, "--descriptor", descriptor_list);
-  pcl::console::parse_argument (argc, argv, "--baseline", baseline);
-  pcl::console::parse_argument (argc, argv, "--screenshot", screenshot);
-  pcl::console::parse_argument (argc, argv, "--cache", cache_dir);
-  const bool use_icp = pcl::console::find_switch (argc, argv, "--icp");
+  bool use_icp = false, no_cache = false;
   double inlier_ratio = 0.25, dummy_quantile = 0.5, voxel_mm = 1.0, unit_mm = 1000.0;
-  double normal_lever_ratio = 1.0;
-  pcl::console::parse_argument (argc, argv, "--normal-lever", normal_lever_ratio);
+  double normal_lever_ratio = 1.0, min_verified_overlap = 0.05;
   int stride = 1, top_k = 0;
-  pcl::console::parse_argument (argc, argv, "--top-k", top_k);
-  double min_verified_overlap = 0.05;
-  pcl::console::parse_argument (
-      argc, argv, "--min-verified-overlap", min_verified_overlap);
-  pcl::console::parse_argument (argc, argv, "--inlier-ratio", inlier_ratio);
-  pcl::console::parse_argument (argc, argv, "--dummy-quantile", dummy_quantile);
-  pcl::console::parse_argument (argc, argv, "--voxel-mm", voxel_mm);
-  pcl::console::parse_argument (argc, argv, "--unit-mm", unit_mm);
-  pcl::console::parse_argument (argc, argv, "--grid-stride", stride);
-  if (out_dir.empty() || view_paths.size() < 2) {
-    pcl::console::print_error (
-        "error: at least two views and -o OUT_DIR are required (see --help)\n");
-    return 1;
+  cli.setPositionals ("VIEW", view_paths, 2, -1);
+  cli.add() (
+      "out,o",
+      apps::optional (out_dir, "DIR"),
+      "output folder (required): poses.conf, merged.ply, pairs.csv, summary.json "
+      "(one sub-folder per method when several are run)") (
+      "conf",
+      apps::optional (conf_path, "GT.conf"),
+      "ground truth (Stanford .conf): errors per pair and per view") (
+      "pairs", apps::bound (pairs_mode, "all|sequential"), "candidate pairs") (
+      "descriptor",
+      apps::bound (descriptor_list, "LIST"),
+      "comma-separated: mchmm, fpfh, shot; FPFH and SHOT run on the same keypoints, "
+      "assignment, RANSAC and graph") (
+      "baseline",
+      apps::optional (baseline, "prerejective"),
+      "also run PCL's SampleConsensusPrerejective with FPFH (dense, voxelized)") (
+      "icp",
+      po::bool_switch (&use_icp),
+      "refine every registered pair and then all views jointly by ICP") (
+      "inlier-ratio",
+      apps::bound (inlier_ratio, "F"),
+      "RANSAC inlier threshold tau_in as a fraction of d_K") (
+      "normal-lever",
+      apps::bound (normal_lever_ratio, "F"),
+      "keypoint normals join the final RANSAC least-squares fit, each weighing like a "
+      "point pair F d_K from the centroid (0 = points only)") (
+      "top-k",
+      apps::bound (top_k, "K"),
+      "also propose each keypoint's K best targets after the assignment") (
+      "dummy-quantile",
+      apps::bound (dummy_quantile, "Q"),
+      "assignment dummy cost quantile") (
+      "min-verified-overlap",
+      apps::bound (min_verified_overlap, "F"),
+      "with --icp, drop a pair whose refined pose leaves less than F of its source "
+      "within the last gate of the target") (
+      "grid-stride",
+      apps::bound (stride, "S"),
+      "keep every S-th row/column of range scans before meshing") (
+      "voxel-mm",
+      apps::bound (voxel_mm, "V"),
+      "ICP / merged-cloud voxel in mm of the data unit (metres assumed)") (
+      "unit-mm",
+      apps::bound (unit_mm, "U"),
+      "millimetres per data unit (1000: metres)") (
+      "screenshot",
+      apps::optional (screenshot, "FILE.png"),
+      "render the registered views, one colour each (needs VTK + a display, e.g. "
+      "xvfb-run)") ("cache",
+                    apps::optional (cache_dir, "DIR"),
+                    "signature cache (default OUT_DIR/cache)") (
+      "no-cache", po::bool_switch (&no_cache), "disable the signature cache");
+  // Registration keeps the first wave's descriptor (preset v1) unless --preset or
+  // --observations says otherwise. With the v2 default on the 10 bunny scans
+  // (--grid-stride 2 --icp): the same 20 of 20 overlapping pairs under 5 deg, but 495
+  // instead of 604 true candidate pairs on them and one confident wrong pose
+  // (bun090-bun270, 0.07% overlap, 5 inliers, 167 deg; outside the spanning tree). With
+  // pdir in place of rslope (the final v2): 572 true candidates, all views within 0.30
+  // deg, but again one confident wrong pose (bun045-top2, 10% overlap, 127 deg).
+  features::MCHMMSettings dsettings = features::MCHMMSettings::v1();
+  apps::addDescriptorOptions (cli, dsettings, apps::registrationDescriptorDefaults);
+  hmm::ScoreMatrixSettings score;
+  score.prefilter_top_k =
+      10; // exact likelihoods for the 10 model-closest targets only: 5x faster
+  apps::addScoreOptions (cli, score);
+  if (const auto status = cli.parse (argc, argv))
+    return *status;
+  const int threads = score.num_threads = dsettings.num_threads;
+  if (out_dir.empty()) {
+    pcl::console::print_error ("error: -o OUT_DIR is required (see --help)\n");
+    return 2;
   }
   if (pairs_mode != "all" && pairs_mode != "sequential") {
     pcl::console::print_error ("error: --pairs must be all or sequential\n");
-    return 1;
+    return 2;
   }
   if (!(inlier_ratio > 0.0) || !(voxel_mm > 0.0) || !(unit_mm > 0.0) || stride < 1) {
     pcl::console::print_error (
         "error: --inlier-ratio, --voxel-mm, --unit-mm and --grid-stride must be > 0\n");
-    return 1;
+    return 2;
   }
   if (!(normal_lever_ratio >= 0.0) || !std::isfinite (normal_lever_ratio)) {
     pcl::console::print_error ("error: --normal-lever must be finite and >= 0\n");
-    return 1;
+    return 2;
   }
   std::vector<std::string> methods;
   {
@@ -489,7 +469,7 @@ main (int argc, char** argv)
         if (m != "mchmm" && m != "fpfh" && m != "shot") {
           pcl::console::print_error (
               "error: unknown --descriptor '%s' (mchmm, fpfh, shot)\n", m.c_str());
-          return 1;
+          return 2;
         }
         methods.push_back (m);
       }
@@ -498,55 +478,19 @@ main (int argc, char** argv)
     if (baseline != "prerejective") {
       pcl::console::print_error ("error: unknown --baseline '%s' (prerejective)\n",
                                  baseline.c_str());
-      return 1;
+      return 2;
     }
     methods.push_back ("prerejective");
   }
   if (methods.empty()) {
     pcl::console::print_error ("error: nothing to run\n");
-    return 1;
+    return 2;
   }
-  hmm::ScoreMatrixSettings score;
-  if (!apps::parseScoreSettings (argc, argv, score))
-    return 1;
-  // Registration keeps the first wave's descriptor (preset v1) unless --preset or
-  // --observations says otherwise. With the v2 default on the 10 bunny scans
-  // (--grid-stride 2 --icp): the same 20 of 20 overlapping pairs under 5 deg, but 495
-  // instead of 604 true candidate pairs on them and one confident wrong pose
-  // (bun090-bun270, 0.07% overlap, 5 inliers, 167 deg; outside the spanning tree). With
-  // pdir in place of rslope (the final v2): 572 true candidates, all views within 0.30
-  // deg, but again one confident wrong pose (bun045-top2, 10% overlap, 127 deg).
-  features::MCHMMSettings dsettings =
-      apps::parseDescriptorSettings (argc, argv, features::MCHMMSettings::v1());
-  // Partial views need more keypoints than the detector's TOSCA calibration gives (a
-  // pair shares only the keypoints of its overlap): a lower saliency threshold by
-  // default, a smaller NMS radius and a higher cap. Measured on the 10 bunny scans
-  // (grid stride 2, --icp): tau 0.15 / r_nms 0.5 d_K gives 24-56 keypoints and 12 of
-  // the 20 pairs overlapping >= 30% register; tau 0.02 / 0.35 d_K / cap 75 gives 35-75
-  // and 18 of 20; tau 0.02 / 0.2 d_K / cap 200 gives 19 of 20 at 1.6x the time (29 s).
-  // Three k-means runs and 40 EM iterations per keypoint cost less and changed no
-  // pair's outcome.
-  dsettings.saliency.threshold = 0.02;
-  dsettings.saliency.nms_radius_ratio = 0.2;
-  if (!pcl::console::find_switch (argc, argv, "--max-keypoints"))
-    dsettings.saliency.max_keypoints = 200;
-  if (!pcl::console::find_switch (argc, argv, "--kmeans-restarts"))
-    dsettings.hmm.kmeans_restarts = 3;
-  if (!pcl::console::find_switch (argc, argv, "--hmm-iterations"))
-    dsettings.hmm.max_iterations = 40;
-  if (!pcl::console::find_switch (argc, argv, "--prefilter"))
-    score.prefilter_top_k =
-        10; // exact likelihoods for the 10 model-closest targets only: 5x faster
-  pcl::console::parse_argument (
-      argc, argv, "--saliency-threshold", dsettings.saliency.threshold);
-  pcl::console::parse_argument (
-      argc, argv, "--nms-ratio", dsettings.saliency.nms_radius_ratio);
-  const int threads = std::max (1, dsettings.num_threads);
   std::error_code ec;
   fs::create_directories (out_dir, ec);
   if (cache_dir.empty())
     cache_dir = out_dir + "/cache";
-  if (pcl::console::find_switch (argc, argv, "--no-cache"))
+  if (no_cache)
     cache_dir.clear();
   else
     fs::create_directories (cache_dir, ec);
@@ -648,6 +592,7 @@ main (int argc, char** argv)
   };
 
   nlohmann::json comparison = nlohmann::json::array();
+  int most_reached = 0; // views reached by the best method
   for (const std::string& method : methods) {
     std::cerr << "=== " << method << " ===\n";
     const std::string dir = methods.size() == 1 ? out_dir : out_dir + "/" + method;
@@ -1085,6 +1030,7 @@ main (int argc, char** argv)
     std::cerr << "; " << method_seconds << " s (load " << load_seconds << ", describe "
               << describe_total << ", match+RANSAC " << match_total << ", ICP pairs "
               << icp_pair_total << ", ICP joint " << icp_joint_total << ")\n";
+    most_reached = std::max (most_reached, reached);
     comparison.push_back ({{"method", method},
                            {"global", global},
                            {"breakdown", breakdown},
@@ -1094,5 +1040,15 @@ main (int argc, char** argv)
     apps::writeJson (
         out_dir + "/comparison.json",
         {{"views", n}, {"methods", comparison}, {"seconds", total_watch.seconds()}});
+  if (most_reached < 2) {
+    pcl::console::print_error ("error: no pair of views could be registered\n");
+    return 1;
+  }
   return 0;
+}
+
+int
+main (int argc, char** argv)
+{
+  return apps::guardedMain (argc, argv, run);
 }

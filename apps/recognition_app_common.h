@@ -8,7 +8,6 @@
 #include <pcl_mchmm/io/mesh_io.h>
 #include <pcl_mchmm/recognition/recognition_by_fitting.h>
 
-#include <pcl/console/parse.h>
 #include <pcl/console/print.h>
 
 #include "app_common.h"
@@ -25,128 +24,105 @@
 namespace pcl_mchmm {
 namespace apps {
 
-inline std::string
-recognitionHelp ()
+/** The recognizer's flags, shared by mchmm_recognize and mchmm_eval_recognition, bound
+ * to `s` (its values are the defaults --help shows), `model_size` (bounding-box
+ * diagonal every model is scaled to; 0 keeps the models' own size) and `cache_dir` (the
+ * model descriptor cache). */
+inline void
+addRecognitionOptions (CommandLine& cli,
+                       recognition::RecognitionSettings& s,
+                       double& model_size,
+                       std::string& cache_dir)
 {
-  const recognition::RecognitionSettings d;
-  std::ostringstream s;
-  s << "  --model-size MM        bounding-box diagonal every model is scaled to "
-       "(default 275; the\n"
-       "                         generated benchmark scenes use --size-range 275,275)\n"
-       "  --support-radius R     shared d_K in scene units (default "
-    << d.support_radius << ")\n"
-    << "  --model-keypoints N    (default " << d.model_keypoints
-    << ")  --scene-keypoints N (default " << d.scene_keypoints << ")\n"
-    << "  --prefilter K          exact JR only for the K best model-only matches "
-       "(default "
-    << d.score.prefilter_top_k << ")\n"
-    << "  --verify-fraction F    min inliers/(inliers+conflicts) (default "
-    << d.verification.min_visible_fraction << ")\n"
-    << "  --model-fraction F     min inliers/model samples (default "
-    << d.verification.min_model_fraction << ")\n"
-    << "  --model-spacing F      model keypoints on a voxel grid of F d_K (default "
-    << d.model_keypoint_spacing << "; 0 = saliency keypoints)\n"
-    << "  --model-max-edge F     MC-HMM models described with no edge over F d_K "
-       "(default "
-    << d.model_max_edge_ratio << "; 0 = the mesh as loaded)\n"
-    << "  --scene-spacing F      scene keypoints on a voxel grid of F d_K (default "
-    << d.scene_keypoint_spacing << "; 0 = saliency keypoints)\n"
-    << "  --curvature-ratio F    quadric-fit radius, F d_K (default "
-    << d.descriptor.curvature_radius_ratio << ")\n"
-    << "  --plane-distance F     drop scene keypoints within F d_K of the support "
-       "plane "
-       "(default "
-    << d.support_plane_distance_ratio << "; 0 keeps them)\n"
-    << "  --shot-max-distance D  SHOT baseline: squared-L2 cut of a match (default "
-    << d.shot_max_distance << ")\n"
-    << "  --shot-radius R        SHOT baseline support radius (default 1.5 d_K)\n"
-    << "  --matches-per-keypoint K  MC-HMM: K best model keypoints per scene keypoint "
-       "instead\n"
-       "                         of the one-to-one assignment (default "
-    << d.matches_per_scene_keypoint << ")\n"
-    << "  --hough-threshold V    Hough grouping votes (default " << d.hough_threshold
-    << ")\n"
-    << "  --cache DIR            model descriptor cache (default "
-       "/tmp/mchmm_model_cache)\n"
-    << "  --ransac-min-inliers N  fewest RANSAC inliers of a pose (default "
-    << d.ransac.min_inliers << ")\n"
-    << "  --ransac-normal-lever F  keypoint normals join RANSAC's final pose fit, each "
-       "like a point\n                         pair F d_K from the centroid (default 0 "
-       "= points only)\n"
-    << "  --icp-check I          ICP early exit: after I iterations (default "
-    << d.icp_check_iteration << "; 0 = off) a pose whose visible fraction is\n"
-    << "                         below --icp-min-visible (default "
-    << d.icp_min_visible_fraction << ") stops there\n"
-    << "  --preset NAME          MC-HMM observations and smoothing of a descriptor "
-       "preset: default, paper or v1\n"
-    << "                         (recognition keeps its own curvature radius and HMM "
-       "training)\n"
-    << "  --observations LIST    MC-HMM observation rows (default "
-    << geodesic::toString (d.descriptor.observations.rows) << ")\n"
-    << "  --hmm-tolerance E      EM stops below a gain of E nats per observation "
-       "(default "
-    << d.descriptor.hmm.tolerance << ")\n"
-    << "  --kmeans-restarts K    k-means runs of the EM initialisation (default "
-    << d.descriptor.hmm.kmeans_restarts << ")\n"
-    << "  --threads N            (default " << d.num_threads << ")\n";
-  return s.str();
-}
-
-inline recognition::RecognitionSettings
-parseRecognitionSettings (int argc, char** argv)
-{
-  recognition::RecognitionSettings s;
   // A descriptor preset brings its observations and smoothing; recognition keeps its
   // own curvature radius and HMM training (RecognitionSettings::defaultDescriptor).
-  features::MCHMMSettings preset = s.descriptor;
-  apps::parsePresetFlags (argc, argv, preset);
-  s.descriptor.observations = preset.observations;
-  s.descriptor.smoothing_scale = preset.smoothing_scale;
-  pcl::console::parse_argument (argc, argv, "--support-radius", s.support_radius);
-  pcl::console::parse_argument (argc, argv, "--model-keypoints", s.model_keypoints);
-  pcl::console::parse_argument (argc, argv, "--scene-keypoints", s.scene_keypoints);
-  pcl::console::parse_argument (argc, argv, "--prefilter", s.score.prefilter_top_k);
-  pcl::console::parse_argument (
-      argc, argv, "--verify-fraction", s.verification.min_visible_fraction);
-  pcl::console::parse_argument (
-      argc, argv, "--model-fraction", s.verification.min_model_fraction);
-  pcl::console::parse_argument (argc, argv, "--threads", s.num_threads);
-  pcl::console::parse_argument (
-      argc, argv, "--scene-threshold", s.scene_saliency_threshold);
-  pcl::console::parse_argument (argc, argv, "--icp-iterations", s.icp_iterations);
-  pcl::console::parse_argument (argc, argv, "--icp-check", s.icp_check_iteration);
-  pcl::console::parse_argument (
-      argc, argv, "--icp-min-visible", s.icp_min_visible_fraction);
-  pcl::console::parse_argument (
-      argc, argv, "--assignment-quantile", s.assignment_quantile);
-  pcl::console::parse_argument (
-      argc, argv, "--ransac-threshold", s.ransac.inlier_threshold);
-  pcl::console::parse_argument (
-      argc, argv, "--ransac-min-inliers", s.ransac.min_inliers);
-  pcl::console::parse_argument (argc, argv, "--shot-max-distance", s.shot_max_distance);
-  pcl::console::parse_argument (argc, argv, "--shot-radius", s.shot_radius);
-  pcl::console::parse_argument (
-      argc, argv, "--matches-per-keypoint", s.matches_per_scene_keypoint);
-  pcl::console::parse_argument (
-      argc, argv, "--model-spacing", s.model_keypoint_spacing);
-  pcl::console::parse_argument (argc, argv, "--model-max-edge", s.model_max_edge_ratio);
-  pcl::console::parse_argument (
-      argc, argv, "--scene-spacing", s.scene_keypoint_spacing);
-  pcl::console::parse_argument (
-      argc, argv, "--curvature-ratio", s.descriptor.curvature_radius_ratio);
-  pcl::console::parse_argument (
-      argc, argv, "--plane-distance", s.support_plane_distance_ratio);
-  pcl::console::parse_argument (argc, argv, "--hough-threshold", s.hough_threshold);
-  pcl::console::parse_argument (
-      argc, argv, "--hmm-tolerance", s.descriptor.hmm.tolerance);
-  pcl::console::parse_argument (
-      argc, argv, "--kmeans-restarts", s.descriptor.hmm.kmeans_restarts);
-  double lever_ratio = 0.0;
-  if (pcl::console::parse_argument (argc, argv, "--ransac-normal-lever", lever_ratio) >=
-      0)
-    s.ransac.normal_lever = lever_ratio * s.support_radius;
-  s.num_threads = std::max (1, s.num_threads);
-  return s;
+  addPresetOptions (cli, s.descriptor.observations.rows, [&s] (const auto& preset) {
+    s.descriptor.observations = preset.observations;
+    s.descriptor.smoothing_scale = preset.smoothing_scale;
+  });
+  auto lever_ratio = std::make_shared<double> (0.0);
+  po::options_description g ("Recognition", 100, 50);
+  g.add_options() (
+      "model-size",
+      bound (model_size, "MM"),
+      "bounding-box diagonal every model is scaled to (0 = the models' own size, e.g. "
+      "UWA files in metres; the generated benchmark scenes use --size-range 275,275)") (
+      "cache", bound (cache_dir, "DIR"), "model descriptor cache") (
+      "support-radius", bound (s.support_radius, "R"), "shared d_K in scene units") (
+      "model-keypoints", bound (s.model_keypoints, "N"), "keypoints per model") (
+      "scene-keypoints", bound (s.scene_keypoints, "N"), "cap on scene keypoints") (
+      "scene-threshold",
+      bound (s.scene_saliency_threshold, "T"),
+      "scene saliency threshold tau") (
+      "prefilter",
+      bound (s.score.prefilter_top_k, "K"),
+      "exact JR only for the K best model-only matches") (
+      "verify-fraction",
+      bound (s.verification.min_visible_fraction, "F"),
+      "min inliers/(inliers+conflicts)") (
+      "model-fraction",
+      bound (s.verification.min_model_fraction, "F"),
+      "min inliers/model samples") (
+      "model-spacing",
+      bound (s.model_keypoint_spacing, "F"),
+      "model keypoints on a voxel grid of F d_K (0 = saliency keypoints)") (
+      "model-max-edge",
+      bound (s.model_max_edge_ratio, "F"),
+      "MC-HMM models described with no edge over F d_K (0 = the mesh as loaded)") (
+      "scene-spacing",
+      bound (s.scene_keypoint_spacing, "F"),
+      "scene keypoints on a voxel grid of F d_K (0 = saliency keypoints)") (
+      "curvature-ratio",
+      bound (s.descriptor.curvature_radius_ratio, "F"),
+      "quadric-fit radius, F d_K") (
+      "plane-distance",
+      bound (s.support_plane_distance_ratio, "F"),
+      "drop scene keypoints within F d_K of the support plane (0 keeps them)") (
+      "assignment-quantile",
+      bound (s.assignment_quantile, "Q"),
+      "dummy-cost quantile of the one-to-one assignment") (
+      "matches-per-keypoint",
+      bound (s.matches_per_scene_keypoint, "K"),
+      "MC-HMM: K best model keypoints per scene keypoint instead of the one-to-one "
+      "assignment (0 = assignment)") (
+      "ransac-threshold",
+      bound (s.ransac.inlier_threshold, "D"),
+      "RANSAC inlier threshold in scene units (<= 0: 0.5 d_K)") (
+      "ransac-min-inliers",
+      bound (s.ransac.min_inliers, "N"),
+      "fewest RANSAC inliers of a pose") ("ransac-normal-lever",
+                                          bound (*lever_ratio, "F"),
+                                          "keypoint normals join RANSAC's final pose "
+                                          "fit, each like a point pair F d_K from "
+                                          "the centroid (0 = points only)") (
+      "hough-threshold", bound (s.hough_threshold, "V"), "Hough grouping votes") (
+      "icp-iterations", bound (s.icp_iterations, "I"), "ICP iterations") (
+      "icp-check",
+      bound (s.icp_check_iteration, "I"),
+      "ICP early exit: after I iterations (0 = off) a pose whose visible fraction is "
+      "below --icp-min-visible stops there") (
+      "icp-min-visible",
+      bound (s.icp_min_visible_fraction, "F"),
+      "visible fraction of the ICP early exit") (
+      "shot-max-distance",
+      bound (s.shot_max_distance, "D"),
+      "SHOT baseline: squared-L2 cut of a match") (
+      "shot-radius",
+      bound (s.shot_radius, "R"),
+      "SHOT baseline support radius (<= 0: 1.5 d_K)") (
+      "hmm-tolerance",
+      bound (s.descriptor.hmm.tolerance, "E"),
+      "EM stops below a gain of E nats per observation") (
+      "kmeans-restarts",
+      bound (s.descriptor.hmm.kmeans_restarts, "K"),
+      "k-means runs of the EM initialisation");
+  cli.addGroup (g);
+  cli.addThreads (s.num_threads);
+  cli.addCheck ([&s, lever_ratio] (const po::variables_map& vm) {
+    if (vm.count ("ransac-normal-lever"))
+      s.ransac.normal_lever = *lever_ratio * s.support_radius;
+    return std::string();
+  });
 }
 
 /** A file path as given, or a bare name looked up in the data folder. */

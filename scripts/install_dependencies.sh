@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages pcl_mchmm needs, only when some are missing (apt-get needs root).
 set -euo pipefail
-PACKAGES=(build-essential cmake libpcl-dev libeigen3-dev libboost-dev libgtest-dev libbenchmark-dev nlohmann-json3-dev
+PACKAGES=(build-essential cmake pkg-config libpcl-dev libeigen3-dev libboost-dev libboost-program-options-dev libgtest-dev
+          libbenchmark-dev nlohmann-json3-dev
           ccache gnuplot-nox libxml2-utils xvfb xauth)
 missing=()
 for p in "${PACKAGES[@]}"; do

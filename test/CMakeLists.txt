@@ -47,3 +47,11 @@ pcl_mchmm_add_test(test_scenes SOURCES recognition/test_scene_generator.cpp LIBS
 pcl_mchmm_add_test(test_baselines SOURCES features/test_baselines.cpp LIBS pcl_mchmm)
 pcl_mchmm_add_test(test_view_registration SOURCES registration/test_view_registration.cpp LIBS pcl_mchmm)
 pcl_mchmm_add_test(test_recognition SOURCES recognition/test_recognition.cpp LIBS pcl_mchmm)
+
+# Every app's command line (--help, unknown flags, defaults stated as the code uses them).
+if(TARGET pcl_mchmm_app_common)
+  pcl_mchmm_add_test(test_app_cli SOURCES apps/test_app_cli.cpp LIBS pcl_mchmm pcl_mchmm_app_common)
+  target_compile_definitions(test_app_cli PRIVATE PCL_MCHMM_APP_DIR="$<TARGET_FILE_DIR:mchmm_describe>")
+  add_dependencies(test_app_cli mchmm_describe mchmm_eval_tosca mchmm_register mchmm_make_scenes
+                   mchmm_recognize mchmm_eval_recognition)
+endif()

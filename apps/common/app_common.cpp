@@ -3,15 +3,19 @@
 #include <pcl_mchmm/common/atomic_write.h>
 #include <pcl_mchmm/io/mesh_io.h>
 
-#include <pcl/console/parse.h>
 #include <pcl/console/print.h>
+#include <pcl/exceptions.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
+#include <iostream>
+#include <memory>
 #include <sstream>
+#include <thread>
 
 namespace pcl_mchmm {
 namespace apps {
@@ -36,126 +40,371 @@ loadMesh (const std::string& path, mesh::TriangleMesh& mesh, bool verbose)
   return true;
 }
 
-void
-parsePresetFlags (int argc, char** argv, features::MCHMMSettings& settings)
+namespace {
+
+/// Edit distance, to suggest the nearest valid flag for a mistyped one.
+std::size_t
+editDistance (const std::string& a, const std::string& b)
 {
-  std::string preset;
-  if (pcl::console::parse_argument (argc, argv, "--preset", preset) >= 0 &&
-      !features::MCHMMSettings::fromPreset (preset, settings)) {
-    pcl::console::print_error ("error: unknown --preset '%s' (default, paper, v1)\n",
-                               preset.c_str());
-    std::exit (2);
-  }
-  std::string rows;
-  if (pcl::console::parse_argument (argc, argv, "--observations", rows) >= 0) {
-    std::string error;
-    if (!geodesic::parseObservationList (rows, settings.observations.rows, &error)) {
-      pcl::console::print_error ("error: --observations: %s\n", error.c_str());
-      std::exit (2);
+  std::vector<std::size_t> row (b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j)
+    row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min (
+          {row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = up;
     }
   }
+  return row[b.size()];
 }
 
-features::MCHMMSettings
-parseDescriptorSettings (int argc, char** argv, const features::MCHMMSettings& defaults)
+} // namespace
+
+CommandLine::CommandLine (std::string usage, std::string description)
+: usage_ (std::move (usage))
+, description_ (std::move (description))
+, main_ ("Options", 100, 50)
+, all_ ("", 100, 50)
 {
-  features::MCHMMSettings settings = defaults;
-  parsePresetFlags (argc, argv, settings);
-  pcl::console::parse_argument (argc, argv, "--support-ratio", settings.support_ratio);
-  pcl::console::parse_argument (
-      argc, argv, "--support-radius", settings.support_radius);
-  int threads = settings.num_threads;
-  pcl::console::parse_argument (argc, argv, "--threads", threads);
-  settings.num_threads = std::max (1, threads);
-  long seed = static_cast<long> (settings.seed);
-  pcl::console::parse_argument (argc, argv, "--seed", seed);
-  settings.seed = static_cast<std::uint64_t> (seed);
-  pcl::console::parse_argument (
-      argc, argv, "--max-keypoints", settings.saliency.max_keypoints);
-  pcl::console::parse_argument (
-      argc, argv, "--curvature-radius-factor", settings.curvature.radius_factor);
-  pcl::console::parse_argument (
-      argc, argv, "--curvature-radius-ratio", settings.curvature_radius_ratio);
-  pcl::console::parse_argument (
-      argc, argv, "--smoothing-scale", settings.smoothing_scale);
-  pcl::console::parse_argument (
-      argc, argv, "--tangent-span", settings.observations.tangent_span);
-  pcl::console::parse_argument (argc, argv, "--hmm-restarts", settings.hmm.restarts);
-  pcl::console::parse_argument (argc, argv, "--hmm-states", settings.hmm.num_states);
-  pcl::console::parse_argument (
-      argc, argv, "--hmm-iterations", settings.hmm.max_iterations);
-  pcl::console::parse_argument (
-      argc, argv, "--kmeans-restarts", settings.hmm.kmeans_restarts);
-  pcl::console::parse_argument (argc, argv, "--hmm-tolerance", settings.hmm.tolerance);
-  return settings;
+  main_.add_options() ("help,h", "print this help (with every default) and exit");
+}
+
+po::options_description_easy_init
+CommandLine::add()
+{
+  return main_.add_options();
+}
+
+void
+CommandLine::addGroup (const po::options_description& group)
+{
+  groups_.push_back (group);
+}
+
+void
+CommandLine::setPositionals (const std::string& name,
+                             std::vector<std::string>& files,
+                             int min,
+                             int max)
+{
+  positional_name_ = name;
+  positionals_ = &files;
+  min_positionals_ = min;
+  hidden_.add_options() (name.c_str(), po::value<std::vector<std::string>> (&files));
+  positional_.add (name.c_str(), max);
+}
+
+void
+CommandLine::addThreads (int& threads)
+{
+  threads = 0;
+  main_.add_options() ("threads",
+                       bound (threads, "N"),
+                       "OpenMP threads: 0 = all cores (OMP_NUM_THREADS when set); "
+                       "clamped to the cores; results do not depend on it");
+  addCheck ([&threads] (const po::variables_map&) {
+    if (threads < 0)
+      return std::string ("--threads must be >= 0");
+    threads = resolveThreads (threads);
+    return std::string();
+  });
+}
+
+void
+CommandLine::addCheck (Check check, bool before_store)
+{
+  (before_store ? before_store_ : after_store_).push_back (std::move (check));
 }
 
 std::string
-descriptorSettingsHelp (const features::MCHMMSettings& d)
+CommandLine::help() const
 {
-  const features::MCHMMSettings p = features::MCHMMSettings::paper();
   std::ostringstream h;
-  h << "  --preset NAME        descriptor preset: default (v2), paper (observations "
-    << geodesic::toString (p.observations.rows) << ") or v1 (the first wave's)\n"
-    << "  --observations LIST  observation rows, comma-separated from si, bv, sv, nd, "
-       "slope, rslope, dsi, rho, pdir, 0\n"
-    << "                       (default " << geodesic::toString (d.observations.rows)
-    << "; signatures need 4 rows)\n"
-    << "  --support-ratio F    support radius d_K as a fraction of the bounding-box "
-       "diagonal (default "
-    << d.support_ratio << ")\n"
-    << "  --support-radius R   absolute support radius d_K in mesh units (overrides "
-       "--support-ratio)\n"
-    << "  --max-keypoints M    cap on detected keypoints (default "
-    << d.saliency.max_keypoints << ")\n"
-    << "  --curvature-radius-factor C  quadric-fit radius in mean edge lengths "
-       "(default "
-    << d.curvature.radius_factor << ")\n"
-    << "  --curvature-radius-ratio Q   quadric-fit radius as a fraction of d_K; > 0 "
-       "overrides the factor (default "
-    << d.curvature_radius_ratio << ")\n"
-    << "  --smoothing-scale S  describe on a Taubin-smoothed copy, smoothing length S "
-       "ring spacings (default "
-    << d.smoothing_scale << " = none)\n"
-    << "  --tangent-span L     chord of the ring tangent (slope, rslope, dsi) in ring "
-       "spacings (default "
-    << d.observations.tangent_span << ")\n"
-    << "  --hmm-states N       HMM states (default " << d.hmm.num_states
-    << "; signatures need 6)\n"
-    << "  --hmm-restarts R     EM restarts per keypoint (default " << d.hmm.restarts
-    << ")\n"
-    << "  --hmm-iterations I   EM iterations cap (default " << d.hmm.max_iterations
-    << ")\n"
-    << "  --kmeans-restarts K  k-means runs per EM restart for the initialisation "
-       "(default "
-    << d.hmm.kmeans_restarts << ")\n"
-    << "  --hmm-tolerance E    EM stops when the gain per observation is below E nats "
-       "(default "
-    << d.hmm.tolerance << ")\n"
-    << "  --threads N          OpenMP threads (default " << d.num_threads
-    << "; results do not depend on it)\n"
-    << "  --seed S             seed of the HMM initialisation (default " << d.seed
-    << ")\n";
+  h << "Usage: " << program_ << " " << usage_ << "\n\n"
+    << description_ << "\n\n"
+    << main_;
+  for (const auto& g : groups_)
+    h << "\n" << g;
   return h.str();
 }
 
 bool
-parseScoreSettings (int argc, char** argv, hmm::ScoreMatrixSettings& settings)
+CommandLine::given (const std::string& name) const
 {
-  std::string name = hmm::toString (settings.type);
-  pcl::console::parse_argument (argc, argv, "--score", name);
-  if (!hmm::parseScoreType (name, settings.type)) {
-    pcl::console::print_error ("error: unknown --score '%s' (one-sided, smyth, jr)\n",
-                               name.c_str());
-    return false;
+  return vm_.count (name) > 0;
+}
+
+std::optional<int>
+CommandLine::parse (int argc, char** argv)
+{
+  program_ = std::filesystem::path (argc > 0 ? argv[0] : "app").filename().string();
+  all_.add (main_);
+  for (const auto& g : groups_)
+    all_.add (g);
+  po::options_description parsed;
+  parsed.add (all_).add (hidden_);
+  const auto fail = [this] (const std::string& message) {
+    std::cerr << program_ << ": error: " << message << " (see " << program_
+              << " --help)\n";
+    return std::optional<int> (2);
+  };
+  try {
+    // No guessing: "--thread" must not silently mean "--threads".
+    const int style =
+        po::command_line_style::default_style & ~po::command_line_style::allow_guessing;
+    po::store (po::command_line_parser (argc, argv)
+                   .options (parsed)
+                   .positional (positional_)
+                   .style (style)
+                   .run(),
+               vm_);
+    if (vm_.count ("help")) {
+      std::cout << help();
+      return 0;
+    }
+    // Only what was given is written to the bound variables, so that a preset applied
+    // by a before-store check keeps its values where no flag overrides them.
+    for (auto it = vm_.begin(); it != vm_.end();)
+      it = it->second.defaulted() ? vm_.erase (it) : std::next (it);
+    for (const auto& check : before_store_)
+      if (const std::string e = check (vm_); !e.empty())
+        return fail (e);
+    po::notify (vm_);
+    for (const auto& check : after_store_)
+      if (const std::string e = check (vm_); !e.empty())
+        return fail (e);
   }
-  if (pcl::console::find_switch (argc, argv, "--unnormalized"))
-    settings.normalized = false;
-  pcl::console::parse_argument (argc, argv, "--prefilter", settings.prefilter_top_k);
-  int threads = settings.num_threads;
-  pcl::console::parse_argument (argc, argv, "--threads", threads);
-  settings.num_threads = std::max (1, threads);
-  return true;
+  catch (const po::unknown_option& e) {
+    std::string nearest;
+    std::size_t best = std::string::npos;
+    for (const auto& option : all_.options()) {
+      const std::string name = "--" + option->long_name();
+      const std::size_t d = editDistance (e.get_option_name(), name);
+      if (d < best) {
+        best = d;
+        nearest = name;
+      }
+    }
+    return fail ("unknown option '" + e.get_option_name() + "'" +
+                 (nearest.empty() ? "" : "; did you mean '" + nearest + "'?"));
+  }
+  catch (const po::too_many_positional_options_error&) {
+    return fail (positionals_ ? "too many " + positional_name_ + " arguments"
+                              : "unexpected argument (this app takes no files)");
+  }
+  catch (const po::error& e) {
+    return fail (e.what());
+  }
+  if (positionals_ && static_cast<int> (positionals_->size()) < min_positionals_)
+    return fail ("needs at least " + std::to_string (min_positionals_) + " " +
+                 positional_name_ + " argument(s)");
+  return std::nullopt;
+}
+
+int
+resolveThreads (int requested)
+{
+  const int cores =
+      std::max (1, static_cast<int> (std::thread::hardware_concurrency()));
+  int threads = requested;
+  if (threads <= 0) {
+    threads = cores;
+    if (const char* env = std::getenv ("OMP_NUM_THREADS"))
+      if (std::atoi (env) > 0)
+        threads = std::atoi (env);
+  }
+  return std::clamp (threads, 1, cores);
+}
+
+int
+guardedMain (int argc, char** argv, int (*body) (int, char**))
+{
+  const char* program = argc > 0 ? argv[0] : "app";
+  try {
+    return body (argc, argv);
+  }
+  catch (const pcl::PCLException& e) {
+    std::cerr << program << ": error (PCL): " << e.detailedMessage() << "\n";
+  }
+  catch (const std::filesystem::filesystem_error& e) {
+    std::cerr << program << ": error (file system): " << e.what() << "\n";
+  }
+  catch (const nlohmann::json::exception& e) {
+    std::cerr << program << ": error (JSON): " << e.what() << "\n";
+  }
+  catch (const std::bad_alloc&) {
+    std::cerr << program << ": error: out of memory\n";
+  }
+  catch (const std::exception& e) {
+    std::cerr << program << ": error: " << e.what() << "\n";
+  }
+  catch (...) {
+    std::cerr << program << ": error: unknown exception\n";
+  }
+  return 1;
+}
+
+std::string
+defaultCacheDir ()
+{
+  const char* xdg = std::getenv ("XDG_CACHE_HOME");
+  const char* home = std::getenv ("HOME");
+  std::filesystem::path base;
+  if (xdg != nullptr && *xdg != '\0' && std::filesystem::path (xdg).is_absolute())
+    base = xdg;
+  else if (home != nullptr && *home != '\0')
+    base = std::filesystem::path (home) / ".cache";
+  else // no home: the working directory is still the user's own
+    base = std::filesystem::current_path() / ".cache";
+  return (base / "pcl_mchmm" / "models").string();
+}
+
+void
+addPresetOptions (CommandLine& cli,
+                  std::vector<geodesic::Observation>& rows,
+                  std::function<void (const features::MCHMMSettings&)> apply_preset)
+{
+  const features::MCHMMSettings p = features::MCHMMSettings::paper();
+  cli.add() ("preset",
+             po::value<std::string>()->value_name ("NAME"),
+             ("descriptor preset: default (v2), paper (observations " +
+              geodesic::toString (p.observations.rows) +
+              ") or v1 (the first wave's); the other flags modify it")
+                 .c_str()) (
+      "observations",
+      po::value<std::string>()->value_name ("LIST")->default_value (
+          geodesic::toString (rows)),
+      "observation rows, comma-separated from si, bv, sv, nd, slope, rslope, dsi, rho, "
+      "pdir, 0 (signatures need 4)");
+  cli.addCheck (
+      [apply_preset] (const po::variables_map& vm) {
+        if (!vm.count ("preset"))
+          return std::string();
+        const std::string name = vm["preset"].as<std::string>();
+        features::MCHMMSettings preset;
+        if (!features::MCHMMSettings::fromPreset (name, preset))
+          return "unknown --preset '" + name + "' (default, paper, v1)";
+        apply_preset (preset);
+        return std::string();
+      },
+      true);
+  cli.addCheck ([&rows] (const po::variables_map& vm) {
+    std::string error;
+    if (vm.count ("observations") &&
+        !geodesic::parseObservationList (
+            vm["observations"].as<std::string>(), rows, &error))
+      return "--observations: " + error;
+    return std::string();
+  });
+}
+
+void
+addDescriptorOptions (
+    CommandLine& cli,
+    features::MCHMMSettings& s,
+    const std::function<void (features::MCHMMSettings&)>& app_defaults)
+{
+  if (app_defaults)
+    app_defaults (s);
+  // --threads is kept apart from `s`, which a preset replaces, and copied in at the
+  // end.
+  auto threads = std::make_shared<int> (0);
+  cli.addThreads (*threads);
+  cli.addCheck ([&s, threads] (const po::variables_map&) {
+    s.num_threads = *threads;
+    return std::string();
+  });
+  addPresetOptions (cli, s.observations.rows, [&s, app_defaults] (const auto& preset) {
+    s = preset;
+    if (app_defaults)
+      app_defaults (s);
+  });
+  po::options_description g ("Descriptor (MC-HMM)", 100, 50);
+  g.add_options() ("support-ratio",
+                   bound (s.support_ratio, "F"),
+                   "support radius d_K as a fraction of the bounding-box diagonal") (
+      "support-radius",
+      bound (s.support_radius, "R"),
+      "absolute support radius d_K in mesh units; > 0 overrides --support-ratio") (
+      "max-keypoints",
+      bound (s.saliency.max_keypoints, "M"),
+      "cap on detected keypoints") ("saliency-threshold",
+                                    bound (s.saliency.threshold, "T"),
+                                    "keypoint saliency threshold tau") (
+      "nms-ratio",
+      bound (s.saliency.nms_radius_ratio, "R"),
+      "keypoint non-maximum suppression radius as a fraction of d_K") (
+      "curvature-radius-factor",
+      bound (s.curvature.radius_factor, "C"),
+      "quadric-fit radius in mean edge lengths") (
+      "curvature-radius-ratio",
+      bound (s.curvature_radius_ratio, "Q"),
+      "quadric-fit radius as a fraction of d_K; > 0 overrides the factor") (
+      "smoothing-scale",
+      bound (s.smoothing_scale, "S"),
+      "describe on a Taubin-smoothed copy, smoothing length S ring spacings (0 = "
+      "none)") ("tangent-span",
+                bound (s.observations.tangent_span, "L"),
+                "chord of the ring tangent (slope, rslope, dsi) in ring spacings") (
+      "hmm-states", bound (s.hmm.num_states, "N"), "HMM states (signatures need 6)") (
+      "hmm-restarts", bound (s.hmm.restarts, "R"), "EM restarts per keypoint") (
+      "hmm-iterations", bound (s.hmm.max_iterations, "I"), "EM iterations cap") (
+      "kmeans-restarts",
+      bound (s.hmm.kmeans_restarts, "K"),
+      "k-means runs per EM restart for the initialisation") (
+      "hmm-tolerance",
+      bound (s.hmm.tolerance, "E"),
+      "EM stops when the gain per observation is below E nats") (
+      "seed", bound (s.seed, "S"), "seed of the HMM initialisation");
+  cli.addGroup (g);
+}
+
+void
+registrationDescriptorDefaults (features::MCHMMSettings& s)
+{
+  // Partial views need more keypoints than the detector's TOSCA calibration gives (a
+  // pair shares only the keypoints of its overlap): a lower saliency threshold, a
+  // smaller NMS radius and a higher cap. Measured on the 10 bunny scans (grid stride 2,
+  // --icp): tau 0.15 / r_nms 0.5 d_K gives 24-56 keypoints and 12 of the 20 pairs
+  // overlapping >= 30% register; tau 0.02 / 0.35 d_K / cap 75 gives 35-75 and 18 of
+  // 20; tau 0.02 / 0.2 d_K / cap 200 gives 19 of 20 at 1.6x the time (29 s). Three
+  // k-means runs and 40 EM iterations per keypoint cost less and changed no pair's
+  // outcome.
+  s.saliency.threshold = 0.02;
+  s.saliency.nms_radius_ratio = 0.2;
+  s.saliency.max_keypoints = 200;
+  s.hmm.kmeans_restarts = 3;
+  s.hmm.max_iterations = 40;
+}
+
+void
+addScoreOptions (CommandLine& cli, hmm::ScoreMatrixSettings& settings)
+{
+  po::options_description g ("Matching", 100, 50);
+  g.add_options() ("score",
+                   po::value<std::string>()->value_name ("NAME")->default_value (
+                       hmm::toString (settings.type)),
+                   "MC-HMM score: one-sided, smyth or jr") (
+      "unnormalized",
+      po::bool_switch(),
+      "rank by Eq. 3 as printed (no tr(A^T) normalisation)") (
+      "prefilter",
+      bound (settings.prefilter_top_k, "K"),
+      "exact MC-HMM scores only for each keypoint's K model-closest targets (0 = all)");
+  cli.addGroup (g);
+  cli.addCheck ([&settings] (const po::variables_map& vm) {
+    if (vm.count ("unnormalized") && vm["unnormalized"].as<bool>())
+      settings.normalized = false;
+    if (vm.count ("score") &&
+        !hmm::parseScoreType (vm["score"].as<std::string>(), settings.type))
+      return "unknown --score '" + vm["score"].as<std::string>() +
+             "' (one-sided, smyth, jr)";
+    return std::string();
+  });
 }
 
 bool
@@ -263,13 +512,6 @@ plotCurves (const std::string& png_path,
     script << "e\n";
   }
   return runGnuplot (png_path, script.str());
-}
-
-bool
-wantsHelp (int argc, char** argv)
-{
-  return pcl::console::find_switch (argc, argv, "-h") ||
-         pcl::console::find_switch (argc, argv, "--help");
 }
 
 } // namespace apps

@@ -1,0 +1,227 @@
+// Every app's command line: --help exits 0 and states the defaults the code uses, an
+// unknown flag, a stray argument or a bad number exits 2 with a message, and the mesh
+// may stand anywhere. The apps are run as a user runs them (their paths come from
+// CMake).
+#include <pcl_mchmm/common/data_directory.h>
+#include <pcl_mchmm/recognition/recognition_by_fitting.h>
+#include <pcl_mchmm/recognition/scene_generator.h>
+
+#include <gtest/gtest.h>
+
+#include "app_common.h"
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <map>
+#include <regex>
+#include <string>
+#include <thread>
+
+using namespace pcl_mchmm;
+
+namespace {
+
+struct AppRun {
+  int status = -1;
+  std::string output; ///< stdout and stderr
+};
+
+AppRun
+runApp (const std::string& app, const std::string& args)
+{
+  AppRun r;
+  const std::string command =
+      std::string (PCL_MCHMM_APP_DIR) + "/" + app + " " + args + " 2>&1";
+  FILE* pipe = popen (command.c_str(), "r");
+  if (pipe == nullptr)
+    return r;
+  char buffer[4096];
+  while (std::fgets (buffer, sizeof (buffer), pipe) != nullptr)
+    r.output += buffer;
+  const int status = pclose (pipe);
+  r.status = WIFEXITED (status) ? WEXITSTATUS (status) : -1;
+  return r;
+}
+
+/// The defaults --help states: "--name VALUE_NAME (=default)" -> {name: default}.
+std::map<std::string, std::string>
+helpDefaults (const std::string& help)
+{
+  std::map<std::string, std::string> out;
+  const std::regex option (R"(--([a-z0-9-]+) [^ ]+ \(=([^)]*)\))");
+  for (std::sregex_iterator it (help.begin(), help.end(), option), end; it != end; ++it)
+    out[(*it)[1]] = (*it)[2];
+  return out;
+}
+
+const std::vector<std::string> kApps = {"mchmm_describe",
+                                        "mchmm_eval_tosca",
+                                        "mchmm_register",
+                                        "mchmm_make_scenes",
+                                        "mchmm_recognize",
+                                        "mchmm_eval_recognition"};
+
+} // namespace
+
+TEST (AppCommandLine, HelpExitsZeroAndStatesTheThreadsDefault)
+{
+  for (const auto& app : kApps) {
+    const AppRun r = runApp (app, "--help");
+    EXPECT_EQ (r.status, 0) << app << "\n" << r.output;
+    EXPECT_NE (r.output.find ("Usage: " + app), std::string::npos) << app;
+    if (app != "mchmm_make_scenes") { // the scene generator is single-threaded
+      EXPECT_EQ (helpDefaults (r.output)["threads"], "0") << app;
+    }
+  }
+}
+
+TEST (AppCommandLine, UnknownFlagExitsTwoWithTheNearestFlag)
+{
+  for (const auto& app : kApps) {
+    const AppRun r = runApp (app, "--no-such-flag 3");
+    EXPECT_EQ (r.status, 2) << app << "\n" << r.output;
+    EXPECT_NE (r.output.find ("unknown option '--no-such-flag'"), std::string::npos)
+        << app << "\n"
+        << r.output;
+  }
+  // A near miss is not guessed ("--thread" used to run with 1 thread) but named.
+  const AppRun r = runApp ("mchmm_describe", "mesh.off -o x.pcd --thread 2");
+  EXPECT_EQ (r.status, 2) << r.output;
+  EXPECT_NE (r.output.find ("did you mean '--threads'?"), std::string::npos)
+      << r.output;
+  const AppRun s = runApp ("mchmm_make_scenes", "--models cat -o x --nosie 2");
+  EXPECT_EQ (s.status, 2) << s.output;
+  EXPECT_NE (s.output.find ("did you mean '--noise'?"), std::string::npos) << s.output;
+}
+
+TEST (AppCommandLine, StrayArgumentsAndBadNumbersExitTwo)
+{
+  EXPECT_EQ (runApp ("mchmm_describe", "a.off b.off -o x.pcd").status, 2);
+  EXPECT_EQ (runApp ("mchmm_describe", "-o x.pcd").status, 2); // no mesh
+  EXPECT_EQ (runApp ("mchmm_describe", "a.off -o x.pcd --support-ratio abc").status, 2);
+  EXPECT_EQ (runApp ("mchmm_describe", "a.off -o x.pcd --threads -1").status, 2);
+  EXPECT_EQ (runApp ("mchmm_describe", "a.off -o x.pcd --preset nope").status, 2);
+  EXPECT_EQ (runApp ("mchmm_register", "only_one_view.ply -o out").status, 2);
+  EXPECT_EQ (runApp ("mchmm_make_scenes", "--models cat -o x --noise abc").status, 2);
+  EXPECT_EQ (runApp ("mchmm_make_scenes", "--models cat -o x --count 0").status, 2);
+  EXPECT_EQ (runApp ("mchmm_eval_tosca", "stray --out r.json").status, 2);
+  EXPECT_EQ (runApp ("mchmm_eval_tosca", "--out r.json --score nope").status, 2);
+  EXPECT_EQ (runApp ("mchmm_recognize", "--scene s.ply -o r.json").status, 2); // models
+  EXPECT_EQ (runApp ("mchmm_eval_recognition", "--scenes d --models m").status, 2);
+  // A missing input is an error with a message, not a crash.
+  const AppRun r =
+      runApp ("mchmm_describe", "no_such_mesh.off -o /tmp/pcl_mchmm_x.pcd");
+  EXPECT_EQ (r.status, 1) << r.output;
+  EXPECT_NE (r.output.find ("error"), std::string::npos) << r.output;
+}
+
+TEST (AppCommandLine, HelpStatesTheDescriptorDefaultsOfTheCode)
+{
+  const features::MCHMMSettings d;
+  for (const std::string app : {"mchmm_describe", "mchmm_eval_tosca"}) {
+    auto h = helpDefaults (runApp (app, "--help").output);
+    EXPECT_EQ (h["support-ratio"], apps::formatDefault (d.support_ratio)) << app;
+    EXPECT_EQ (h["max-keypoints"], apps::formatDefault (d.saliency.max_keypoints));
+    EXPECT_EQ (h["curvature-radius-ratio"],
+               apps::formatDefault (d.curvature_radius_ratio));
+    EXPECT_EQ (h["smoothing-scale"], apps::formatDefault (d.smoothing_scale));
+    EXPECT_EQ (h["hmm-restarts"], apps::formatDefault (d.hmm.restarts));
+    EXPECT_EQ (h["hmm-iterations"], apps::formatDefault (d.hmm.max_iterations));
+    EXPECT_EQ (h["kmeans-restarts"], apps::formatDefault (d.hmm.kmeans_restarts));
+    EXPECT_EQ (h["observations"], geodesic::toString (d.observations.rows));
+  }
+  EXPECT_EQ (helpDefaults (runApp ("mchmm_eval_tosca", "--help").output)["score"],
+             hmm::toString (hmm::ScoreMatrixSettings().type));
+  // Registration: preset v1 with its own adjustments, stated once each.
+  features::MCHMMSettings r = features::MCHMMSettings::v1();
+  apps::registrationDescriptorDefaults (r);
+  const std::string help = runApp ("mchmm_register", "--help").output;
+  auto h = helpDefaults (help);
+  EXPECT_EQ (h["max-keypoints"], apps::formatDefault (r.saliency.max_keypoints));
+  EXPECT_EQ (h["kmeans-restarts"], apps::formatDefault (r.hmm.kmeans_restarts));
+  EXPECT_EQ (h["hmm-iterations"], apps::formatDefault (r.hmm.max_iterations));
+  EXPECT_EQ (h["saliency-threshold"], apps::formatDefault (r.saliency.threshold));
+  EXPECT_EQ (h["observations"], geodesic::toString (r.observations.rows));
+  EXPECT_EQ (h["prefilter"], "10");
+  for (const std::string flag :
+       {"--max-keypoints", "--kmeans-restarts", "--hmm-iterations"}) {
+    const auto first = help.find (flag + " ");
+    EXPECT_EQ (help.find (flag + " ", first + 1), std::string::npos) << flag;
+  }
+}
+
+TEST (AppCommandLine, HelpStatesTheRecognitionAndSceneDefaultsOfTheCode)
+{
+  const recognition::RecognitionSettings d;
+  for (const std::string app : {"mchmm_recognize", "mchmm_eval_recognition"}) {
+    auto h = helpDefaults (runApp (app, "--help").output);
+    EXPECT_EQ (h["support-radius"], apps::formatDefault (d.support_radius)) << app;
+    EXPECT_EQ (h["model-keypoints"], apps::formatDefault (d.model_keypoints));
+    EXPECT_EQ (h["scene-keypoints"], apps::formatDefault (d.scene_keypoints));
+    EXPECT_EQ (h["prefilter"], apps::formatDefault (d.score.prefilter_top_k));
+    EXPECT_EQ (h["verify-fraction"],
+               apps::formatDefault (d.verification.min_visible_fraction));
+    EXPECT_EQ (h["kmeans-restarts"],
+               apps::formatDefault (d.descriptor.hmm.kmeans_restarts));
+    EXPECT_EQ (h["curvature-ratio"],
+               apps::formatDefault (d.descriptor.curvature_radius_ratio));
+    EXPECT_EQ (h["cache"], apps::defaultCacheDir());
+  }
+  const recognition::SceneSettings s;
+  auto h = helpDefaults (runApp ("mchmm_make_scenes", "--help").output);
+  EXPECT_EQ (h["seed"], apps::formatDefault (s.seed));
+  EXPECT_EQ (h["width"], apps::formatDefault (s.width));
+  EXPECT_EQ (h["noise"], apps::formatDefault (s.noise_sigma));
+  EXPECT_EQ (h["standoff"], apps::formatDefault (s.standoff));
+  EXPECT_EQ (h["size-range"],
+             apps::formatDefault (s.min_diagonal) + "," +
+                 apps::formatDefault (s.max_diagonal));
+}
+
+TEST (AppCommandLine, CacheFollowsXdgCacheHome)
+{
+  setenv ("XDG_CACHE_HOME", "/somewhere/cache", 1);
+  EXPECT_EQ (apps::defaultCacheDir(), "/somewhere/cache/pcl_mchmm/models");
+  setenv ("XDG_CACHE_HOME", "relative", 1); // not absolute: ignored, as the spec says
+  setenv ("HOME", "/home/someone", 1);
+  EXPECT_EQ (apps::defaultCacheDir(), "/home/someone/.cache/pcl_mchmm/models");
+}
+
+TEST (AppCommandLine, ThreadsZeroMeansAllCoresOrOmpNumThreadsAndIsClamped)
+{
+  const int cores =
+      std::max (1, static_cast<int> (std::thread::hardware_concurrency()));
+  unsetenv ("OMP_NUM_THREADS");
+  EXPECT_EQ (apps::resolveThreads (0), cores);
+  EXPECT_EQ (apps::resolveThreads (1000), cores);
+  EXPECT_EQ (apps::resolveThreads (1), 1);
+  setenv ("OMP_NUM_THREADS", "1", 1);
+  EXPECT_EQ (apps::resolveThreads (0), 1);
+  unsetenv ("OMP_NUM_THREADS");
+}
+
+TEST (AppCommandLine, MeshMayStandAnywhereAndThreadsAreClamped)
+{
+  const std::string mesh = dataPath ("models/mushroom.off");
+  if (!fileExists (mesh))
+    GTEST_SKIP() << "no " << mesh;
+  const std::string out =
+      (std::filesystem::temp_directory_path() / "pcl_mchmm_cli_test.pcd").string();
+  const int cores =
+      std::max (1, static_cast<int> (std::thread::hardware_concurrency()));
+  // Flags first, the mesh last; --threads far above the cores.
+  const AppRun r = runApp ("mchmm_describe",
+                           "--threads 64 -o " + out + " --max-keypoints 2 " + mesh);
+  EXPECT_EQ (r.status, 0) << r.output;
+  EXPECT_NE (r.output.find ("(" + std::to_string (cores) + " thread(s))"),
+             std::string::npos)
+      << r.output;
+  EXPECT_NE (r.output.find ("described 2 of 2 keypoints"), std::string::npos)
+      << r.output;
+  EXPECT_TRUE (std::filesystem::exists (out));
+  std::filesystem::remove (out);
+  std::filesystem::remove (
+      (std::filesystem::temp_directory_path() / "pcl_mchmm_cli_test_keypoints.pcd"));
+}

@@ -78,6 +78,9 @@ target_compile_options(pcl_mchmm_core PRIVATE -Wall -Wextra)
 set(PCL_MCHMM_IO_SOURCES
   io/mesh_io.cpp
 )
+set(PCL_MCHMM_KEYPOINTS_PCL_SOURCES
+  keypoints/mesh_saliency_keypoint.cpp
+)
 set(PCL_MCHMM_FEATURES_SOURCES
   point_types.cpp
   features/mchmm_estimation.cpp
@@ -106,6 +109,7 @@ set(PCL_MCHMM_BASELINE_PCL_SOURCES
 )
 add_library(pcl_mchmm SHARED
   ${PCL_MCHMM_IO_SOURCES}
+  ${PCL_MCHMM_KEYPOINTS_PCL_SOURCES}
   ${PCL_MCHMM_FEATURES_SOURCES}
   ${PCL_MCHMM_REGISTRATION_SOURCES}
   ${PCL_MCHMM_RECOGNITION_SOURCES}

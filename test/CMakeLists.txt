@@ -43,6 +43,7 @@ pcl_mchmm_add_test(test_geodesic SOURCES geodesic/test_fast_marching.cpp geodesi
 
 pcl_mchmm_add_test(test_features SOURCES features/test_mchmm_estimation.cpp LIBS pcl_mchmm)
 pcl_mchmm_add_test(test_keypoints SOURCES keypoints/test_mesh_saliency.cpp LIBS pcl_mchmm_core)
+pcl_mchmm_add_test(test_keypoint_class SOURCES keypoints/test_mesh_saliency_keypoint.cpp LIBS pcl_mchmm)
 pcl_mchmm_add_test(test_scenes SOURCES recognition/test_scene_generator.cpp LIBS pcl_mchmm_core)
 pcl_mchmm_add_test(test_baselines SOURCES features/test_baselines.cpp LIBS pcl_mchmm)
 pcl_mchmm_add_test(test_view_registration SOURCES registration/test_view_registration.cpp LIBS pcl_mchmm)

@@ -1,7 +1,7 @@
 cmake_minimum_required(VERSION 3.16)
 # LANGUAGES C CXX is required on Debian 12: PCL pulls VTK 9.1, whose config references MPI::MPI_C, and FindMPI
 # only creates that target when C is enabled (see ../shared/docs/pcl_notes.md §6).
-project(pcl_mchmm VERSION 0.1.0 LANGUAGES C CXX)
+project(pcl_mchmm VERSION 0.2.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -12,10 +12,19 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-option(PCL_MCHMM_BUILD_TESTS "Build the GoogleTest suite" ON)
+# The standard BUILD_TESTING switch (what packagers set) and the module's own both have to be ON.
+option(BUILD_TESTING "Build the tests" ON)
+option(PCL_MCHMM_BUILD_TESTS "Build the GoogleTest suite (also needs BUILD_TESTING)" ON)
 option(PCL_MCHMM_BUILD_APPS "Build the command-line apps" ON)
+option(PCL_MCHMM_BUILD_EXAMPLES "Build the examples (run by CTest when tests are built)" ON)
 option(PCL_MCHMM_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(PCL_MCHMM_USE_CCACHE "Use ccache when it is installed" ON)
+
+# Installed programs find the installed library wherever the prefix is: a relative RPATH
+# ($ORIGIN/../lib), so a prefix can also be moved after installation.
+include(GNUInstallDirs)
+file(RELATIVE_PATH PCL_MCHMM_BIN_TO_LIB "${CMAKE_INSTALL_FULL_BINDIR}" "${CMAKE_INSTALL_FULL_LIBDIR}")
+set(CMAKE_INSTALL_RPATH "$ORIGIN/${PCL_MCHMM_BIN_TO_LIB}")
 # The one setting through which every test, benchmark and app finds the shared data. The environment variable
 # of the same name overrides it at run time.
 set(PCL_MCHMM_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data" CACHE PATH "Benchmark data directory")
@@ -38,10 +47,15 @@ if(PCL_MCHMM_BUILD_APPS)
   add_subdirectory(apps)
 endif()
 
-if(PCL_MCHMM_BUILD_TESTS)
+if(BUILD_TESTING AND PCL_MCHMM_BUILD_TESTS)
   find_package(GTest REQUIRED)
   enable_testing()
   add_subdirectory(test)
+endif()
+
+# After enable_testing(), so that CTest runs them.
+if(PCL_MCHMM_BUILD_EXAMPLES)
+  add_subdirectory(examples)
 endif()
 
 if(PCL_MCHMM_BUILD_BENCHMARKS)
@@ -54,9 +68,11 @@ if(PCL_MCHMM_BUILD_BENCHMARKS)
 endif()
 
 # --- install + exported package config: find_package(pcl_mchmm) / pcl_mchmm::pcl_mchmm -------------------
-include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
-install(DIRECTORY include/pcl_mchmm DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+# The research harness (the data folder lookup and the benchmark scene generator) is not public API.
+install(DIRECTORY include/pcl_mchmm DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
+        PATTERN "data_directory.h" EXCLUDE
+        PATTERN "scene_generator.h" EXCLUDE)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/include/pcl_mchmm/pcl_mchmm_exports.h
         DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/pcl_mchmm)
 install(TARGETS pcl_mchmm_core pcl_mchmm EXPORT pcl_mchmmTargets
@@ -73,3 +89,9 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/pcl_mchmmConfigVers
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/pcl_mchmmConfig.cmake
               ${CMAKE_CURRENT_BINARY_DIR}/pcl_mchmmConfigVersion.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pcl_mchmm)
+
+# pkg-config: pkg-config --cflags --libs pcl_mchmm (for build systems other than CMake).
+# Relative to the .pc file itself, so the file stays right under `cmake --install --prefix P`.
+file(RELATIVE_PATH PCL_MCHMM_PC_TO_PREFIX "${CMAKE_INSTALL_FULL_LIBDIR}/pkgconfig" "${CMAKE_INSTALL_PREFIX}")
+configure_file(cmake/pcl_mchmm.pc.in ${CMAKE_CURRENT_BINARY_DIR}/pcl_mchmm.pc @ONLY)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/pcl_mchmm.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)

@@ -31,7 +31,8 @@ endif()
 # An outside project finds and links the installed library (find_package(pcl_mchmm) + pcl_mchmm::pcl_mchmm).
 add_test(NAME install_and_consume
          COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
-                 -DWORK_DIR=${PROJECT_BINARY_DIR}/consumer_test -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
+                 -DWORK_DIR=${PROJECT_BINARY_DIR}/consumer_test
+                 -DEXAMPLES_DIR=${PROJECT_SOURCE_DIR}/examples -DDATA_DIR=${PCL_MCHMM_DATA_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
 set_tests_properties(install_and_consume PROPERTIES TIMEOUT 600)
 pcl_mchmm_add_test(test_hmm SOURCES hmm/test_forward_backward.cpp hmm/test_sampler_viterbi.cpp hmm/test_fit.cpp hmm/test_scores.cpp LIBS pcl_mchmm_core)
 # test_forward_backward.cpp also checks the private forward-backward kernel (src/hmm/forward_backward.h) directly.

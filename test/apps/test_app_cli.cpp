@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <regex>
 #include <string>
@@ -61,7 +62,8 @@ const std::vector<std::string> kApps = {"mchmm_describe",
                                         "mchmm_register",
                                         "mchmm_make_scenes",
                                         "mchmm_recognize",
-                                        "mchmm_eval_recognition"};
+                                        "mchmm_eval_recognition",
+                                        "mchmm_match"};
 
 } // namespace
 
@@ -110,6 +112,8 @@ TEST (AppCommandLine, StrayArgumentsAndBadNumbersExitTwo)
   EXPECT_EQ (runApp ("mchmm_eval_tosca", "--out r.json --score nope").status, 2);
   EXPECT_EQ (runApp ("mchmm_recognize", "--scene s.ply -o r.json").status, 2); // models
   EXPECT_EQ (runApp ("mchmm_eval_recognition", "--scenes d --models m").status, 2);
+  EXPECT_EQ (runApp ("mchmm_match", "a.pcd -o m.csv").status, 2); // one input
+  EXPECT_EQ (runApp ("mchmm_match", "a.pcd b.pcd c.pcd -o m.csv").status, 2);
   // A missing input is an error with a message, not a crash.
   const AppRun r =
       runApp ("mchmm_describe", "no_such_mesh.off -o /tmp/pcl_mchmm_x.pcd");
@@ -224,4 +228,48 @@ TEST (AppCommandLine, MeshMayStandAnywhereAndThreadsAreClamped)
   std::filesystem::remove (out);
   std::filesystem::remove (
       (std::filesystem::temp_directory_path() / "pcl_mchmm_cli_test_keypoints.pcd"));
+}
+
+TEST (AppCommandLine, MatchFindsEveryKeypointOfAMeshOnItselfAndTheIdentityPose)
+{
+  const std::string mesh = dataPath ("models/mushroom.off");
+  if (!fileExists (mesh))
+    GTEST_SKIP() << "no " << mesh;
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / "pcl_mchmm_cli_match_test";
+  std::filesystem::create_directories (dir);
+  const std::string sig = (dir / "sig.pcd").string();
+  ASSERT_EQ (
+      runApp ("mchmm_describe", mesh + " -o " + sig + " --max-keypoints 20").status, 0);
+  const std::string kp = (dir / "sig_keypoints.pcd").string();
+  const std::string out = (dir / "matches.json").string();
+  const AppRun r = runApp ("mchmm_match",
+                           sig + " " + sig + " -o " + out + " --source-keypoints " +
+                               kp + " --target-keypoints " + kp);
+  ASSERT_EQ (r.status, 0) << r.output;
+  std::ifstream in (out);
+  const nlohmann::json json = nlohmann::json::parse (in);
+  const auto& matches = json["correspondences"];
+  ASSERT_EQ (matches.size(), 20u) << json.dump();
+  for (const auto& m : matches) {
+    EXPECT_EQ (m["source"], m["target"]); // a signature is nearest to itself
+    EXPECT_TRUE (m["inlier"].get<bool>());
+  }
+  // (With 6 keypoints the a-contrario test calls 6 of 6 inliers chance: too few.)
+  ASSERT_TRUE (json["ransac"]["converged"].get<bool>()) << json.dump();
+  const auto& pose = json["ransac"]["target_from_source_row_major"];
+  for (int i = 0; i < 16; ++i)
+    EXPECT_NEAR (pose[i].get<double>(), i % 5 == 0 ? 1.0 : 0.0, 1e-4) << i;
+  // CSV is the other format: a header and one row per match.
+  const std::string csv = (dir / "matches.csv").string();
+  ASSERT_EQ (runApp ("mchmm_match", sig + " " + sig + " -o " + csv).status, 0);
+  std::ifstream csv_in (csv);
+  std::string line;
+  int rows = 0;
+  std::getline (csv_in, line);
+  EXPECT_EQ (line, "source,target,cost");
+  while (std::getline (csv_in, line))
+    ++rows;
+  EXPECT_EQ (rows, 20);
+  std::filesystem::remove_all (dir);
 }

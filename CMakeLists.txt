@@ -95,3 +95,18 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/pcl_mchmmConfig.cmake
 file(RELATIVE_PATH PCL_MCHMM_PC_TO_PREFIX "${CMAKE_INSTALL_FULL_LIBDIR}/pkgconfig" "${CMAKE_INSTALL_PREFIX}")
 configure_file(cmake/pcl_mchmm.pc.in ${CMAKE_CURRENT_BINARY_DIR}/pcl_mchmm.pc @ONLY)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/pcl_mchmm.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+
+# API reference of the public headers (docs/Doxyfile): `cmake --build BUILD --target doc`; CTest fails on any
+# doxygen warning.
+find_program(DOXYGEN_PROGRAM doxygen)
+if(DOXYGEN_PROGRAM)
+  set(PCL_MCHMM_DOXYGEN_COMMAND ${CMAKE_COMMAND} -E env PCL_MCHMM_DOXYGEN_OUTPUT=${CMAKE_CURRENT_BINARY_DIR}/doc
+      ${DOXYGEN_PROGRAM} docs/Doxyfile)
+  add_custom_target(doc COMMAND ${PCL_MCHMM_DOXYGEN_COMMAND} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                    COMMENT "API reference in ${CMAKE_CURRENT_BINARY_DIR}/doc/html")
+  if(BUILD_TESTING AND PCL_MCHMM_BUILD_TESTS)
+    add_test(NAME doxygen_no_warnings COMMAND ${PCL_MCHMM_DOXYGEN_COMMAND} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  endif()
+else()
+  message(STATUS "doxygen not found: no API reference target, no doxygen test")
+endif()

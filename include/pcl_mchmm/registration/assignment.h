@@ -42,7 +42,7 @@ assignmentDummyCost (const Eigen::MatrixXd& cost, double quantile);
  *
  * Entries equal to +inf are forbidden pairs (never returned). NaN and -inf entries are
  * errors. Objective: with dummies (settings.dummy_quantile in [0, 1]), total =
- * sum_{matched (i,j)} cost(i,j) + c_0 / 2 * (#unmatched rows + #unmatched columns);
+ * sum_{matched (i,j)} cost(i,j) + c_0 / 2 * (unmatched rows + unmatched columns);
  * without dummies (dummy_quantile < 0), first the number of finite pairs is maximised,
  * then total = sum_{matched (i,j)} cost(i,j). An empty matrix, or one without finite
  * entries, gives no pairs and total = 0. Ties between optimal solutions are broken

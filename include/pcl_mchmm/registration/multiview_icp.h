@@ -41,6 +41,10 @@ struct ICPRefinementSettings {
 };
 
 /** \brief Refines target_from_source by ICP of `source` against `target`.
+ * \param[in] source    the points that move
+ * \param[in] target    the points they are aligned with
+ * \param[in] initial   the starting target_from_source motion
+ * \param[in] settings  gates, iterations and stopping rules (ICPRefinementSettings)
  * \param[out] refined   the refined motion (= initial when nothing could be refined)
  * \param[out] overlap   optional: fraction of source points within the last gate
  * \return false (refined = initial) on empty input or when the first stage already

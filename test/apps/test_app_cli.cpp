@@ -15,7 +15,9 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
+#include <optional>
 #include <regex>
 #include <string>
 #include <thread>
@@ -272,4 +274,52 @@ TEST (AppCommandLine, MatchFindsEveryKeypointOfAMeshOnItselfAndTheIdentityPose)
     ++rows;
   EXPECT_EQ (rows, 20);
   std::filesystem::remove_all (dir);
+}
+
+namespace {
+
+/// Parses `args` (after the program name) with the descriptor flags on `settings`.
+std::optional<int>
+parseDescriptor (
+    std::vector<std::string> args,
+    features::MCHMMSettings& settings,
+    const std::function<void (features::MCHMMSettings&)>& app_defaults = nullptr)
+{
+  args.insert (args.begin(), "app");
+  std::vector<char*> argv;
+  for (auto& a : args)
+    argv.push_back (a.data());
+  apps::CommandLine cli ("[options]", "test");
+  apps::addDescriptorOptions (cli, settings, app_defaults);
+  return cli.parse (static_cast<int> (argv.size()), argv.data());
+}
+
+} // namespace
+
+TEST (AppCommandLine, PresetFirstThenTheFlagsGiven)
+{
+  features::MCHMMSettings s;
+  ASSERT_FALSE (parseDescriptor ({"--preset", "paper", "--smoothing-scale", "2"}, s));
+  const features::MCHMMSettings paper = features::MCHMMSettings::paper();
+  EXPECT_EQ (s.observations.rows, paper.observations.rows);
+  EXPECT_EQ (s.curvature_radius_ratio,
+             paper.curvature_radius_ratio); // not the default's
+  EXPECT_EQ (s.smoothing_scale, 2.0);       // the flag wins
+  // --observations applies to the preset's rows, whatever the order on the line.
+  features::MCHMMSettings t;
+  ASSERT_FALSE (
+      parseDescriptor ({"--observations", "si,bv,0,nd", "--preset", "paper"}, t));
+  EXPECT_EQ (geodesic::toString (t.observations.rows), "si,bv,0,nd");
+  // Registration's adjustments survive a preset; a flag given still wins.
+  features::MCHMMSettings r = features::MCHMMSettings::v1();
+  ASSERT_FALSE (parseDescriptor ({"--preset", "default", "--max-keypoints", "50"},
+                                 r,
+                                 apps::registrationDescriptorDefaults));
+  EXPECT_EQ (r.saliency.threshold, 0.02);
+  EXPECT_EQ (r.hmm.kmeans_restarts, 3);
+  EXPECT_EQ (r.saliency.max_keypoints, 50);
+  EXPECT_EQ (r.observations.rows, features::MCHMMSettings().observations.rows);
+  features::MCHMMSettings u;
+  EXPECT_EQ (parseDescriptor ({"--preset", "nope"}, u), std::optional<int> (2));
+  EXPECT_EQ (parseDescriptor ({"--hmm-states", "six"}, u), std::optional<int> (2));
 }

@@ -13,6 +13,8 @@
 #include "app_common.h"
 
 #include <algorithm>
+#include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <sstream>
 
@@ -173,52 +175,29 @@ writeInspection (const features::MCHMMDescriber& describer,
 
 } // namespace
 
-int
-run (int argc, char** argv)
-{
-  apps::CommandLine cli (
-      "MESH -o SIGNATURES.pcd [options]",
-      "Detects salient keypoints on MESH (.off, .ply, .obj, or a Stanford range-scan "
-      ".ply / organized .pcd,\nwhich is triangulated) and writes one MC-HMM signature "
-      "per keypoint (binary PCD).");
-  std::vector<std::string> mesh_paths;
-  std::string out_path, keypoints_in, keypoints_out, inspect_prefix;
-  int print_rings = 0, inspect = -1;
-  features::MCHMMSettings settings;
-  cli.setPositionals ("MESH", mesh_paths, 1, 1);
-  cli.add() (
-      "out,o", apps::optional (out_path, "FILE"), "output signatures (required)") (
-      "keypoints-out",
-      apps::optional (keypoints_out, "FILE"),
-      "also write the keypoints (PointNormal PCD; default SIGNATURES_keypoints.pcd)") (
-      "keypoints",
-      apps::optional (keypoints_in, "FILE"),
-      "describe these points (PCD, snapped to the nearest vertex) instead of detecting "
-      "keypoints") ("print-rings",
-                    apps::bound (print_rings, "N"),
-                    "print the geodesic rings of the first N keypoints") (
-      "inspect",
-      apps::optional (inspect, "K"),
-      "write what a person wants to see of keypoint number K (0-based, in the output "
-      "order): PREFIX_shape_index.ply (neighbourhood coloured by shape index), "
-      "PREFIX_viterbi.ply (ring samples coloured by Viterbi state), PREFIX_viterbi.png "
-      "(state path per ring) and PREFIX_states.png (state means)") (
-      "inspect-out",
-      apps::optional (inspect_prefix, "PREFIX"),
-      "output prefix for --inspect (default: SIGNATURES without extension)");
-  apps::addDescriptorOptions (cli, settings);
-  if (const auto status = cli.parse (argc, argv))
-    return *status;
-  const std::string mesh_path = mesh_paths.front();
-  if (out_path.empty()) {
-    pcl::console::print_error ("error: -o SIGNATURES.pcd is required (see --help)\n");
-    return 2;
-  }
-  if (keypoints_out.empty())
-    keypoints_out = out_path.substr (0, out_path.rfind ('.')) + "_keypoints.pcd";
-  if (!apps::prepareOutputPath (out_path) || !apps::prepareOutputPath (keypoints_out))
-    return 1;
+/// What to do with one mesh (several meshes in one run share everything else).
+struct Job {
+  std::string mesh_path, out_path, keypoints_out, inspect_prefix;
+};
 
+/// The flags that are not descriptor settings.
+struct Options {
+  std::string keypoints_in;
+  int print_rings = 0, inspect = -1;
+  /// Several meshes: the first one's d_K becomes every mesh's (when none is given), so
+  /// that their signatures can be matched.
+  bool share_support = false;
+};
+
+int
+describeMesh (const Job& job, const Options& options, features::MCHMMSettings& settings)
+{
+  const std::string& mesh_path = job.mesh_path;
+  const std::string& out_path = job.out_path;
+  const std::string& keypoints_out = job.keypoints_out;
+  const std::string& keypoints_in = options.keypoints_in;
+  const int print_rings = options.print_rings, inspect = options.inspect;
+  std::string inspect_prefix = job.inspect_prefix;
   apps::Stopwatch total;
   pcl::PolygonMesh::Ptr polygon_mesh (new pcl::PolygonMesh);
   io::MeshSource source;
@@ -240,6 +219,12 @@ run (int argc, char** argv)
   std::cerr << mesh_path << ": " << tri_mesh->numVertices() << " vertices, "
             << tri_mesh->numFaces() << " faces; " << tri_mesh->diagnostics().summary()
             << "\n";
+  if (options.share_support && !(settings.support_radius > 0.0)) {
+    settings.support_radius = settings.support_ratio * tri_mesh->boundingBoxDiagonal();
+    std::cerr << "      d_K = " << settings.support_radius << " ("
+              << settings.support_ratio
+              << " x this mesh's diagonal) for every mesh of this run\n";
+  }
 
   auto describer = std::make_shared<features::MCHMMDescriber> (settings);
   std::cerr << "[1/3] curvature and saliency...\n";
@@ -368,6 +353,93 @@ run (int argc, char** argv)
     pcl::console::print_error ("error: no keypoint could be described\n");
     return 1;
   }
+  return 0;
+}
+
+int
+run (int argc, char** argv)
+{
+  apps::CommandLine cli (
+      "MESH... -o SIGNATURES.pcd|DIR [options]",
+      "Detects salient keypoints on MESH (.off, .ply, .obj, or a Stanford range-scan "
+      ".ply / organized .pcd,\nwhich is triangulated) and writes one MC-HMM signature "
+      "per keypoint (binary PCD) and the keypoints.\nSeveral meshes (or --list): -o "
+      "is a folder (DIR/NAME.pcd, DIR/NAME_keypoints.pcd), and "
+      "unless\n--support-radius "
+      "is given the first mesh's d_K is used for all, so their signatures can be "
+      "matched\n(mchmm_match). Exit 1 when a mesh cannot be read or nothing could be "
+      "described.");
+  std::vector<std::string> mesh_paths;
+  std::string out_path, keypoints_out, inspect_prefix, list_path;
+  Options options;
+  features::MCHMMSettings settings;
+  cli.setPositionals ("MESH", mesh_paths, 0, -1);
+  cli.add() ("out,o",
+             apps::optional (out_path, "FILE|DIR"),
+             "output signatures (required; a folder with several meshes)") (
+      "list",
+      apps::optional (list_path, "FILE"),
+      "also describe the meshes listed in FILE, one path per line") (
+      "keypoints-out",
+      apps::optional (keypoints_out, "FILE"),
+      "also write the keypoints (PointNormal PCD; default SIGNATURES_keypoints.pcd)") (
+      "keypoints",
+      apps::optional (options.keypoints_in, "FILE"),
+      "describe these points (PCD, snapped to the nearest vertex) instead of detecting "
+      "keypoints (one mesh)") ("print-rings",
+                               apps::bound (options.print_rings, "N"),
+                               "print the geodesic rings of the first N keypoints") (
+      "inspect",
+      apps::optional (options.inspect, "K"),
+      "write what a person wants to see of keypoint number K (0-based, in the output "
+      "order): PREFIX_shape_index.ply (neighbourhood coloured by shape index), "
+      "PREFIX_viterbi.ply (ring samples coloured by Viterbi state), PREFIX_viterbi.png "
+      "(state path per ring) and PREFIX_states.png (state means)") (
+      "inspect-out",
+      apps::optional (inspect_prefix, "PREFIX"),
+      "output prefix for --inspect (default: SIGNATURES without extension; one mesh)");
+  apps::addDescriptorOptions (cli, settings);
+  if (const auto status = cli.parse (argc, argv))
+    return *status;
+  if (!list_path.empty()) {
+    std::ifstream list (list_path);
+    if (!list) {
+      pcl::console::print_error ("error: cannot read --list %s\n", list_path.c_str());
+      return 1;
+    }
+    for (std::string line; std::getline (list, line);)
+      if (!line.empty() && line[0] != '#')
+        mesh_paths.push_back (line);
+  }
+  const bool several = mesh_paths.size() > 1;
+  if (mesh_paths.empty() || out_path.empty() ||
+      (several && !(options.keypoints_in.empty() && keypoints_out.empty() &&
+                    inspect_prefix.empty() &&
+                    std::filesystem::path (out_path).extension() != ".pcd"))) {
+    pcl::console::print_error (
+        "error: a MESH and -o are required; with several meshes -o is a folder, and "
+        "--keypoints, --keypoints-out and --inspect-out take one mesh (see --help)\n");
+    return 2;
+  }
+  options.share_support = several;
+  std::vector<Job> jobs;
+  for (const auto& mesh_path : mesh_paths) {
+    Job job{mesh_path, out_path, keypoints_out, inspect_prefix};
+    if (several)
+      job.out_path = (std::filesystem::path (out_path) /
+                      (std::filesystem::path (mesh_path).stem().string() + ".pcd"))
+                         .string();
+    if (job.keypoints_out.empty())
+      job.keypoints_out =
+          job.out_path.substr (0, job.out_path.rfind ('.')) + "_keypoints.pcd";
+    if (!apps::prepareOutputPath (job.out_path) ||
+        !apps::prepareOutputPath (job.keypoints_out))
+      return 1;
+    jobs.push_back (job);
+  }
+  for (const auto& job : jobs)
+    if (const int status = describeMesh (job, options, settings); status != 0)
+      return status;
   return 0;
 }
 

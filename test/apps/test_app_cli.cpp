@@ -323,3 +323,36 @@ TEST (AppCommandLine, PresetFirstThenTheFlagsGiven)
   EXPECT_EQ (parseDescriptor ({"--preset", "nope"}, u), std::optional<int> (2));
   EXPECT_EQ (parseDescriptor ({"--hmm-states", "six"}, u), std::optional<int> (2));
 }
+
+TEST (AppCommandLine, DescribeSeveralMeshesIntoAFolderWithOneSharedDk)
+{
+  const std::string a = dataPath ("models/mushroom.off"),
+                    b = dataPath ("models/cow.off");
+  if (!fileExists (a) || !fileExists (b))
+    GTEST_SKIP() << "no " << a << " or " << b;
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / "pcl_mchmm_cli_several_test";
+  std::filesystem::remove_all (dir);
+  std::filesystem::create_directories (dir);
+  {
+    std::ofstream list (dir / "list.txt");
+    list << b << "\n";
+  }
+  const AppRun r = runApp ("mchmm_describe",
+                           a + " --list " + (dir / "list.txt").string() +
+                               " --max-keypoints 3 -o " + (dir / "out").string());
+  ASSERT_EQ (r.status, 0) << r.output;
+  for (const std::string name : {"mushroom", "cow"}) {
+    EXPECT_TRUE (std::filesystem::exists (dir / "out" / (name + ".pcd"))) << name;
+    EXPECT_TRUE (std::filesystem::exists (dir / "out" / (name + "_keypoints.pcd")));
+  }
+  // Both meshes are described with the first one's d_K.
+  const std::regex dk (R"(support radius d_K = ([0-9.e+-]+))");
+  std::vector<std::string> values;
+  for (std::sregex_iterator it (r.output.begin(), r.output.end(), dk), end; it != end;
+       ++it)
+    values.push_back ((*it)[1]);
+  ASSERT_EQ (values.size(), 2u) << r.output;
+  EXPECT_EQ (values[0], values[1]);
+  std::filesystem::remove_all (dir);
+}

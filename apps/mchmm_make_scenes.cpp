@@ -68,16 +68,6 @@ loadModel (const std::string& path, mesh::TriangleMesh& mesh, std::string& error
   return io::loadTriangleMesh (path, mesh, &error);
 }
 
-nlohmann::json
-rowMajor (const Eigen::Matrix4d& m)
-{
-  nlohmann::json a = nlohmann::json::array();
-  for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c)
-      a.push_back (m (r, c));
-  return a;
-}
-
 double
 polygonMeshArea (const pcl::PolygonMesh& mesh)
 {
@@ -296,8 +286,8 @@ run (int argc, char** argv)
            {"scale", m.scale},
            {"bbox_diagonal",
             m.scale * library[m.library_index]["bbox_diagonal"].get<double>()},
-           {"model_to_scene", rowMajor (m.model_to_scene)},
-           {"model_to_scene_similarity", rowMajor (m.similarity())},
+           {"model_to_scene", apps::rowMajor (m.model_to_scene)},
+           {"model_to_scene_similarity", apps::rowMajor (m.similarity())},
            {"occlusion", m.occlusion},
            {"visible_area", m.visible_area},
            {"total_area", m.total_area},
@@ -325,7 +315,7 @@ run (int argc, char** argv)
          "(pixels with a return won by the model, each weighted by its footprint)"},
         {"camera", camera_json},
         {"support_plane",
-         {{"plane_to_scene", rowMajor (scene.plane_to_scene)},
+         {{"plane_to_scene", apps::rowMajor (scene.plane_to_scene)},
           {"size", settings.plane_size}}},
         {"clutter", scene.clutter},
         {"scene_visible_area", scene.scene_area},

@@ -136,15 +136,11 @@ run (int argc, char** argv)
     is_inlier.assign (matches.size(), 0);
     for (const auto k : inlier_positions)
       is_inlier[k] = 1;
-    const Eigen::Matrix4d pose = ransac.getBestTransformationDouble();
-    nlohmann::json rows = nlohmann::json::array();
-    for (int r = 0; r < 4; ++r)
-      for (int c = 0; c < 4; ++c)
-        rows.push_back (pose (r, c));
     ransac_json = {{"converged", ransac.hasConverged()},
                    {"inlier_threshold", ransac_threshold},
                    {"inliers", inliers.size()},
-                   {"target_from_source_row_major", rows},
+                   {"target_from_source_row_major",
+                    apps::rowMajor (ransac.getBestTransformationDouble())},
                    {"message", ransac.getResult().message}};
     std::cerr << "RANSAC (threshold " << ransac_threshold << "): " << inliers.size()
               << " inliers" << (ransac.hasConverged() ? "" : ", no pose") << "\n";

@@ -240,12 +240,8 @@ run (int argc, char** argv)
               << h.verification.model_fraction << ", explained "
               << h.verification.explained << "\n  pose (model -> scene):\n"
               << h.pose << "\n";
-    nlohmann::json pose = nlohmann::json::array();
-    for (int r = 0; r < 4; ++r)
-      for (int c = 0; c < 4; ++c)
-        pose.push_back (h.pose (r, c));
     list.push_back ({{"model", h.name},
-                     {"model_to_scene", pose},
+                     {"model_to_scene", apps::rowMajor (h.pose)},
                      {"ransac_inliers", h.pose_inliers},
                      {"correspondences", h.correspondences},
                      {"visible_fraction", h.verification.visible_fraction},

@@ -428,6 +428,16 @@ prepareOutputPath (const std::string& path)
   return true;
 }
 
+nlohmann::json
+rowMajor (const Eigen::Matrix4d& m)
+{
+  nlohmann::json a = nlohmann::json::array();
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c)
+      a.push_back (m (r, c));
+  return a;
+}
+
 bool
 writeJson (const std::string& path, const nlohmann::json& json)
 {

@@ -182,6 +182,10 @@ addScoreOptions (CommandLine& cli, hmm::ScoreMatrixSettings& settings);
 bool
 prepareOutputPath (const std::string& path);
 
+/** \brief A 4x4 pose as a JSON array of 16 numbers, row by row. */
+nlohmann::json
+rowMajor (const Eigen::Matrix4d& m);
+
 /** \brief Writes JSON (indented) atomically; prints an error and returns false on
  * failure. */
 bool

@@ -356,3 +356,13 @@ TEST (AppCommandLine, DescribeSeveralMeshesIntoAFolderWithOneSharedDk)
   EXPECT_EQ (values[0], values[1]);
   std::filesystem::remove_all (dir);
 }
+
+TEST (AppCommandLine, AnExceptionEndsInAMessageAndExitOne)
+{
+  // std::filesystem::directory_iterator throws on a missing folder: the app's one
+  // exception boundary turns that into a message and exit status 1, not an abort.
+  const AppRun r = runApp ("mchmm_eval_recognition",
+                           "--scenes /nonexistent/pcl_mchmm --models m -o /tmp/r.json");
+  EXPECT_EQ (r.status, 1) << r.output;
+  EXPECT_NE (r.output.find ("error (file system)"), std::string::npos) << r.output;
+}

@@ -191,6 +191,35 @@ TEST (MCHMMEstimation, InvalidNeighbourhoodsGiveNaNSignaturesNotCrashes)
   }
 }
 
+TEST (MCHMMEstimation, KeypointsFartherThanTheSupportFromTheMeshGetNaN)
+{
+  // A keypoint off the surface used to snap to its nearest vertex, however far, and get
+  // a valid signature of a neighbourhood it is not in.
+  const pcl::PolygonMesh::Ptr mesh = bumpySphere();
+  pcl::PointCloud<pcl::PointXYZ> vertices;
+  pcl::fromPCLPointCloud2 (mesh->cloud, vertices);
+  const double d_K = 0.3;
+  auto keypoints = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+  const Eigen::Vector3f on = vertices[0].getVector3fMap();
+  keypoints->push_back (pcl::PointXYZ (on.x(), on.y(), on.z()));     // on the mesh
+  const Eigen::Vector3f near = on * (1.0f + 0.5f * d_K / on.norm()); // d_K / 2 out
+  keypoints->push_back (pcl::PointXYZ (near.x(), near.y(), near.z()));
+  const Eigen::Vector3f far = on * (1.0f + 3.0f * d_K / on.norm()); // 3 d_K out
+  keypoints->push_back (pcl::PointXYZ (far.x(), far.y(), far.z()));
+  MCHMMEstimation<pcl::PointXYZ> estimation;
+  estimation.setSettings (testSettings());
+  estimation.setRadiusSearch (d_K);
+  estimation.setInputCloud (keypoints);
+  estimation.setInputMesh (mesh);
+  pcl::PointCloud<MCHMMSignature> out;
+  estimation.compute (out);
+  ASSERT_EQ (out.size(), 3u);
+  EXPECT_TRUE (isValid (out[0]));
+  EXPECT_TRUE (isValid (out[1])); // within d_K: described at its nearest vertex
+  EXPECT_FALSE (isValid (out[2]));
+  EXPECT_EQ (estimation.getNumberOfInvalid(), 1u);
+}
+
 TEST (MCHMMDescriber, SkippingSaliencyLeavesTheDescriptionsUnchanged)
 {
   // sv is off by default, so the saliency map only picks keypoints: a caller with its

@@ -15,7 +15,7 @@ namespace pcl_mchmm {
  * baselines): the mesh input (search surface + polygons, ROPS-style), the support
  * radius (`setRadiusSearch`, default 5% of the bounding-box diagonal), the TriangleMesh
  * built in initCompute (cached while the surface and polygons do not change) and
- * keypoint -> nearest mesh vertex. */
+ * keypoint -> nearest mesh vertex (within d_K). */
 template <typename PointInT, typename PointOutT>
 class MeshFeatureBase : public pcl::Feature<PointInT, PointOutT> {
 public:
@@ -75,9 +75,12 @@ public:
 protected:
   bool
   initCompute () override;
-  /** \brief Nearest mesh vertex of each keypoint (-1 for a non-finite keypoint). */
+  /** \brief Nearest mesh vertex of each keypoint; -1 (a NaN descriptor) for a
+   * non-finite keypoint and for one farther than `max_distance` (d_K) from every
+   * vertex, which would otherwise be described by a neighbourhood it is not in (a
+   * PCL_WARN counts them). */
   std::vector<int>
-  keypointVertices () const;
+  keypointVertices (double max_distance) const;
   /** \brief d_K: the radius search when set, else `ratio` x the mesh's bounding-box
    * diagonal. */
   double

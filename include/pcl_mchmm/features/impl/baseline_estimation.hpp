@@ -3,7 +3,6 @@
 #include <pcl_mchmm/features/baseline_estimation.h>
 #include <pcl_mchmm/features/impl/mesh_feature_base.hpp>
 
-
 #include <cstring>
 #include <limits>
 
@@ -25,7 +24,7 @@ GeodesicSpinImageEstimation<PointInT, PointOutT>::computeFeature (PointCloudOut&
     output.clear();
     return;
   }
-  describer.describe (this->keypointVertices(), images);
+  describer.describe (this->keypointVertices (settings.support_radius), images);
   this->invalid_count_ = 0;
   for (std::size_t i = 0; i < images.size(); ++i) {
     if (images[i].valid &&
@@ -57,7 +56,7 @@ ExponentialMapEstimation<PointInT, PointOutT>::computeFeature (PointCloudOut& ou
     output.clear();
     return;
   }
-  describer.describe (this->keypointVertices(), descriptions);
+  describer.describe (this->keypointVertices (settings.support_radius), descriptions);
   this->invalid_count_ = 0;
   for (std::size_t i = 0; i < descriptions.size(); ++i) {
     const auto& d = descriptions[i];

@@ -47,7 +47,8 @@ void
 MCHMMEstimation<PointInT, PointOutT>::computeFeature (PointCloudOut& output)
 {
   std::vector<features::KeypointDescription> descriptions;
-  describer_->describe (this->keypointVertices(), descriptions);
+  describer_->describe (this->keypointVertices (describer_->supportRadius()),
+                        descriptions);
   this->invalid_count_ = 0;
   for (std::size_t i = 0; i < descriptions.size(); ++i) {
     const auto& d = descriptions[i];

@@ -5,6 +5,8 @@
 #include <pcl/common/point_tests.h>
 #include <pcl/conversions.h>
 
+#include <cmath>
+
 namespace pcl_mchmm {
 
 template <typename PointInT, typename PointOutT>
@@ -75,16 +77,28 @@ MeshFeatureBase<PointInT, PointOutT>::initCompute()
 
 template <typename PointInT, typename PointOutT>
 std::vector<int>
-MeshFeatureBase<PointInT, PointOutT>::keypointVertices() const
+MeshFeatureBase<PointInT, PointOutT>::keypointVertices (double max_distance) const
 {
   std::vector<int> vertices (indices_->size(), -1);
   pcl::Indices nn (1);
   std::vector<float> d2 (1);
+  std::size_t far = 0;
   for (std::size_t i = 0; i < indices_->size(); ++i) {
     const PointInT& p = (*input_)[(*indices_)[i]];
-    if (pcl::isFinite (p) && tree_->nearestKSearch (p, 1, nn, d2) == 1)
+    if (!pcl::isFinite (p) || tree_->nearestKSearch (p, 1, nn, d2) != 1)
+      continue;
+    if (std::sqrt (static_cast<double> (d2[0])) > max_distance)
+      ++far;
+    else
       vertices[i] = static_cast<int> (nn[0]);
   }
+  if (far > 0)
+    PCL_WARN ("[pcl_mchmm::%s::compute] %zu of %zu keypoints are farther than d_K = %g "
+              "from the mesh (NaN descriptor).\n",
+              getClassName().c_str(),
+              far,
+              indices_->size(),
+              max_distance);
   return vertices;
 }
 

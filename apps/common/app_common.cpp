@@ -189,8 +189,10 @@ CommandLine::parse (int argc, char** argv)
         nearest = name;
       }
     }
+    // Only a near miss is worth naming ("--thread", "--nosie"), not any flag at all.
+    const bool near = best <= std::max<std::size_t> (2, e.get_option_name().size() / 3);
     return fail ("unknown option '" + e.get_option_name() + "'" +
-                 (nearest.empty() ? "" : "; did you mean '" + nearest + "'?"));
+                 (near ? "; did you mean '" + nearest + "'?" : ""));
   }
   catch (const po::too_many_positional_options_error&) {
     return fail (positionals_ ? "too many " + positional_name_ + " arguments"

@@ -143,10 +143,10 @@ estimateRigidKabsch (const Eigen::Matrix3Xd& src,
  * Search: when pairs.size() <= exhaustive_limit, all triplets in lexicographic order;
  * otherwise PROSAC (Chum & Matas 2005) sampling with the adaptive stopping rule,
  * seeded. Each triplet passes the edge and area pre-checks, is solved by
- * estimateRigidKabsch, and scored by (number of inliers, then the smaller residual sum). The
- * best one is refined by least squares on its inliers (<= refine_iterations times).
- * Pairs whose points are non-finite are never inliers. Deterministic: same input and
- * seed => same result.
+ * estimateRigidKabsch, and scored by (number of inliers, then the smaller residual
+ * sum). The best one is refined by least squares on its inliers (<= refine_iterations
+ * times). Pairs whose points are non-finite are never inliers. Deterministic: same
+ * input and seed => same result.
  *
  * Optional normals: `source_normals[i]` is the unit normal of `source[i]` (likewise
  * for the target); they join the final least-squares fit with the weight of

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages pcl_mchmm needs, only when some are missing (apt-get needs root).
 set -euo pipefail
-PACKAGES=(build-essential cmake libpcl-dev libeigen3-dev libboost-dev libgtest-dev libbenchmark-dev nlohmann-json3-dev
-          ccache gnuplot-nox libxml2-utils xvfb xauth)
+PACKAGES=(build-essential cmake pkg-config libpcl-dev libeigen3-dev libboost-dev libboost-program-options-dev libgtest-dev
+          libbenchmark-dev nlohmann-json3-dev
+          ccache gnuplot-nox libxml2-utils xvfb xauth doxygen)
 missing=()
 for p in "${PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

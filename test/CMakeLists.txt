@@ -31,7 +31,8 @@ endif()
 # An outside project finds and links the installed library (find_package(pcl_mchmm) + pcl_mchmm::pcl_mchmm).
 add_test(NAME install_and_consume
          COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
-                 -DWORK_DIR=${PROJECT_BINARY_DIR}/consumer_test -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
+                 -DWORK_DIR=${PROJECT_BINARY_DIR}/consumer_test
+                 -DEXAMPLES_DIR=${PROJECT_SOURCE_DIR}/examples -DDATA_DIR=${PCL_MCHMM_DATA_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
 set_tests_properties(install_and_consume PROPERTIES TIMEOUT 600)
 pcl_mchmm_add_test(test_hmm SOURCES hmm/test_forward_backward.cpp hmm/test_sampler_viterbi.cpp hmm/test_fit.cpp hmm/test_scores.cpp LIBS pcl_mchmm_core)
 # test_forward_backward.cpp also checks the private forward-backward kernel (src/hmm/forward_backward.h) directly.
@@ -43,7 +44,16 @@ pcl_mchmm_add_test(test_geodesic SOURCES geodesic/test_fast_marching.cpp geodesi
 
 pcl_mchmm_add_test(test_features SOURCES features/test_mchmm_estimation.cpp LIBS pcl_mchmm)
 pcl_mchmm_add_test(test_keypoints SOURCES keypoints/test_mesh_saliency.cpp LIBS pcl_mchmm_core)
+pcl_mchmm_add_test(test_keypoint_class SOURCES keypoints/test_mesh_saliency_keypoint.cpp LIBS pcl_mchmm)
 pcl_mchmm_add_test(test_scenes SOURCES recognition/test_scene_generator.cpp LIBS pcl_mchmm_core)
 pcl_mchmm_add_test(test_baselines SOURCES features/test_baselines.cpp LIBS pcl_mchmm)
 pcl_mchmm_add_test(test_view_registration SOURCES registration/test_view_registration.cpp LIBS pcl_mchmm)
 pcl_mchmm_add_test(test_recognition SOURCES recognition/test_recognition.cpp LIBS pcl_mchmm)
+
+# Every app's command line (--help, unknown flags, defaults stated as the code uses them).
+if(TARGET pcl_mchmm_app_common)
+  pcl_mchmm_add_test(test_app_cli SOURCES apps/test_app_cli.cpp LIBS pcl_mchmm pcl_mchmm_app_common)
+  target_compile_definitions(test_app_cli PRIVATE PCL_MCHMM_APP_DIR="$<TARGET_FILE_DIR:mchmm_describe>")
+  add_dependencies(test_app_cli mchmm_describe mchmm_eval_tosca mchmm_register mchmm_make_scenes
+                   mchmm_recognize mchmm_eval_recognition)
+endif()

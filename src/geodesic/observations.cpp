@@ -97,6 +97,16 @@ toString (Observation observation)
   return "?";
 }
 
+std::string
+observationNames ()
+{
+  std::string out;
+  for (const auto& n : kObservationNames)
+    if (n.observation != Observation::Zero)
+      out += std::string (n.name) + ", ";
+  return out + "0";
+}
+
 bool
 parseObservation (const std::string& name, Observation& observation)
 {
@@ -121,8 +131,7 @@ parseObservationList (const std::string& text,
     Observation o;
     if (!parseObservation (name, o)) {
       setError (error,
-                "unknown observation '" + name +
-                    "' (si, bv, sv, nd, slope, rslope, dsi, rho, pdir, er, el, 0)");
+                "unknown observation '" + name + "' (" + observationNames() + ")");
       return false;
     }
     out.push_back (o);

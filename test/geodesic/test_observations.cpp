@@ -7,6 +7,7 @@
 
 #include "geodesic_test_utils.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -407,6 +408,13 @@ TEST (Observations, RowNames)
     ASSERT_TRUE (parseObservation (name, o)) << name;
     EXPECT_EQ (toString (o), name);
   }
+  // The help text's list is the parser's: every name in it parses.
+  const std::string all = observationNames();
+  std::vector<Observation> every;
+  std::string spaced = all;
+  spaced.erase (std::remove (spaced.begin(), spaced.end(), ' '), spaced.end());
+  ASSERT_TRUE (parseObservationList (spaced, every)) << all;
+  EXPECT_EQ (every.size(), 12u);
   std::string error;
   EXPECT_FALSE (parseObservationList ("si,,nd", rows, &error));
   EXPECT_FALSE (parseObservationList ("si,curl", rows, &error));

@@ -52,6 +52,10 @@ enum class Observation {
 std::string
 toString (Observation observation);
 
+/** \brief Every short name, comma-separated, for help texts and error messages. */
+std::string
+observationNames ();
+
 /** \brief Parses one short name (see toString). \return false on an unknown name. */
 bool
 parseObservation (const std::string& name, Observation& observation);

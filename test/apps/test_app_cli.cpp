@@ -1,0 +1,368 @@
+// Every app's command line: --help exits 0 and states the defaults the code uses, an
+// unknown flag, a stray argument or a bad number exits 2 with a message, and the mesh
+// may stand anywhere. The apps are run as a user runs them (their paths come from
+// CMake).
+#include <pcl_mchmm/common/data_directory.h>
+#include <pcl_mchmm/recognition/recognition_by_fitting.h>
+#include <pcl_mchmm/recognition/scene_generator.h>
+
+#include <gtest/gtest.h>
+
+#include "app_common.h"
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <optional>
+#include <regex>
+#include <string>
+#include <thread>
+
+using namespace pcl_mchmm;
+
+namespace {
+
+struct AppRun {
+  int status = -1;
+  std::string output; ///< stdout and stderr
+};
+
+AppRun
+runApp (const std::string& app, const std::string& args)
+{
+  AppRun r;
+  const std::string command =
+      std::string (PCL_MCHMM_APP_DIR) + "/" + app + " " + args + " 2>&1";
+  FILE* pipe = popen (command.c_str(), "r");
+  if (pipe == nullptr)
+    return r;
+  char buffer[4096];
+  while (std::fgets (buffer, sizeof (buffer), pipe) != nullptr)
+    r.output += buffer;
+  const int status = pclose (pipe);
+  r.status = WIFEXITED (status) ? WEXITSTATUS (status) : -1;
+  return r;
+}
+
+/// The defaults --help states: "--name VALUE_NAME (=default)" -> {name: default}.
+std::map<std::string, std::string>
+helpDefaults (const std::string& help)
+{
+  std::map<std::string, std::string> out;
+  const std::regex option (R"(--([a-z0-9-]+) [^ ]+ \(=([^)]*)\))");
+  for (std::sregex_iterator it (help.begin(), help.end(), option), end; it != end; ++it)
+    out[(*it)[1]] = (*it)[2];
+  return out;
+}
+
+const std::vector<std::string> kApps = {"mchmm_describe",
+                                        "mchmm_eval_tosca",
+                                        "mchmm_register",
+                                        "mchmm_make_scenes",
+                                        "mchmm_recognize",
+                                        "mchmm_eval_recognition",
+                                        "mchmm_match"};
+
+} // namespace
+
+TEST (AppCommandLine, HelpExitsZeroAndStatesTheThreadsDefault)
+{
+  for (const auto& app : kApps) {
+    const AppRun r = runApp (app, "--help");
+    EXPECT_EQ (r.status, 0) << app << "\n" << r.output;
+    EXPECT_NE (r.output.find ("Usage: " + app), std::string::npos) << app;
+    if (app != "mchmm_make_scenes") { // the scene generator is single-threaded
+      EXPECT_EQ (helpDefaults (r.output)["threads"], "0") << app;
+    }
+  }
+}
+
+TEST (AppCommandLine, UnknownFlagExitsTwoWithTheNearestFlag)
+{
+  for (const auto& app : kApps) {
+    const AppRun r = runApp (app, "--no-such-flag 3");
+    EXPECT_EQ (r.status, 2) << app << "\n" << r.output;
+    EXPECT_NE (r.output.find ("unknown option '--no-such-flag'"), std::string::npos)
+        << app << "\n"
+        << r.output;
+  }
+  // A near miss is not guessed ("--thread" used to run with 1 thread) but named.
+  const AppRun r = runApp ("mchmm_describe", "mesh.off -o x.pcd --thread 2");
+  EXPECT_EQ (r.status, 2) << r.output;
+  EXPECT_NE (r.output.find ("did you mean '--threads'?"), std::string::npos)
+      << r.output;
+  const AppRun s = runApp ("mchmm_make_scenes", "--models cat -o x --nosie 2");
+  EXPECT_EQ (s.status, 2) << s.output;
+  EXPECT_NE (s.output.find ("did you mean '--noise'?"), std::string::npos) << s.output;
+}
+
+TEST (AppCommandLine, StrayArgumentsAndBadNumbersExitTwo)
+{
+  EXPECT_EQ (runApp ("mchmm_describe", "a.off b.off -o x.pcd").status, 2);
+  EXPECT_EQ (runApp ("mchmm_describe", "-o x.pcd").status, 2); // no mesh
+  EXPECT_EQ (runApp ("mchmm_describe", "a.off -o x.pcd --support-ratio abc").status, 2);
+  EXPECT_EQ (runApp ("mchmm_describe", "a.off -o x.pcd --threads -1").status, 2);
+  EXPECT_EQ (runApp ("mchmm_describe", "a.off -o x.pcd --preset nope").status, 2);
+  EXPECT_EQ (runApp ("mchmm_register", "only_one_view.ply -o out").status, 2);
+  EXPECT_EQ (runApp ("mchmm_make_scenes", "--models cat -o x --noise abc").status, 2);
+  EXPECT_EQ (runApp ("mchmm_make_scenes", "--models cat -o x --count 0").status, 2);
+  EXPECT_EQ (runApp ("mchmm_eval_tosca", "stray --out r.json").status, 2);
+  EXPECT_EQ (runApp ("mchmm_eval_tosca", "--out r.json --score nope").status, 2);
+  EXPECT_EQ (runApp ("mchmm_recognize", "--scene s.ply -o r.json").status, 2); // models
+  EXPECT_EQ (runApp ("mchmm_eval_recognition", "--scenes d --models m").status, 2);
+  EXPECT_EQ (runApp ("mchmm_match", "a.pcd -o m.csv").status, 2); // one input
+  EXPECT_EQ (runApp ("mchmm_match", "a.pcd b.pcd c.pcd -o m.csv").status, 2);
+  // A missing input is an error with a message, not a crash.
+  const AppRun r =
+      runApp ("mchmm_describe", "no_such_mesh.off -o /tmp/pcl_mchmm_x.pcd");
+  EXPECT_EQ (r.status, 1) << r.output;
+  EXPECT_NE (r.output.find ("error"), std::string::npos) << r.output;
+}
+
+TEST (AppCommandLine, HelpStatesTheDescriptorDefaultsOfTheCode)
+{
+  const features::MCHMMSettings d;
+  for (const std::string app : {"mchmm_describe", "mchmm_eval_tosca"}) {
+    auto h = helpDefaults (runApp (app, "--help").output);
+    EXPECT_EQ (h["support-ratio"], apps::formatDefault (d.support_ratio)) << app;
+    EXPECT_EQ (h["max-keypoints"], apps::formatDefault (d.saliency.max_keypoints));
+    EXPECT_EQ (h["curvature-radius-ratio"],
+               apps::formatDefault (d.curvature_radius_ratio));
+    EXPECT_EQ (h["smoothing-scale"], apps::formatDefault (d.smoothing_scale));
+    EXPECT_EQ (h["hmm-restarts"], apps::formatDefault (d.hmm.restarts));
+    EXPECT_EQ (h["hmm-iterations"], apps::formatDefault (d.hmm.max_iterations));
+    EXPECT_EQ (h["kmeans-restarts"], apps::formatDefault (d.hmm.kmeans_restarts));
+    EXPECT_EQ (h["observations"], geodesic::toString (d.observations.rows));
+  }
+  EXPECT_EQ (helpDefaults (runApp ("mchmm_eval_tosca", "--help").output)["score"],
+             hmm::toString (hmm::ScoreMatrixSettings().type));
+  // Registration: preset v1 with its own adjustments, stated once each.
+  features::MCHMMSettings r = features::MCHMMSettings::v1();
+  apps::registrationDescriptorDefaults (r);
+  const std::string help = runApp ("mchmm_register", "--help").output;
+  auto h = helpDefaults (help);
+  EXPECT_EQ (h["max-keypoints"], apps::formatDefault (r.saliency.max_keypoints));
+  EXPECT_EQ (h["kmeans-restarts"], apps::formatDefault (r.hmm.kmeans_restarts));
+  EXPECT_EQ (h["hmm-iterations"], apps::formatDefault (r.hmm.max_iterations));
+  EXPECT_EQ (h["saliency-threshold"], apps::formatDefault (r.saliency.threshold));
+  EXPECT_EQ (h["observations"], geodesic::toString (r.observations.rows));
+  EXPECT_EQ (h["prefilter"], "10");
+  for (const std::string flag :
+       {"--max-keypoints", "--kmeans-restarts", "--hmm-iterations"}) {
+    const auto first = help.find (flag + " ");
+    EXPECT_EQ (help.find (flag + " ", first + 1), std::string::npos) << flag;
+  }
+}
+
+TEST (AppCommandLine, HelpStatesTheRecognitionAndSceneDefaultsOfTheCode)
+{
+  const recognition::RecognitionSettings d;
+  for (const std::string app : {"mchmm_recognize", "mchmm_eval_recognition"}) {
+    auto h = helpDefaults (runApp (app, "--help").output);
+    EXPECT_EQ (h["support-radius"], apps::formatDefault (d.support_radius)) << app;
+    EXPECT_EQ (h["model-keypoints"], apps::formatDefault (d.model_keypoints));
+    EXPECT_EQ (h["scene-keypoints"], apps::formatDefault (d.scene_keypoints));
+    EXPECT_EQ (h["prefilter"], apps::formatDefault (d.score.prefilter_top_k));
+    EXPECT_EQ (h["verify-fraction"],
+               apps::formatDefault (d.verification.min_visible_fraction));
+    EXPECT_EQ (h["kmeans-restarts"],
+               apps::formatDefault (d.descriptor.hmm.kmeans_restarts));
+    EXPECT_EQ (h["curvature-ratio"],
+               apps::formatDefault (d.descriptor.curvature_radius_ratio));
+    EXPECT_EQ (h["cache"], apps::defaultCacheDir());
+  }
+  const recognition::SceneSettings s;
+  auto h = helpDefaults (runApp ("mchmm_make_scenes", "--help").output);
+  EXPECT_EQ (h["seed"], apps::formatDefault (s.seed));
+  EXPECT_EQ (h["width"], apps::formatDefault (s.width));
+  EXPECT_EQ (h["noise"], apps::formatDefault (s.noise_sigma));
+  EXPECT_EQ (h["standoff"], apps::formatDefault (s.standoff));
+  EXPECT_EQ (h["size-range"],
+             apps::formatDefault (s.min_diagonal) + "," +
+                 apps::formatDefault (s.max_diagonal));
+}
+
+TEST (AppCommandLine, CacheFollowsXdgCacheHome)
+{
+  setenv ("XDG_CACHE_HOME", "/somewhere/cache", 1);
+  EXPECT_EQ (apps::defaultCacheDir(), "/somewhere/cache/pcl_mchmm/models");
+  setenv ("XDG_CACHE_HOME", "relative", 1); // not absolute: ignored, as the spec says
+  setenv ("HOME", "/home/someone", 1);
+  EXPECT_EQ (apps::defaultCacheDir(), "/home/someone/.cache/pcl_mchmm/models");
+}
+
+TEST (AppCommandLine, ThreadsZeroMeansAllCoresOrOmpNumThreadsAndIsClamped)
+{
+  const int cores =
+      std::max (1, static_cast<int> (std::thread::hardware_concurrency()));
+  unsetenv ("OMP_NUM_THREADS");
+  EXPECT_EQ (apps::resolveThreads (0), cores);
+  EXPECT_EQ (apps::resolveThreads (1000), cores);
+  EXPECT_EQ (apps::resolveThreads (1), 1);
+  setenv ("OMP_NUM_THREADS", "1", 1);
+  EXPECT_EQ (apps::resolveThreads (0), 1);
+  unsetenv ("OMP_NUM_THREADS");
+}
+
+TEST (AppCommandLine, MeshMayStandAnywhereAndThreadsAreClamped)
+{
+  const std::string mesh = dataPath ("models/mushroom.off");
+  if (!fileExists (mesh))
+    GTEST_SKIP() << "no " << mesh;
+  const std::string out =
+      (std::filesystem::temp_directory_path() / "pcl_mchmm_cli_test.pcd").string();
+  const int cores =
+      std::max (1, static_cast<int> (std::thread::hardware_concurrency()));
+  // Flags first, the mesh last; --threads far above the cores.
+  const AppRun r = runApp ("mchmm_describe",
+                           "--threads 64 -o " + out + " --max-keypoints 2 " + mesh);
+  EXPECT_EQ (r.status, 0) << r.output;
+  EXPECT_NE (r.output.find ("(" + std::to_string (cores) + " thread(s))"),
+             std::string::npos)
+      << r.output;
+  EXPECT_NE (r.output.find ("described 2 of 2 keypoints"), std::string::npos)
+      << r.output;
+  EXPECT_TRUE (std::filesystem::exists (out));
+  std::filesystem::remove (out);
+  std::filesystem::remove (
+      (std::filesystem::temp_directory_path() / "pcl_mchmm_cli_test_keypoints.pcd"));
+}
+
+TEST (AppCommandLine, MatchFindsEveryKeypointOfAMeshOnItselfAndTheIdentityPose)
+{
+  const std::string mesh = dataPath ("models/mushroom.off");
+  if (!fileExists (mesh))
+    GTEST_SKIP() << "no " << mesh;
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / "pcl_mchmm_cli_match_test";
+  std::filesystem::create_directories (dir);
+  const std::string sig = (dir / "sig.pcd").string();
+  ASSERT_EQ (
+      runApp ("mchmm_describe", mesh + " -o " + sig + " --max-keypoints 20").status, 0);
+  const std::string kp = (dir / "sig_keypoints.pcd").string();
+  const std::string out = (dir / "matches.json").string();
+  const AppRun r = runApp ("mchmm_match",
+                           sig + " " + sig + " -o " + out + " --source-keypoints " +
+                               kp + " --target-keypoints " + kp);
+  ASSERT_EQ (r.status, 0) << r.output;
+  std::ifstream in (out);
+  const nlohmann::json json = nlohmann::json::parse (in);
+  const auto& matches = json["correspondences"];
+  ASSERT_EQ (matches.size(), 20u) << json.dump();
+  for (const auto& m : matches) {
+    EXPECT_EQ (m["source"], m["target"]); // a signature is nearest to itself
+    EXPECT_TRUE (m["inlier"].get<bool>());
+  }
+  // (With 6 keypoints the a-contrario test calls 6 of 6 inliers chance: too few.)
+  ASSERT_TRUE (json["ransac"]["converged"].get<bool>()) << json.dump();
+  const auto& pose = json["ransac"]["target_from_source_row_major"];
+  for (int i = 0; i < 16; ++i)
+    EXPECT_NEAR (pose[i].get<double>(), i % 5 == 0 ? 1.0 : 0.0, 1e-4) << i;
+  // CSV is the other format: a header and one row per match.
+  const std::string csv = (dir / "matches.csv").string();
+  ASSERT_EQ (runApp ("mchmm_match", sig + " " + sig + " -o " + csv).status, 0);
+  std::ifstream csv_in (csv);
+  std::string line;
+  int rows = 0;
+  std::getline (csv_in, line);
+  EXPECT_EQ (line, "source,target,cost");
+  while (std::getline (csv_in, line))
+    ++rows;
+  EXPECT_EQ (rows, 20);
+  std::filesystem::remove_all (dir);
+}
+
+namespace {
+
+/// Parses `args` (after the program name) with the descriptor flags on `settings`.
+std::optional<int>
+parseDescriptor (
+    std::vector<std::string> args,
+    features::MCHMMSettings& settings,
+    const std::function<void (features::MCHMMSettings&)>& app_defaults = nullptr)
+{
+  args.insert (args.begin(), "app");
+  std::vector<char*> argv;
+  for (auto& a : args)
+    argv.push_back (a.data());
+  apps::CommandLine cli ("[options]", "test");
+  apps::addDescriptorOptions (cli, settings, app_defaults);
+  return cli.parse (static_cast<int> (argv.size()), argv.data());
+}
+
+} // namespace
+
+TEST (AppCommandLine, PresetFirstThenTheFlagsGiven)
+{
+  features::MCHMMSettings s;
+  ASSERT_FALSE (parseDescriptor ({"--preset", "paper", "--smoothing-scale", "2"}, s));
+  const features::MCHMMSettings paper = features::MCHMMSettings::paper();
+  EXPECT_EQ (s.observations.rows, paper.observations.rows);
+  EXPECT_EQ (s.curvature_radius_ratio,
+             paper.curvature_radius_ratio); // not the default's
+  EXPECT_EQ (s.smoothing_scale, 2.0);       // the flag wins
+  // --observations applies to the preset's rows, whatever the order on the line.
+  features::MCHMMSettings t;
+  ASSERT_FALSE (
+      parseDescriptor ({"--observations", "si,bv,0,nd", "--preset", "paper"}, t));
+  EXPECT_EQ (geodesic::toString (t.observations.rows), "si,bv,0,nd");
+  // Registration's adjustments survive a preset; a flag given still wins.
+  features::MCHMMSettings r = features::MCHMMSettings::v1();
+  ASSERT_FALSE (parseDescriptor ({"--preset", "default", "--max-keypoints", "50"},
+                                 r,
+                                 apps::registrationDescriptorDefaults));
+  EXPECT_EQ (r.saliency.threshold, 0.02);
+  EXPECT_EQ (r.hmm.kmeans_restarts, 3);
+  EXPECT_EQ (r.saliency.max_keypoints, 50);
+  EXPECT_EQ (r.observations.rows, features::MCHMMSettings().observations.rows);
+  features::MCHMMSettings u;
+  EXPECT_EQ (parseDescriptor ({"--preset", "nope"}, u), std::optional<int> (2));
+  EXPECT_EQ (parseDescriptor ({"--hmm-states", "six"}, u), std::optional<int> (2));
+}
+
+TEST (AppCommandLine, DescribeSeveralMeshesIntoAFolderWithOneSharedDk)
+{
+  const std::string a = dataPath ("models/mushroom.off"),
+                    b = dataPath ("models/cow.off");
+  if (!fileExists (a) || !fileExists (b))
+    GTEST_SKIP() << "no " << a << " or " << b;
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / "pcl_mchmm_cli_several_test";
+  std::filesystem::remove_all (dir);
+  std::filesystem::create_directories (dir);
+  {
+    std::ofstream list (dir / "list.txt");
+    list << b << "\n";
+  }
+  const AppRun r = runApp ("mchmm_describe",
+                           a + " --list " + (dir / "list.txt").string() +
+                               " --max-keypoints 3 -o " + (dir / "out").string());
+  ASSERT_EQ (r.status, 0) << r.output;
+  for (const std::string name : {"mushroom", "cow"}) {
+    EXPECT_TRUE (std::filesystem::exists (dir / "out" / (name + ".pcd"))) << name;
+    EXPECT_TRUE (std::filesystem::exists (dir / "out" / (name + "_keypoints.pcd")));
+  }
+  // Both meshes are described with the first one's d_K.
+  const std::regex dk (R"(support radius d_K = ([0-9.e+-]+))");
+  std::vector<std::string> values;
+  for (std::sregex_iterator it (r.output.begin(), r.output.end(), dk), end; it != end;
+       ++it)
+    values.push_back ((*it)[1]);
+  ASSERT_EQ (values.size(), 2u) << r.output;
+  EXPECT_EQ (values[0], values[1]);
+  std::filesystem::remove_all (dir);
+}
+
+TEST (AppCommandLine, AnExceptionEndsInAMessageAndExitOne)
+{
+  // std::filesystem::directory_iterator throws on a missing folder: the app's one
+  // exception boundary turns that into a message and exit status 1, not an abort.
+  const AppRun r = runApp ("mchmm_eval_recognition",
+                           "--scenes /nonexistent/pcl_mchmm --models m -o /tmp/r.json");
+  EXPECT_EQ (r.status, 1) << r.output;
+  EXPECT_NE (r.output.find ("error (file system)"), std::string::npos) << r.output;
+}

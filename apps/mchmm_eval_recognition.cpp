@@ -7,6 +7,7 @@
 #include "recognition_app_common.h"
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -340,7 +341,7 @@ run (int argc, char** argv)
                         cache = apps::defaultCacheDir();
   std::vector<std::string> models;
   int max_scenes = -1;
-  double model_size = 275.0;
+  double model_size = recognition::kDefaultModelDiagonal;
   bool no_baseline = false, diagnose = false;
   recognition::RecognitionSettings settings;
   cli.add() ("scenes",
@@ -400,6 +401,29 @@ run (int argc, char** argv)
   if (baseline && !(descriptor == DescriptorType::SHOT && grouping == GroupingType::GC))
     runs.push_back (std::make_unique<MethodRun> (
         DescriptorType::SHOT, GroupingType::GC, settings, diagnose));
+  // A model has one physical size: scenes generated at other sizes than the library's
+  // would be scored against the wrong scale (issue #17: 0.28 instead of 0.96).
+  if (std::ifstream index{dir + "/scenes.json"}) {
+    const nlohmann::json meta = nlohmann::json::parse (index, nullptr, false);
+    const nlohmann::json* range = meta.is_object() && meta.contains ("settings") &&
+                                          meta["settings"].is_object() &&
+                                          meta["settings"].contains ("size_range")
+                                      ? &meta["settings"]["size_range"]
+                                      : nullptr;
+    if (range != nullptr && range->is_array() && range->size() == 2 &&
+        (*range)[0].is_number() && (*range)[1].is_number()) {
+      const double lo = (*range)[0].get<double>(), hi = (*range)[1].get<double>();
+      if (!(std::abs (lo - model_size) <= 1e-6 * model_size &&
+            std::abs (hi - model_size) <= 1e-6 * model_size)) {
+        std::cerr << "error: " << dir << "/scenes.json places models at " << lo << "-"
+                  << hi << " mm but the library is scaled to " << model_size
+                  << " mm (--model-size); generate the scenes with --size-range "
+                  << model_size << "," << model_size << " or pass the matching "
+                  << "--model-size\n";
+        return 2;
+      }
+    }
+  }
   for (auto& r : runs)
     if (!r->loadLibrary (models, model_size, cache))
       return 1;

@@ -121,7 +121,9 @@ run (int argc, char** argv)
       "seed", apps::bound (settings.seed, "S"), "master seed") (
       "size-range",
       apps::bound (size_range, "A,B"),
-      "bounding-box diagonal range of placed models, mm") (
+      "bounding-box diagonal range of placed models, mm (one size by default, the "
+      "size the recognizer scales its library to; mchmm_eval_recognition refuses "
+      "scenes whose range differs from its --model-size)") (
       "models-per-scene", apps::bound (models_per_scene, "A,B"), "models per scene") (
       "width", apps::bound (settings.width, "W"), "image width, pixels (2..16384)") (
       "height", apps::bound (settings.height, "H"), "image height, pixels (2..16384)") (

@@ -113,7 +113,7 @@ run (int argc, char** argv)
   std::string scene_path, out, shot, desc_name = "mchmm", group_name = "fitting",
                                      cache = apps::defaultCacheDir(), vp_text = "0,0,0";
   std::vector<std::string> models;
-  double model_size = 275.0, voxel = 0.0;
+  double model_size = recognition::kDefaultModelDiagonal, voxel = 0.0;
   recognition::RecognitionSettings settings;
   cli.add() ("models",
              po::value (&models)->multitoken()->required()->value_name ("M..."),

@@ -7,6 +7,7 @@
 #include <pcl_mchmm/common/data_directory.h>
 #include <pcl_mchmm/io/mesh_io.h>
 #include <pcl_mchmm/recognition/recognition_by_fitting.h>
+#include <pcl_mchmm/recognition/scene_generator.h>
 
 #include <pcl/console/print.h>
 
@@ -46,8 +47,8 @@ addRecognitionOptions (CommandLine& cli,
       "model-size",
       bound (model_size, "MM"),
       "bounding-box diagonal every model is scaled to (0 = the models' own size, e.g. "
-      "UWA files in metres; the generated benchmark scenes use --size-range 275,275)") (
-      "cache", bound (cache_dir, "DIR"), "model descriptor cache") (
+      "UWA files in metres); mchmm_make_scenes places models at the same size by "
+      "default") ("cache", bound (cache_dir, "DIR"), "model descriptor cache") (
       "support-radius", bound (s.support_radius, "R"), "shared d_K in scene units") (
       "model-keypoints", bound (s.model_keypoints, "N"), "keypoints per model") (
       "scene-keypoints", bound (s.scene_keypoints, "N"), "cap on scene keypoints") (

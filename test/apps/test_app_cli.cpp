@@ -366,3 +366,50 @@ TEST (AppCommandLine, AnExceptionEndsInAMessageAndExitOne)
   EXPECT_EQ (r.status, 1) << r.output;
   EXPECT_NE (r.output.find ("error (file system)"), std::string::npos) << r.output;
 }
+
+TEST (AppCommandLine, GeneratedScenesAndTheRecognizerAgreeByDefault)
+{
+  // Issue #17: the documented commands, run as written (no size flags), must give a
+  // working benchmark: the generator places every model at the size the recognizer
+  // scales its library to, and scenes made at another size are refused, not scored.
+  for (const char* m : {"armadillo", "bull"})
+    if (!fileExists (dataPath (std::string ("models/") + m + ".off")))
+      GTEST_SKIP() << "no models/" << m << ".off";
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / "pcl_mchmm_cli_scenes_test";
+  std::filesystem::remove_all (dir);
+  const std::string scenes = (dir / "scenes").string(),
+                    other = (dir / "other").string();
+  ASSERT_EQ (runApp ("mchmm_make_scenes",
+                     "--models armadillo bull --count 2 --seed 1 -o " + scenes)
+                 .status,
+             0);
+  const AppRun r =
+      runApp ("mchmm_eval_recognition",
+              "--scenes " + scenes + " --models armadillo bull --no-baseline --out " +
+                  (dir / "r.json").string() + " --cache " + (dir / "cache").string());
+  ASSERT_EQ (r.status, 0) << r.output;
+  std::ifstream in (dir / "r.json");
+  const nlohmann::json result = nlohmann::json::parse (in);
+  EXPECT_EQ (result["model_size"].get<double>(), recognition::kDefaultModelDiagonal);
+  EXPECT_EQ (result["scenes"].get<int>(), 2);
+  // Both models are in both scenes (a 2-model library gives all its models); at the
+  // right scale the clearly visible ones are found, with no false positive.
+  EXPECT_GT (result["rate_all"].get<double>(), 0.49) << r.output;
+  EXPECT_EQ (result["false_positives"].get<int>(), 0) << r.output;
+
+  ASSERT_EQ (
+      runApp ("mchmm_make_scenes",
+              "--models armadillo bull --count 1 --seed 1 --size-range 150,400 -o " +
+                  other)
+          .status,
+      0);
+  const AppRun mismatch =
+      runApp ("mchmm_eval_recognition",
+              "--scenes " + other + " --models armadillo bull --no-baseline --out " +
+                  (dir / "r2.json").string());
+  EXPECT_EQ (mismatch.status, 2) << mismatch.output;
+  EXPECT_NE (mismatch.output.find ("--model-size"), std::string::npos);
+  EXPECT_FALSE (std::filesystem::exists (dir / "r2.json"));
+  std::filesystem::remove_all (dir);
+}

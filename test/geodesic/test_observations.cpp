@@ -15,26 +15,43 @@ namespace pcl_mchmm {
 namespace geodesic {
 namespace {
 
+/// The unit sphere's rings at vertex 0 (d_K = 0.6) with exact radial normals: the
+/// closed-form cases below.
+struct SphereRings {
+  const double R = 1.0;
+  const mesh::TriangleMesh m = mesh::makeIcosphere (R, 4);
+  KeypointRings kp;
+  std::vector<Eigen::Vector3d> normals;
+
+  bool
+  compute ()
+  {
+    RingSettings rs;
+    rs.support_radius = 0.6;
+    GeodesicRingExtractor ex (m, rs);
+    normals.resize (m.numVertices());
+    for (int i = 0; i < m.numVertices(); ++i)
+      normals[i] = m.vertex (i).normalized();
+    return ex.compute (0, normals[0], kp);
+  }
+};
+
 TEST (Observations, SphereMatchesClosedForm)
 {
   // Sphere of radius R, exact radial normals, si = 1 (a cap), saliency = x coordinate
   // (linear: barycentric interpolation is exact). At geodesic distance d: bv = R
   // (cos(d/R) - 1) / d_K, nd = 2 sin(d / 2R).
-  const double R = 1.0;
-  const mesh::TriangleMesh m = mesh::makeIcosphere (R, 4);
-  RingSettings rs;
-  rs.support_radius = 0.6;
-  GeodesicRingExtractor ex (m, rs);
-  KeypointRings kp;
+  SphereRings sphere;
+  ASSERT_TRUE (sphere.compute());
+  const double R = sphere.R;
+  const mesh::TriangleMesh& m = sphere.m;
+  const KeypointRings& kp = sphere.kp;
+  const std::vector<Eigen::Vector3d>& normals = sphere.normals;
   const int v = 0;
-  const Eigen::Vector3d n0 = m.vertex (v).normalized();
-  ASSERT_TRUE (ex.compute (v, n0, kp));
+  const Eigen::Vector3d n0 = normals[v];
   std::vector<double> si (m.numVertices(), 1.0), sal (m.numVertices());
-  std::vector<Eigen::Vector3d> normals (m.numVertices());
-  for (int i = 0; i < m.numVertices(); ++i) {
-    normals[i] = m.vertex (i).normalized();
+  for (int i = 0; i < m.numVertices(); ++i)
     sal[i] = m.vertex (i).x();
-  }
   VertexFields fields;
   fields.shape_index = &si;
   fields.normals = &normals;
@@ -79,24 +96,18 @@ TEST (Observations, RadialRowsOnASphereMatchClosedForm)
   // On a sphere of radius R, a sample at geodesic distance d from the keypoint lies at
   // chord 2 R sin(d / 2R) and height R (cos(d/R) - 1) over the keypoint's tangent
   // plane: er = 2 R sin(d / 2R) / d_r, el = R (cos(d/R) - 1) / d_r, rho = r / K.
-  const double R = 1.0;
-  const mesh::TriangleMesh m = mesh::makeIcosphere (R, 4);
-  RingSettings rs;
-  rs.support_radius = 0.6;
-  GeodesicRingExtractor ex (m, rs);
-  KeypointRings kp;
-  ASSERT_TRUE (ex.compute (0, m.vertex (0).normalized(), kp));
-  std::vector<Eigen::Vector3d> normals (m.numVertices());
-  for (int i = 0; i < m.numVertices(); ++i)
-    normals[i] = m.vertex (i).normalized();
+  SphereRings sphere;
+  ASSERT_TRUE (sphere.compute());
+  const double R = sphere.R;
+  const KeypointRings& kp = sphere.kp;
   VertexFields fields;
-  fields.normals = &normals;
+  fields.normals = &sphere.normals;
   ObservationSettings os;
   os.rows = {
       Observation::EuclideanRatio, Observation::RingRadius, Observation::Elevation};
   std::vector<Eigen::MatrixXd> obs;
   std::string error;
-  ASSERT_TRUE (computeObservations (m, kp, fields, os, obs, &error)) << error;
+  ASSERT_TRUE (computeObservations (sphere.m, kp, fields, os, obs, &error)) << error;
   // Errors as lengths (row x d_r) over their bound 1e-3 + 1e-2 d_r: the faces of the
   // polyhedral sphere lie up to ~1e-3 inside it, and fast marching adds up to ~1 % of
   // the distance.

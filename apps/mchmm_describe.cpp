@@ -2,6 +2,7 @@
 // signatures.
 #include <pcl_mchmm/common/atomic_write.h>
 #include <pcl_mchmm/features/mchmm_estimation.h>
+#include <pcl_mchmm/io/checked_io.h>
 #include <pcl_mchmm/io/mesh_io.h>
 
 #include <pcl/common/point_tests.h>
@@ -265,7 +266,7 @@ main (int argc, char** argv)
   pcl::IndicesPtr keypoint_indices (new pcl::Indices);
   if (!keypoints_in.empty()) {
     pcl::PointCloud<pcl::PointXYZ> given;
-    if (pcl::io::loadPCDFile (keypoints_in, given) < 0 || given.empty()) {
+    if (!io::loadPCDFileChecked (keypoints_in, given) || given.empty()) {
       pcl::console::print_error ("error: %s: cannot read keypoints\n",
                                  keypoints_in.c_str());
       return 1;

@@ -1,6 +1,8 @@
 // mchmm_eval_recognition: recognition rate vs occlusion on generated scenes (GitHub
 // issue #7), MC-HMM recognition by fitting against PCL's classic SHOT +
 // GeometricConsistencyGrouping pipeline (same ICP and verification) in the same run.
+#include <pcl_mchmm/recognition/scene_truth.h>
+
 #include <pcl/kdtree/kdtree_flann.h>
 
 #include "app_common.h"
@@ -55,16 +57,6 @@ struct Instance {
   bool correct = false;
   double rot_err = -1.0, trans_err = -1.0, diag = 0.0;
 };
-
-Eigen::Matrix4d
-fromRowMajor (const nlohmann::json& a)
-{
-  Eigen::Matrix4d m;
-  for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c)
-      m (r, c) = a.at (r * 4 + c).get<double>();
-  return m;
-}
 
 /** Stage-by-stage account of one ground-truth instance, before the loop runs:
  *  - keypoints: scene keypoints on the instance (a model keypoint, posed by the truth,
@@ -174,7 +166,7 @@ public:
    * an error. */
   bool
   runScene (const std::string& name,
-            const nlohmann::json& truth,
+            const recognition::SceneTruth& truth,
             const std::shared_ptr<const mesh::TriangleMesh>& scene,
             double load_seconds)
   {
@@ -194,17 +186,17 @@ public:
         vertices->push_back (pcl::PointXYZ (v.x(), v.y(), v.z()));
       pcl::KdTreeFLANN<pcl::PointXYZ> tree;
       tree.setInputCloud (vertices);
-      for (const auto& gt : truth["models"]) {
+      for (const auto& gt : truth.models) {
         int index = -1;
         for (int k = 0; k < rec_.numModels(); ++k)
-          if (rec_.model (k).name == gt["name"].get<std::string>())
+          if (rec_.model (k).name == gt.name)
             index = k;
         nlohmann::json d;
         if (index >= 0)
-          d = diagnoseInstance (rec_, tree, index, fromRowMajor (gt["model_to_scene"]));
+          d = diagnoseInstance (rec_, tree, index, gt.model_to_scene);
         if (!d.is_null())
-          std::cerr << "  diagnose " << gt["name"].get<std::string>() << " (occlusion "
-                    << gt["occlusion"].get<double>() << "): " << d.dump() << "\n";
+          std::cerr << "  diagnose " << gt.name << " (occlusion " << gt.occlusion
+                    << "): " << d.dump() << "\n";
         diagnostics.push_back (d);
       }
       diagnose_seconds = dclock.seconds();
@@ -224,13 +216,13 @@ public:
     nlohmann::json reported = nlohmann::json::array();
     std::vector<char> used (found.size(), 0);
     const std::size_t first = instances_.size();
-    for (const auto& gt : truth["models"]) {
+    for (const auto& gt : truth.models) {
       Instance inst;
       inst.scene = name;
-      inst.name = gt["name"].get<std::string>();
-      inst.occlusion = gt["occlusion"].get<double>();
-      inst.diag = gt["bbox_diagonal"].get<double>();
-      const Eigen::Matrix4d T = fromRowMajor (gt["model_to_scene"]);
+      inst.name = gt.name;
+      inst.occlusion = gt.occlusion;
+      inst.diag = gt.bbox_diagonal;
+      const Eigen::Matrix4d& T = gt.model_to_scene;
       for (std::size_t k = 0; k < found.size(); ++k)
         if (found[k].name == inst.name) {
           recognition::poseError (found[k].pose, T, inst.rot_err, inst.trans_err);
@@ -264,7 +256,7 @@ public:
            {"translation_error", instances_[i].trans_err},
            {"diagnosis", diagnose_ ? diagnostics[i - first] : nlohmann::json()}});
     }
-    std::cerr << label_ << " " << name << ": " << ok << "/" << truth["models"].size()
+    std::cerr << label_ << " " << name << ": " << ok << "/" << truth.models.size()
               << " correct, " << fp << " false positive(s), " << s << " s (load "
               << load_seconds << " s; setup " << t.scene_setup << ", describe "
               << t.scene_describe << ", match " << t.matching << ", hypotheses "
@@ -425,21 +417,17 @@ main (int argc, char** argv)
     if (!r->loadLibrary (models, model_size, cache))
       return 1;
   for (const auto& name : scenes) {
-    std::ifstream in (dir + "/" + name + ".json");
-    nlohmann::json truth;
-    try {
-      in >> truth;
-    }
-    catch (const std::exception& e) {
-      std::cerr << "error: " << name << ".json: " << e.what() << "\n";
+    // Validated by the library: a missing field, a wrong type, an occlusion outside
+    // [0, 1] or a non-rigid pose is an error, never an exception or a scored truth.
+    recognition::SceneTruth truth;
+    std::string error;
+    if (!recognition::readSceneTruth (dir + "/" + name + ".json", truth, &error)) {
+      std::cerr << "error: " << error << "\n";
       return 1;
     }
-    std::string error;
     apps::Stopwatch clock;
-    const std::shared_ptr<const mesh::TriangleMesh> scene =
-        apps::loadScene (dir + "/" + truth["mesh"].get<std::string>(),
-                         settings.verification.viewpoint,
-                         error);
+    const std::shared_ptr<const mesh::TriangleMesh> scene = apps::loadScene (
+        dir + "/" + truth.mesh, settings.verification.viewpoint, error);
     if (!scene) {
       std::cerr << "error: " << error << "\n";
       return 1;

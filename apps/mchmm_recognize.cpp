@@ -3,6 +3,8 @@
 // optionally, a screenshot with the recognised models overlaid on the scene in colours
 // (the paper's Fig. 7). Point clouds without faces (e.g. UWA's chef.pcd / rs1.pcd) are
 // triangulated first (voxel grid + normals + greedy projection).
+#include <pcl_mchmm/io/checked_io.h>
+
 #include <pcl/features/normal_3d_omp.h>
 #include <pcl/filters/voxel_grid.h>
 #include <pcl/io/pcd_io.h>
@@ -51,8 +53,7 @@ triangulateCloud (const std::string& path,
                   std::string& error)
 {
   pcl::PointCloud<pcl::PointXYZ>::Ptr raw (new pcl::PointCloud<pcl::PointXYZ>);
-  if (pcl::io::loadPCDFile (path, *raw) != 0) {
-    error = "cannot read " + path;
+  if (!io::loadPCDFileChecked (path, *raw, &error)) {
     return nullptr;
   }
   pcl::PointCloud<pcl::PointXYZ>::Ptr cloud (new pcl::PointCloud<pcl::PointXYZ>);

@@ -7,6 +7,7 @@
 // library (registration/pairwise_registration.h, view_graph.h, multiview_icp.h); this
 // file loads, describes, evaluates and writes.
 #include <pcl_mchmm/common/atomic_write.h>
+#include <pcl_mchmm/io/checked_io.h>
 #include <pcl_mchmm/io/mesh_io.h>
 #include <pcl_mchmm/mesh/neighborhood.h>
 #include <pcl_mchmm/mesh/stanford_conf.h>
@@ -150,9 +151,9 @@ loadView (const std::string& path, int stride, View& view)
     // Range scans: subsample the scanner grid before meshing (cheaper description, same
     // surface).
     Cloud organized;
-    const int rc = ext == ".ply" ? pcl::io::loadPLYFile (path, organized)
-                                 : pcl::io::loadPCDFile (path, organized);
-    if (rc >= 0 && organized.height > 1) {
+    const bool read = ext == ".ply" ? io::loadPLYFileChecked (path, organized)
+                                    : io::loadPCDFileChecked (path, organized);
+    if (read && organized.height > 1) {
       Cloud sub;
       sub.width = (organized.width + stride - 1) / stride;
       sub.height = (organized.height + stride - 1) / stride;
@@ -245,7 +246,7 @@ loadCached (const std::string& dir,
   int id;
   while (side >> id)
     ids.push_back (id);
-  if (pcl::io::loadPCDFile (base + ".pcd", out) < 0 || out.size() != ids.size())
+  if (!io::loadPCDFileChecked (base + ".pcd", out) || out.size() != ids.size())
     return false;
   for (int v : ids)
     if (v < 0 || v >= view.mesh->numVertices())

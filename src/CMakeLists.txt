@@ -8,6 +8,8 @@
 set(PCL_MCHMM_COMMON_SOURCES
   common/data_directory.cpp
   common/atomic_write.cpp
+  common/file_checks.cpp
+  common/gnuplot.cpp
 )
 set(PCL_MCHMM_MESH_SOURCES
   mesh/triangle_mesh.cpp
@@ -43,6 +45,7 @@ set(PCL_MCHMM_KEYPOINTS_SOURCES
 
 set(PCL_MCHMM_SCENES_SOURCES
   recognition/scene_generator.cpp
+  recognition/scene_truth.cpp
 )
 
 # Baselines (method.md §8): geodesic spin image, exponential map descriptor (Eigen only).
@@ -68,6 +71,10 @@ target_include_directories(pcl_mchmm_core PUBLIC
   $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(pcl_mchmm_core PUBLIC Eigen3::Eigen)
+# nlohmann_json (header-only) reads the scene ground truth; BUILD_INTERFACE keeps it out
+# of the installed package's link interface.
+find_package(nlohmann_json 3 REQUIRED)
+target_link_libraries(pcl_mchmm_core PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 if(OpenMP_CXX_FOUND)
   target_link_libraries(pcl_mchmm_core PUBLIC OpenMP::OpenMP_CXX)
 endif()
@@ -77,6 +84,7 @@ target_compile_options(pcl_mchmm_core PRIVATE -Wall -Wextra)
 # --- PCL glue -------------------------------------------------------------------------------------------
 set(PCL_MCHMM_IO_SOURCES
   io/mesh_io.cpp
+  io/checked_io.cpp
 )
 set(PCL_MCHMM_FEATURES_SOURCES
   point_types.cpp

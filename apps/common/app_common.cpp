@@ -1,6 +1,7 @@
 #include "app_common.h"
 
 #include <pcl_mchmm/common/atomic_write.h>
+#include <pcl_mchmm/common/gnuplot.h>
 #include <pcl_mchmm/io/mesh_io.h>
 
 #include <pcl/console/parse.h>
@@ -192,37 +193,27 @@ writeJson (const std::string& path, const nlohmann::json& json)
 
 namespace {
 
-/// Runs a gnuplot script whose output is `png_path`.tmp.png, then moves it into place.
+/// Renders through the library (pcl_mchmm/common/gnuplot.h): the PNG path never enters
+/// the script, and the PNG appears atomically.
 bool
 runGnuplot (const std::string& png_path, const std::string& script)
 {
-  FILE* pipe = popen ("gnuplot 2>&1", "w");
-  if (pipe == nullptr) {
-    pcl::console::print_error ("error: cannot start gnuplot (install gnuplot-nox)\n");
-    return false;
-  }
-  std::fwrite (script.data(), 1, script.size(), pipe);
-  if (pclose (pipe) != 0) {
-    std::remove ((png_path + ".tmp.png").c_str());
-    pcl::console::print_error ("error: gnuplot failed to write %s\n", png_path.c_str());
-    return false;
-  }
-  if (std::rename ((png_path + ".tmp.png").c_str(), png_path.c_str()) != 0) {
-    pcl::console::print_error ("error: cannot write %s\n", png_path.c_str());
+  std::string error;
+  if (!renderGnuplotPNG (png_path, script, 900, 600, &error)) {
+    pcl::console::print_error ("error: %s\n", error.c_str());
     return false;
   }
   return true;
 }
 
+/// Titles and labels may come from file names: quoted, never spliced raw.
 std::string
-plotHeader (const std::string& png_path,
-            const std::string& title,
+plotHeader (const std::string& title,
             const std::string& xlabel,
             const std::string& ylabel)
 {
-  return "set terminal pngcairo size 900,600 noenhanced\nset output '" + png_path +
-         ".tmp.png'\nset title '" + title + "'\nset xlabel '" + xlabel +
-         "'\nset ylabel '" + ylabel + "'\n";
+  return "set title " + gnuplotQuote (title) + "\nset xlabel " + gnuplotQuote (xlabel) +
+         "\nset ylabel " + gnuplotQuote (ylabel) + "\n";
 }
 
 } // namespace
@@ -236,7 +227,7 @@ plotMatrix (const std::string& png_path,
             const std::string& extra_commands)
 {
   return runGnuplot (png_path,
-                     plotHeader (png_path, title, xlabel, ylabel) + extra_commands +
+                     plotHeader (title, xlabel, ylabel) + extra_commands +
                          "\nplot '-' matrix with image notitle\n" + matrix_rows +
                          "e\n");
 }
@@ -250,12 +241,11 @@ plotCurves (const std::string& png_path,
             const std::string& extra_commands)
 {
   std::ostringstream script;
-  script << plotHeader (png_path, title, xlabel, ylabel)
-         << "set grid\nset key bottom right\n"
+  script << plotHeader (title, xlabel, ylabel) << "set grid\nset key bottom right\n"
          << extra_commands << "\nplot ";
   for (std::size_t c = 0; c < curves.size(); ++c)
-    script << (c ? ", " : "") << "'-' with linespoints title '" << curves[c].name
-           << "'";
+    script << (c ? ", " : "") << "'-' with linespoints title "
+           << gnuplotQuote (curves[c].name);
   script << "\n";
   for (const auto& curve : curves) {
     for (std::size_t i = 0; i < curve.x.size(); ++i)

@@ -27,7 +27,11 @@ setInvalid (MCHMMSignature& signature)
 bool
 isValid (const MCHMMSignature& signature)
 {
-  return signature.num_rings >= 1.f && std::isfinite (signature.transition[0]);
+  // num_rings comes from a file too: a NaN, an infinity or 1e30 must not reach the
+  // int cast in fromSignature (undefined behaviour, then a huge resize).
+  const float rings = signature.num_rings;
+  return rings >= 1.f && rings <= static_cast<float> (MCHMM_MAX_RINGS) &&
+         rings == std::floor (rings) && std::isfinite (signature.transition[0]);
 }
 
 bool
@@ -53,7 +57,13 @@ fromSignature (const MCHMMSignature& signature,
     A.row (i) /= A.row (i).sum();
   if (!model.setParameters (A, mu, var))
     return false;
-  const int rings = std::min (static_cast<int> (signature.num_rings), MCHMM_MAX_RINGS);
+  const int rings = static_cast<int> (signature.num_rings); // in range: isValid
+  const float* first = signature.observations;
+  if (!std::all_of (
+          first, first + rings * T * D, [] (float v) { return std::isfinite (v); }) ||
+      !std::isfinite (signature.self_score[0]) ||
+      !std::isfinite (signature.self_score[1]))
+    return false;
   observations.resize (rings, hmm::Ring (D, T));
   for (int r = 0; r < rings; ++r)
     for (int t = 0; t < T; ++t)
@@ -88,6 +98,8 @@ toSignature (const hmm::CircularGaussianHMM& model,
         signature.observations[(r * T + t) * D + d] =
             static_cast<float> (observations[r](d, t));
   signature.num_rings = static_cast<float> (observations.size());
+  // Placeholders until the scores below exist (fromSignature rejects non-finite ones).
+  signature.self_score[0] = signature.self_score[1] = 0.f;
   // Self scores from the rounded copy: identical whether the signature comes from
   // memory or from disk.
   hmm::CircularGaussianHMM rounded;

@@ -1,28 +1,27 @@
 #include <pcl_mchmm/common/atomic_write.h>
+#include <pcl_mchmm/io/checked_io.h>
 #include <pcl_mchmm/io/mesh_io.h>
 #include <pcl_mchmm/mesh/off_io.h>
 
 #include <pcl/io/obj_io.h>
-#include <pcl/io/pcd_io.h>
 #include <pcl/io/ply_io.h>
 #include <pcl/surface/organized_fast_mesh.h>
 #include <pcl/conversions.h>
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 
 namespace pcl_mchmm {
 namespace io {
 
 namespace {
 
+/// The extension of the file name (a dot in a folder name is not one).
 std::string
 lowerExtension (const std::string& path)
 {
-  const auto dot = path.find_last_of ('.');
-  if (dot == std::string::npos)
-    return "";
-  std::string ext = path.substr (dot);
+  std::string ext = std::filesystem::path (path).extension().string();
   std::transform (ext.begin(), ext.end(), ext.begin(), [] (unsigned char c) {
     return static_cast<char> (std::tolower (c));
   });
@@ -134,6 +133,8 @@ loadPolygonMesh (const std::string& path,
   mesh = pcl::PolygonMesh();
   if (source != nullptr)
     *source = MeshSource::Surface;
+  // No writer of this process may replace a mesh it reads (-o equal to an input).
+  noteInputFile (path);
   const std::string ext = lowerExtension (path);
   if (ext == ".off") {
     mesh::PolygonSoup soup;
@@ -151,23 +152,32 @@ loadPolygonMesh (const std::string& path,
     return true;
   }
 
-  pcl::PCLPointCloud2 cloud;
-  int status = -1;
+  // PLY and PCD go through our own validation first (checked_io.h): PCL's readers
+  // trust their headers.
+  bool loaded = false;
+  std::string read_error;
   if (ext == ".ply")
-    status = pcl::io::loadPLYFile (path, mesh);
-  else if (ext == ".obj")
-    status = pcl::io::loadOBJFile (path, mesh);
-  else if (ext == ".pcd") {
-    status = pcl::io::loadPCDFile (path, mesh.cloud);
+    loaded = loadPLYFileChecked (path, mesh, &read_error);
+  else if (ext == ".pcd")
+    loaded = loadPCDFileChecked (path, mesh.cloud, &read_error);
+  else if (ext == ".obj") {
+    try {
+      loaded = pcl::io::loadOBJFile (path, mesh) >= 0;
+    }
+    catch (const std::exception& e) {
+      read_error = path + ": " + e.what();
+    }
   }
   else
     return fail (error,
                  path + ": unknown mesh format '" + ext +
                      "' (expected .off, .ply, .obj or .pcd)");
-  if (status < 0) {
+  if (!loaded) {
     mesh = pcl::PolygonMesh();
-    return fail (
-        error, path + ": the file could not be read (missing, truncated or malformed)");
+    return fail (error,
+                 read_error.empty() ? path + ": the file could not be read (missing, "
+                                             "truncated or malformed)"
+                                    : read_error);
   }
   if (!hasXYZ (mesh.cloud)) {
     mesh = pcl::PolygonMesh();
@@ -273,16 +283,15 @@ savePolygonMesh (const std::string& path,
     return fail (error,
                  path + ": unknown mesh format '" + ext +
                      "' (expected .off, .ply or .obj)");
-  // PCL's writers need the real extension, so the temporary file keeps it.
-  const std::string base = path.substr (0, path.size() - ext.size());
-  const std::string tmp = base + ".tmp" + ext;
-  const int status = ext == ".ply" ? pcl::io::savePLYFileBinary (tmp, mesh)
-                                   : pcl::io::saveOBJFile (tmp, mesh);
-  if (status < 0 || std::rename (tmp.c_str(), path.c_str()) != 0) {
-    std::remove (tmp.c_str());
-    return fail (error, path + ": write failed");
-  }
-  return true;
+  // writeFileAtomically keeps the extension on its temporary name: PCL's writers
+  // need it.
+  return writeFileAtomically (
+      path,
+      [&] (const std::string& tmp) {
+        return (ext == ".ply" ? pcl::io::savePLYFileBinary (tmp, mesh)
+                              : pcl::io::saveOBJFile (tmp, mesh)) >= 0;
+      },
+      error);
 }
 
 } // namespace io

@@ -1,9 +1,12 @@
 #include <pcl_mchmm/common/atomic_write.h>
+#include <pcl_mchmm/common/file_checks.h>
 #include <pcl_mchmm/mesh/off_io.h>
 
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
+#include <cfloat>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -62,6 +65,13 @@ public:
     return out;
   }
 
+  /// Bytes not yet tokenized: the most a header count can ask of the rest of the file.
+  std::size_t
+  bytesLeft () const
+  {
+    return text_.size() - pos_;
+  }
+
   std::string
   where () const
   {
@@ -101,6 +111,8 @@ private:
   int token_line_ = 1;
 };
 
+constexpr double kMaxCoordinate = FLT_MAX;
+
 bool
 toDouble (const std::string& s, double& value)
 {
@@ -127,15 +139,12 @@ fail (std::string* error, const std::string& message)
   return false;
 }
 
-} // namespace
-
 bool
-parseOFF (const std::string& text,
-          PolygonSoup& soup,
-          std::string* error,
-          const std::string& source_name)
+parseInto (const std::string& text,
+           PolygonSoup& soup,
+           std::string* error,
+           const std::string& source_name)
 {
-  soup = PolygonSoup();
   Tokenizer tok (text, source_name);
   std::string token;
   if (!tok.next (token))
@@ -168,22 +177,35 @@ parseOFF (const std::string& text,
   const long nv = counts[0], nf = counts[1];
   if (nv == 0)
     return fail (error, tok.where() + "the header declares no vertices");
-  soup.vertices.resize (nv);
+  if (static_cast<std::uint64_t> (nv) > kMaxFileElements ||
+      static_cast<std::uint64_t> (nf) > kMaxFileElements)
+    return fail (error,
+                 tok.where() + "the header declares " + std::to_string (nv) +
+                     " vertices and " + std::to_string (nf) + " faces (at most " +
+                     std::to_string (kMaxFileElements) + " each)");
+  // Counts never size an allocation beyond what the rest of the file can hold (a
+  // vertex takes at least 6 bytes, a face 8, a corner 2): a 25-byte file claiming a
+  // billion vertices ends as "truncated", not as a 24 GB allocation.
+  soup.vertices.reserve (std::min<std::size_t> (nv, tok.bytesLeft() / 6 + 1));
   for (long v = 0; v < nv; ++v) {
+    Eigen::Vector3d vertex;
     for (int k = 0; k < 3; ++k) {
       if (!tok.next (token))
         return fail (error,
                      tok.whereEnd() + "truncated file: vertex " + std::to_string (v) +
                          " of " + std::to_string (nv) + " is missing");
       double value;
-      if (!toDouble (token, value))
+      // Finite and within float range: PCL stores vertices as float, and a cast of a
+      // larger double is undefined behaviour.
+      if (!toDouble (token, value) || !(std::abs (value) <= kMaxCoordinate))
         return fail (error, tok.where() + "bad coordinate '" + token + "'");
-      soup.vertices[v][k] = value;
+      vertex[k] = value;
     }
+    soup.vertices.push_back (vertex);
     // Extra per-vertex values (e.g. colours) on the same line are ignored.
     tok.restOfLine();
   }
-  soup.polygons.resize (nf);
+  soup.polygons.reserve (std::min<std::size_t> (nf, tok.bytesLeft() / 8 + 1));
   for (long f = 0; f < nf; ++f) {
     if (!tok.next (token))
       return fail (error,
@@ -196,8 +218,9 @@ parseOFF (const std::string& text,
       return fail (error,
                    tok.where() + "face " + std::to_string (f) + " has " +
                        std::to_string (n) + " corners (at least 3 are needed)");
-    auto& poly = soup.polygons[f];
-    poly.resize (n);
+    soup.polygons.emplace_back();
+    auto& poly = soup.polygons.back();
+    poly.reserve (std::min<std::size_t> (n, tok.bytesLeft() / 2 + 1));
     for (long k = 0; k < n; ++k) {
       if (!tok.next (token))
         return fail (error,
@@ -211,22 +234,34 @@ parseOFF (const std::string& text,
                      tok.where() + "face " + std::to_string (f) +
                          " references vertex " + std::to_string (idx) +
                          " (the file has " + std::to_string (nv) + " vertices)");
-      poly[k] = static_cast<int> (idx);
+      poly.push_back (static_cast<int> (idx));
     }
     tok.restOfLine(); // optional face colour
   }
   return true;
 }
 
+} // namespace
+
+bool
+parseOFF (const std::string& text,
+          PolygonSoup& soup,
+          std::string* error,
+          const std::string& source_name)
+{
+  soup = PolygonSoup();
+  // A failed parse leaves nothing half-read behind.
+  if (parseInto (text, soup, error, source_name))
+    return true;
+  soup = PolygonSoup();
+  return false;
+}
+
 bool
 readOFF (const std::string& path, PolygonSoup& soup, std::string* error)
 {
-  std::ifstream in (path, std::ios::binary);
-  if (!in)
-    return fail (error, path + ": cannot open the file");
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  return parseOFF (buffer.str(), soup, error, path);
+  std::string text;
+  return readWholeFile (path, text, error) && parseOFF (text, soup, error, path);
 }
 
 bool

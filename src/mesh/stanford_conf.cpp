@@ -1,4 +1,5 @@
 #include <pcl_mchmm/common/atomic_write.h>
+#include <pcl_mchmm/common/file_checks.h>
 #include <pcl_mchmm/mesh/stanford_conf.h>
 
 #include <algorithm>
@@ -16,12 +17,20 @@ readStanfordConf (const std::string& path,
                   std::string* error)
 {
   poses.clear();
-  std::ifstream in (path);
-  if (!in) {
-    if (error != nullptr)
-      *error = path + ": cannot open the file";
-    return false;
-  }
+  noteInputFile (path);
+  std::string text;
+  return readWholeFile (path, text, error) &&
+         parseStanfordConf (text, poses, error, path);
+}
+
+bool
+parseStanfordConf (const std::string& text,
+                   std::vector<ScanPose>& poses,
+                   std::string* error,
+                   const std::string& path)
+{
+  poses.clear();
+  std::istringstream in (text);
   std::string line;
   int line_number = 0;
   while (std::getline (in, line)) {
@@ -34,18 +43,28 @@ readStanfordConf (const std::string& path,
     double t[3], q[4];
     if (!(tokens >> pose.file >> t[0] >> t[1] >> t[2] >> q[0] >> q[1] >> q[2] >>
           q[3])) {
+      poses.clear();
       if (error != nullptr)
         *error = path + ":" + std::to_string (line_number) +
                  ": expected 'bmesh FILE tx ty tz qx qy qz qw'";
       return false;
     }
-    Eigen::Quaterniond quat (q[3], q[0], q[1], q[2]);
-    if (!(quat.norm() > 1e-12) || !std::isfinite (quat.norm())) {
+    // A pose must be rigid and finite: a translation of -1e300 turns every point
+    // into an infinity downstream (FLANN asserts on it).
+    const auto bad = [&] (const std::string& why) {
+      poses.clear();
       if (error != nullptr)
-        *error = path + ":" + std::to_string (line_number) +
-                 ": the quaternion is zero or not finite";
+        *error = path + ":" + std::to_string (line_number) + ": " + why;
       return false;
-    }
+    };
+    if (!(std::abs (t[0]) <= kMaxConfTranslation) ||
+        !(std::abs (t[1]) <= kMaxConfTranslation) ||
+        !(std::abs (t[2]) <= kMaxConfTranslation))
+      return bad ("the translation is not finite or exceeds 1e6");
+    Eigen::Quaterniond quat (q[3], q[0], q[1], q[2]);
+    // .conf files print 6 or more digits, so a unit quaternion is within 1e-3 of 1.
+    if (!(std::abs (quat.norm() - 1.0) <= 1e-3))
+      return bad ("the quaternion is not a unit quaternion (not a rotation)");
     quat.normalize();
     pose.scan_to_world.setIdentity();
     pose.scan_to_world.linear() = quat.toRotationMatrix().transpose();

@@ -1,3 +1,5 @@
+#include <pcl_mchmm/common/atomic_write.h>
+#include <pcl_mchmm/io/checked_io.h>
 #include <pcl_mchmm/mesh/primitives.h>
 #include <pcl_mchmm/mesh/stanford_conf.h>
 #include <pcl_mchmm/point_types.h>
@@ -859,22 +861,31 @@ RecognitionByFitting::saveModel (int index,
     p.intensity = static_cast<float> (m.keypoint_vertices[i]);
     kp.push_back (p);
   }
-  // Atomic: every file goes to a temporary name first; the old .meta (which makes a
-  // cache loadable) is removed before and the new one renamed last, so an interrupted
-  // save leaves no cache that would load, never a mixed one.
+  // Atomic: every file goes to a unique temporary name first (writeFileAtomically);
+  // the old .meta (which makes a cache loadable) is removed before and the new one
+  // written last, so an interrupted save leaves no cache that would load, never a
+  // mixed one.
   std::remove ((path + ".meta").c_str());
-  const std::string tmp = ".tmp";
-  int rc = pcl::io::savePCDFileBinary (path + ".keypoints.pcd" + tmp, kp);
-  if (descriptor_ == DescriptorType::MCHMM) {
+  std::string why;
+  const auto savePCD = [&] (const std::string& target, const auto& cloud) {
+    return writeFileAtomically (
+        target,
+        [&] (const std::string& tmp) {
+          return pcl::io::savePCDFileBinary (tmp, cloud) == 0;
+        },
+        &why);
+  };
+  bool ok = savePCD (path + ".keypoints.pcd", kp);
+  if (ok && descriptor_ == DescriptorType::MCHMM) {
     pcl::PointCloud<MCHMMSignature> sig;
     for (const auto& d : m.mchmm) {
       MCHMMSignature s;
       toSignature (d.model, d.observations, s);
       sig.push_back (s);
     }
-    rc |= pcl::io::savePCDFileBinary (path + tmp, sig);
+    ok = savePCD (path, sig);
   }
-  else {
+  else if (ok) {
     pcl::PointCloud<pcl::SHOT352> sig;
     for (const auto& d : m.shot) {
       pcl::SHOT352 s;
@@ -882,19 +893,14 @@ RecognitionByFitting::saveModel (int index,
       std::fill (s.rf, s.rf + 9, 0.f);
       sig.push_back (s);
     }
-    rc |= pcl::io::savePCDFileBinary (path + tmp, sig);
+    ok = savePCD (path, sig);
   }
-  std::ofstream meta (path + ".meta" + tmp);
+  std::ostringstream meta;
   meta << "descriptor " << toString (descriptor_) << "\n" << std::setprecision (17);
   for (const auto& [key, value] : cacheSettings (*m.mesh))
     meta << key << " " << value << "\n";
-  meta.close();
-  if (rc != 0 || !meta ||
-      std::rename ((path + ".keypoints.pcd" + tmp).c_str(),
-                   (path + ".keypoints.pcd").c_str()) != 0 ||
-      std::rename ((path + tmp).c_str(), path.c_str()) != 0 ||
-      std::rename ((path + ".meta" + tmp).c_str(), (path + ".meta").c_str()) != 0)
-    return fail (error, "saveModel: cannot write " + path);
+  if (!ok || !writeTextAtomically (path + ".meta", meta.str(), &why))
+    return fail (error, "saveModel: cannot write " + path + " (" + why + ")");
   return true;
 }
 
@@ -928,11 +934,11 @@ RecognitionByFitting::loadModel (const std::string& name,
   m.name = name;
   m.mesh = described;
   pcl::PointCloud<pcl::PointXYZINormal> kp;
-  if (pcl::io::loadPCDFile (path + ".keypoints.pcd", kp) != 0)
+  if (!io::loadPCDFileChecked (path + ".keypoints.pcd", kp))
     return fail (error, "loadModel: cannot read " + path + ".keypoints.pcd");
   if (descriptor_ == DescriptorType::MCHMM) {
     pcl::PointCloud<MCHMMSignature> sig;
-    if (pcl::io::loadPCDFile (path, sig) != 0 || sig.size() != kp.size())
+    if (!io::loadPCDFileChecked (path, sig) || sig.size() != kp.size())
       return fail (error, "loadModel: cannot read " + path);
     for (std::size_t i = 0; i < sig.size(); ++i) {
       features::KeypointDescription d;
@@ -945,7 +951,7 @@ RecognitionByFitting::loadModel (const std::string& name,
   }
   else {
     pcl::PointCloud<pcl::SHOT352> sig;
-    if (pcl::io::loadPCDFile (path, sig) != 0 || sig.size() != kp.size())
+    if (!io::loadPCDFileChecked (path, sig) || sig.size() != kp.size())
       return fail (error, "loadModel: cannot read " + path);
     for (const auto& s : sig)
       m.shot.emplace_back (s.descriptor, s.descriptor + 352);

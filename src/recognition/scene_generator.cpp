@@ -56,19 +56,6 @@ inside (double w, bool owns)
   return w > 0.0 || (w == 0.0 && owns);
 }
 
-bool
-isRigid (const Eigen::Matrix4d& m)
-{
-  if (!m.allFinite())
-    return false;
-  const Eigen::Matrix3d r = m.topLeftCorner<3, 3>();
-  if (!((r.transpose() * r - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() < 1e-6))
-    return false;
-  if (!(std::abs (r.determinant() - 1.0) < 1e-6))
-    return false;
-  return m.row (3).isApprox (Eigen::RowVector4d (0, 0, 0, 1), 1e-12);
-}
-
 /** Uniform rotation (Shoemake 1992, "Uniform random rotations"). */
 Eigen::Matrix3d
 uniformRotation (mesh::SplitMix64& rng)
@@ -263,6 +250,19 @@ private:
 };
 
 } // namespace
+
+bool
+isRigid (const Eigen::Matrix4d& m)
+{
+  if (!m.allFinite())
+    return false;
+  const Eigen::Matrix3d r = m.topLeftCorner<3, 3>();
+  if (!((r.transpose() * r - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() < 1e-6))
+    return false;
+  if (!(std::abs (r.determinant() - 1.0) < 1e-6))
+    return false;
+  return m.row (3).isApprox (Eigen::RowVector4d (0, 0, 0, 1), 1e-12);
+}
 
 // === CameraIntrinsics
 // ====================================================================================

@@ -29,6 +29,19 @@ readStanfordConf (const std::string& path,
                   std::vector<ScanPose>& poses,
                   std::string* error = nullptr);
 
+/** \brief Largest translation a .conf may give (any unit used here is far below). */
+constexpr double kMaxConfTranslation = 1e6;
+
+/** \brief Parses .conf text already in memory (readStanfordConf reads the file, then
+ * calls this). Every pose must be finite and rigid: translations within
+ * kMaxConfTranslation, the quaternion of unit norm (within 1e-3, then normalised).
+ * `source_name` prefixes the messages; `poses` is empty on failure. */
+bool
+parseStanfordConf (const std::string& text,
+                   std::vector<ScanPose>& poses,
+                   std::string* error = nullptr,
+                   const std::string& source_name = "<memory>");
+
 /** \brief Writes poses in the same format and convention (atomically: temporary file +
  * rename). */
 bool

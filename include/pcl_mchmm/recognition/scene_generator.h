@@ -302,6 +302,11 @@ private:
   std::vector<int> face_ids_;
 };
 
+/** \brief Whether `m` is a finite rigid transform: orthonormal rotation part with
+ * determinant +1 (within 1e-6) and a last row of (0, 0, 0, 1). */
+bool
+isRigid (const Eigen::Matrix4d& m);
+
 /** \brief One object for renderScene: a model (in its own units), its scale and its
  * rigid pose. */
 struct SceneObject {

@@ -1,0 +1,87 @@
+#pragma once
+
+#include <pcl/conversions.h>
+#include <pcl/PCLPointCloud2.h>
+#include <pcl/point_cloud.h>
+#include <pcl/PolygonMesh.h>
+
+#include <functional>
+#include <string>
+
+namespace pcl_mchmm {
+namespace io {
+
+/** \brief Reads a PCD file through PCL's PCDReader, after checkPCDFile has validated
+ * its header and data size, catching anything PCL throws. Every PCD this project reads
+ * (meshes, keypoints, signature and model caches) comes through here, so no file can
+ * reach a PCL crash. \return false with a message naming the file; `cloud` is then
+ * empty. */
+bool
+loadPCDFileChecked (const std::string& path,
+                    pcl::PCLPointCloud2& cloud,
+                    std::string* error = nullptr);
+
+/** \brief The same for a PLY file (checkPLYFile walks header and body first). */
+bool
+loadPLYFileChecked (const std::string& path,
+                    pcl::PCLPointCloud2& cloud,
+                    std::string* error = nullptr);
+
+/** \brief A PLY mesh (vertices and faces) through the same check. */
+bool
+loadPLYFileChecked (const std::string& path,
+                    pcl::PolygonMesh& mesh,
+                    std::string* error = nullptr);
+
+/** \brief Converts a checked blob to typed points, catching PCL's exceptions. */
+bool
+fromBlobChecked (const pcl::PCLPointCloud2& blob,
+                 const std::string& path,
+                 const std::function<void (const pcl::PCLPointCloud2&)>& convert,
+                 std::string* error);
+
+/** \brief Converts a blob that `loaded` says was read to typed points; false and an
+ * empty `cloud` otherwise. */
+template <typename PointT>
+bool
+toTypedCloud (bool loaded,
+              const pcl::PCLPointCloud2& blob,
+              const std::string& path,
+              pcl::PointCloud<PointT>& cloud,
+              std::string* error)
+{
+  cloud.clear();
+  return loaded &&
+         fromBlobChecked (
+             blob,
+             path,
+             [&] (const pcl::PCLPointCloud2& b) { pcl::fromPCLPointCloud2 (b, cloud); },
+             error);
+}
+
+/** \brief Typed PCD load (as pcl::io::loadPCDFile), checked first. */
+template <typename PointT>
+bool
+loadPCDFileChecked (const std::string& path,
+                    pcl::PointCloud<PointT>& cloud,
+                    std::string* error = nullptr)
+{
+  pcl::PCLPointCloud2 blob;
+  const bool loaded = loadPCDFileChecked (path, blob, error);
+  return toTypedCloud (loaded, blob, path, cloud, error);
+}
+
+/** \brief Typed PLY load (as pcl::io::loadPLYFile), checked first. */
+template <typename PointT>
+bool
+loadPLYFileChecked (const std::string& path,
+                    pcl::PointCloud<PointT>& cloud,
+                    std::string* error = nullptr)
+{
+  pcl::PCLPointCloud2 blob;
+  const bool loaded = loadPLYFileChecked (path, blob, error);
+  return toTypedCloud (loaded, blob, path, cloud, error);
+}
+
+} // namespace io
+} // namespace pcl_mchmm

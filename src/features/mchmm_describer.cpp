@@ -1,4 +1,5 @@
 #include <pcl_mchmm/features/mchmm_describer.h>
+#include <pcl_mchmm/features/mchmm_signature.h>
 #include <pcl_mchmm/mesh/smoothing.h>
 
 #include <chrono>
@@ -122,6 +123,23 @@ keypointSeed (std::uint64_t seed, int vertex)
 }
 
 bool
+MCHMMSettings::validate (std::string* error) const
+{
+  std::string why;
+  const auto finite_nonneg = [] (double v) { return std::isfinite (v) && v >= 0.0; };
+  if (!finite_nonneg (support_radius) ||
+      !(std::isfinite (support_ratio) && support_ratio > 0.0))
+    why = "support_radius must be finite and >= 0, support_ratio finite and > 0";
+  else if (!finite_nonneg (smoothing_scale) || !finite_nonneg (curvature_radius_ratio))
+    why = "smoothing_scale and curvature_radius_ratio must be finite and >= 0";
+  else if (rings.num_rings > MCHMM_MAX_RINGS)
+    why = "at most " + std::to_string (MCHMM_MAX_RINGS) + " rings fit in a signature";
+  else if (rings.validate (&why) && hmm.validate (&why))
+    return true;
+  return fail (error, "MCHMMSettings: " + why);
+}
+
+bool
 MCHMMDescriber::setMesh (std::shared_ptr<const mesh::TriangleMesh> mesh,
                          std::string* error)
 {
@@ -129,13 +147,21 @@ MCHMMDescriber::setMesh (std::shared_ptr<const mesh::TriangleMesh> mesh,
   timings_ = DescriberTimings();
   if (!mesh || mesh->empty())
     return fail (error, "MCHMMDescriber::setMesh: the mesh is empty");
-  support_radius_ = settings_.support_radius > 0.0
-                        ? settings_.support_radius
-                        : settings_.support_ratio * mesh->boundingBoxDiagonal();
-  if (!(support_radius_ > 0.0) || !std::isfinite (support_radius_))
+  std::string bad;
+  if (!settings_.validate (&bad))
+    return fail (error, "MCHMMDescriber::setMesh: " + bad);
+  const double diagonal = mesh->boundingBoxDiagonal();
+  support_radius_ = settings_.support_radius > 0.0 ? settings_.support_radius
+                                                   : settings_.support_ratio * diagonal;
+  // Below a millionth of the mesh no ring holds a sample: every keypoint would come
+  // out invalid (all-NaN signatures) instead of one clear error.
+  if (!(support_radius_ >= kMinSupportFraction * diagonal) ||
+      !std::isfinite (support_radius_))
     return fail (error,
-                 "MCHMMDescriber::setMesh: the support radius is not positive "
-                 "(degenerate mesh?)");
+                 "MCHMMDescriber::setMesh: the support radius " +
+                     std::to_string (support_radius_) +
+                     " is not finite or below 1e-6 of the mesh's bounding-box "
+                     "diagonal (degenerate mesh or a wrong unit?)");
 
   auto start = std::chrono::steady_clock::now();
   std::string why;

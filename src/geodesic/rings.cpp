@@ -34,6 +34,32 @@ wrapAngle (double a)
 
 } // namespace
 
+bool
+RingSettings::validate (std::string* error) const
+{
+  const auto fraction = [] (double v) { return v >= 0.0 && v <= 1.0; };
+  std::string why;
+  if (num_rings < 1 || samples_per_ring < 3)
+    why = "num_rings must be >= 1 and samples_per_ring >= 3";
+  else if (!std::isfinite (support_radius) || support_radius < 0.0 ||
+           !std::isfinite (support_ratio) || !(support_ratio > 0.0))
+    why = "support_radius must be finite and >= 0, support_ratio finite and > 0";
+  else if (!(std::isfinite (refinement_target) && refinement_target > 0.0) ||
+           !(refinement_quantile > 0.0 && refinement_quantile <= 1.0))
+    why = "refinement_target must be finite and > 0, refinement_quantile in (0, 1]";
+  else if (max_refinement_levels < 0 || max_patch_faces < 1)
+    why = "max_refinement_levels must be >= 0 and max_patch_faces >= 1";
+  else if (!fraction (min_coverage) || !fraction (min_component_fraction))
+    why = "min_coverage and min_component_fraction must be in [0, 1]";
+  else if (min_valid_rings < 1 || min_valid_rings > num_rings)
+    why = "min_valid_rings must be in [1, num_rings]";
+  else
+    return true;
+  if (error != nullptr)
+    *error = "RingSettings: " + why;
+  return false;
+}
+
 GeodesicRingExtractor::GeodesicRingExtractor (const mesh::TriangleMesh& mesh,
                                               const RingSettings& settings)
 : mesh_ (&mesh), settings_ (settings), builder_ (mesh)

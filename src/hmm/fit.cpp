@@ -33,9 +33,13 @@ struct TrainingData {
   int dim = 0;
 };
 
+} // namespace
+
 bool
-validateSettings (const HMMTrainingSettings& s, std::string& why)
+HMMTrainingSettings::validate (std::string* error) const
 {
+  const HMMTrainingSettings& s = *this;
+  std::string why;
   auto finite_nonneg = [] (double v) { return std::isfinite (v) && v >= 0.0; };
   if (s.num_states < 1)
     why = "num_states must be >= 1";
@@ -59,8 +63,12 @@ validateSettings (const HMMTrainingSettings& s, std::string& why)
     why = "empty_state_fraction must be finite and >= 0";
   else
     return true;
+  if (error != nullptr)
+    *error = why;
   return false;
 }
+
+namespace {
 
 bool
 prepareData (const MultiSequence& rings,
@@ -526,7 +534,7 @@ fitCircularHMM (const MultiSequence& rings,
   FitReport& rep = report ? *report : local;
   rep = FitReport();
   std::string why;
-  if (!validateSettings (settings, why)) {
+  if (!settings.validate (&why)) {
     rep.message = "fitCircularHMM: invalid settings: " + why;
     return false;
   }

@@ -169,15 +169,9 @@ TriangleMesh::build (std::vector<Eigen::Vector3d> vertices,
     }
   }
 
-  // Degenerate faces: the threshold is relative to the mesh's own scale.
-  double edge_sum = 0.0;
-  for (const auto& f : candidates)
-    for (int k = 0; k < 3; ++k)
-      edge_sum += (vertices[f[k]] - vertices[f[(k + 1) % 3]]).norm();
-  const double mean_edge =
-      candidates.empty() ? 0.0 : edge_sum / (3.0 * candidates.size());
-  const double min_area = settings.degenerate_area_ratio * mean_edge * mean_edge;
-
+  // Degenerate faces: the threshold is relative to each face's own longest edge, so
+  // one far outlier vertex (which would inflate a mesh-wide mean edge) cannot make
+  // every other face look zero-area.
   std::vector<Eigen::Vector3i> kept;
   kept.reserve (candidates.size());
   std::vector<std::pair<std::array<int, 3>, int>> sorted_keys;
@@ -186,6 +180,11 @@ TriangleMesh::build (std::vector<Eigen::Vector3d> vertices,
     const double area = 0.5 * (vertices[f[1]] - vertices[f[0]])
                                   .cross (vertices[f[2]] - vertices[f[0]])
                                   .norm();
+    double longest_sq = 0.0;
+    for (int k = 0; k < 3; ++k)
+      longest_sq = std::max (longest_sq,
+                             (vertices[f[k]] - vertices[f[(k + 1) % 3]]).squaredNorm());
+    const double min_area = settings.degenerate_area_ratio * longest_sq;
     if (settings.drop_degenerate_faces && !(area > min_area)) {
       ++diagnostics_.degenerate_faces;
       continue;

@@ -23,6 +23,10 @@ namespace features {
  * §0); otherwise each stage uses `support_ratio` x the mesh's bounding-box diagonal
  * (the paper's 5%).
  */
+/// Smallest support radius d_K accepted, as a fraction of the mesh's bounding-box
+/// diagonal (MCHMMDescriber::setMesh).
+constexpr double kMinSupportFraction = 1e-6;
+
 struct MCHMMSettings {
   /// The module's default descriptor ("default" preset, v2): observations [si, slope,
   /// pdir, nd], rings on a copy smoothed over 6 ring spacings, quadric-fit radius
@@ -79,6 +83,13 @@ struct MCHMMSettings {
   /// OpenMP threads for curvature, saliency and the per-keypoint loop (default 1;
   /// results do not depend on it).
   int num_threads = 1;
+
+  /// \brief Checks every stage's settings (rings, HMM training) and the lengths here
+  /// (finite, non-negative; at most MCHMM_MAX_RINGS rings, which is what a signature
+  /// stores). MCHMMDescriber::setMesh calls it; a mesh-relative check of d_K follows
+  /// there. \return false with the reason in `error`.
+  bool
+  validate (std::string* error = nullptr) const;
 };
 
 /** \brief One keypoint's MC-HMM: the trained circular HMM and the observation

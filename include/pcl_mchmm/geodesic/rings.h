@@ -57,6 +57,11 @@ struct RingSettings {
   double min_component_fraction = 0.02;
   /// KS98 obtuse-angle unfolding in the fast marching (default true).
   bool unfold_obtuse = true;
+
+  /// \brief Checks the ranges (counts >= 1, fractions in [0, 1], finite lengths);
+  /// false with the reason in `error`.
+  bool
+  validate (std::string* error = nullptr) const;
 };
 
 /** \brief One ring sample: a point on the original mesh. */

@@ -73,6 +73,14 @@ struct HMMTrainingSettings {
    * floor (size D), e.g. the variance of the feature over a whole mesh or data set.
    * Empty (default): the variance of the training observations themselves. */
   Eigen::VectorXd data_variance;
+
+  /** \brief Checks every field's range (iterations and restarts >= 1, finite
+   * non-negative tolerance and pseudo-counts, ...). fitCircularHMM calls it, and so
+   * does MCHMMSettings::validate before any keypoint is described, so a bad setting is
+   * one clear error instead of a NaN signature per keypoint. \return false with the
+   * reason in `error`. */
+  bool
+  validate (std::string* error = nullptr) const;
 };
 
 /** \brief Circular HMM with N states, D-dimensional diagonal-covariance Gaussian

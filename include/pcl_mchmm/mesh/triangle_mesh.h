@@ -41,8 +41,9 @@ struct CSRAdjacency {
 
 /** \brief How `TriangleMesh::build` treats imperfect input. */
 struct MeshBuildSettings {
-  /// Drop faces whose area is below `degenerate_area_ratio * mean_edge_length^2`
-  /// (default true).
+  /// Drop faces whose area is below `degenerate_area_ratio * longest_edge^2` of the
+  /// face itself (default true): a local test, so an outlier vertex far away does not
+  /// change which faces count as zero-area.
   bool drop_degenerate_faces = true;
   /// Relative area under which a face counts as degenerate (default 1e-12, unitless).
   double degenerate_area_ratio = 1e-12;

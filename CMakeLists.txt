@@ -16,6 +16,11 @@ option(PCL_MCHMM_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(PCL_MCHMM_BUILD_APPS "Build the command-line apps" ON)
 option(PCL_MCHMM_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(PCL_MCHMM_USE_CCACHE "Use ccache when it is installed" ON)
+# Hardening (issue #21). SANITIZE: GCC's or clang's ASan + UBSan (float-cast-overflow too)
+# over everything built, any error fatal; CI builds and tests with it. FUZZERS: the
+# libFuzzer targets under fuzz/ (clang only; implies the sanitizers plus coverage).
+option(PCL_MCHMM_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(PCL_MCHMM_BUILD_FUZZERS "Build the libFuzzer targets (clang)" OFF)
 # The one setting through which every test, benchmark and app finds the shared data. The environment variable
 # of the same name overrides it at run time.
 set(PCL_MCHMM_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data" CACHE PATH "Benchmark data directory")
@@ -25,6 +30,18 @@ if(PCL_MCHMM_USE_CCACHE)
   if(CCACHE_PROGRAM)
     set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
   endif()
+endif()
+
+if(PCL_MCHMM_SANITIZE OR PCL_MCHMM_BUILD_FUZZERS)
+  add_compile_options(-fsanitize=address,undefined -fsanitize=float-cast-overflow
+                      -fno-sanitize-recover=all -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(PCL_MCHMM_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "PCL_MCHMM_BUILD_FUZZERS needs clang (-DCMAKE_CXX_COMPILER=clang++)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
@@ -42,6 +59,9 @@ if(PCL_MCHMM_BUILD_TESTS)
   find_package(GTest REQUIRED)
   enable_testing()
   add_subdirectory(test)
+endif()
+if(PCL_MCHMM_BUILD_TESTS OR PCL_MCHMM_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
 endif()
 
 if(PCL_MCHMM_BUILD_BENCHMARKS)

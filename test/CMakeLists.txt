@@ -19,7 +19,11 @@ function(pcl_mchmm_add_test name)
 endfunction()
 
 pcl_mchmm_add_test(test_mesh SOURCES mesh/test_triangle_mesh.cpp mesh/test_off_io.cpp mesh/test_smoothing.cpp LIBS pcl_mchmm_core)
-pcl_mchmm_add_test(test_io SOURCES io/test_mesh_io.cpp surface/test_mesh_subdivision.cpp LIBS pcl_mchmm)
+pcl_mchmm_add_test(test_io SOURCES io/test_mesh_io.cpp io/test_hostile_input.cpp surface/test_mesh_subdivision.cpp LIBS pcl_mchmm)
+# The hostile-input tests read the fuzz seed and regression corpora.
+if(TARGET test_io)
+  target_compile_definitions(test_io PRIVATE PCL_MCHMM_FUZZ_DIR="${PROJECT_SOURCE_DIR}/fuzz")
+endif()
 pcl_mchmm_add_test(test_geometry SOURCES geometry/test_curvature.cpp LIBS pcl_mchmm_core)
 
 # package.xml must stay well-formed XML.
@@ -41,7 +45,7 @@ endif()
 pcl_mchmm_add_test(test_registration SOURCES registration/test_registration.cpp LIBS pcl_mchmm)
 pcl_mchmm_add_test(test_geodesic SOURCES geodesic/test_fast_marching.cpp geodesic/test_rings.cpp geodesic/test_observations.cpp LIBS pcl_mchmm_core)
 
-pcl_mchmm_add_test(test_features SOURCES features/test_mchmm_estimation.cpp LIBS pcl_mchmm)
+pcl_mchmm_add_test(test_features SOURCES features/test_mchmm_estimation.cpp features/test_settings_validation.cpp LIBS pcl_mchmm)
 pcl_mchmm_add_test(test_keypoints SOURCES keypoints/test_mesh_saliency.cpp LIBS pcl_mchmm_core)
 pcl_mchmm_add_test(test_scenes SOURCES recognition/test_scene_generator.cpp LIBS pcl_mchmm_core)
 pcl_mchmm_add_test(test_baselines SOURCES features/test_baselines.cpp LIBS pcl_mchmm)

@@ -321,14 +321,27 @@ checkPLYData (const std::string& bytes, std::string* error, const std::string& n
       return fail (
           error, name, std::string ("the vertex element has no scalar ") + axis);
   }
+  // PCL sizes an organized cloud from num_cols x num_rows: a range grid must have one
+  // cell per pixel and no more vertices than cells; without a range grid the vertices
+  // are the pixels themselves (fuzz_ply found the assertion at ply_io.cpp:298 through a
+  // grid size with no range_grid element).
+  const PlyElement* grid = nullptr;
   for (const auto& e : elements)
-    if (e.name == "range_grid" &&
-        (num_cols == 0 || num_rows == 0 || num_cols * num_rows != e.count))
-      return fail (error,
-                   name,
-                   "the range grid has " + std::to_string (e.count) +
-                       " cells, but num_cols x num_rows = " +
-                       std::to_string (num_cols) + " x " + std::to_string (num_rows));
+    if (e.name == "range_grid")
+      grid = &e;
+  const std::uint64_t cells = num_cols * num_rows;
+  if ((grid != nullptr || num_cols != 0 || num_rows != 0) &&
+      (num_cols == 0 || num_rows == 0 ||
+       (grid != nullptr ? grid->count != cells || vertex->count > cells
+                        : vertex->count != cells)))
+    return fail (error,
+                 name,
+                 "num_cols x num_rows = " + std::to_string (num_cols) + " x " +
+                     std::to_string (num_rows) + " does not fit the " +
+                     std::to_string (vertex->count) + " vertices" +
+                     (grid != nullptr
+                          ? " and the " + std::to_string (grid->count) + " grid cells"
+                          : std::string()));
 
   PlyBodyReader body (bytes, pos, ascii, big_endian);
   for (const auto& e : elements) {

@@ -133,7 +133,8 @@ TEST (HostilePLY, EveryRegressionReproducerIsRejectedCleanly)
                            "face_index_past_vertices.ply",
                            "binary_list_count_4e9.ply",
                            "no_end_header.ply",
-                           "truncated_binary.ply"})
+                           "truncated_binary.ply",
+                           "found_grid_size_without_range_grid.ply"})
     expectMeshRejected (fuzzCorpus ("regression", "ply", name));
 }
 

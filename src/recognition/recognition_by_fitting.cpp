@@ -1,4 +1,5 @@
 #include <pcl_mchmm/common/atomic_write.h>
+#include <pcl_mchmm/common/file_checks.h>
 #include <pcl_mchmm/io/checked_io.h>
 #include <pcl_mchmm/mesh/primitives.h>
 #include <pcl_mchmm/mesh/stanford_conf.h>
@@ -48,6 +49,25 @@ fail (std::string* error, const std::string& message)
   if (error != nullptr)
     *error = message;
   return false;
+}
+
+/// FNV-1a (64 bit) over the bytes of a model cache's two PCD files, in hex: what the
+/// .meta records at save and loadModel compares.
+bool
+cacheChecksum (const std::string& path, std::string& sum, std::string* error)
+{
+  std::uint64_t h = 1469598103934665603ull;
+  for (const std::string& file : {path + ".keypoints.pcd", path}) {
+    std::string bytes;
+    if (!readWholeFile (file, bytes, error))
+      return false;
+    for (const unsigned char c : bytes)
+      h = (h ^ c) * 1099511628211ull;
+  }
+  std::ostringstream out;
+  out << std::hex << h;
+  sum = out.str();
+  return true;
 }
 
 Eigen::Vector3d
@@ -899,6 +919,9 @@ RecognitionByFitting::saveModel (int index,
   meta << "descriptor " << toString (descriptor_) << "\n" << std::setprecision (17);
   for (const auto& [key, value] : cacheSettings (*m.mesh))
     meta << key << " " << value << "\n";
+  std::string sum;
+  ok = ok && cacheChecksum (path, sum, &why);
+  meta << "checksum " << sum << "\n";
   if (!ok || !writeTextAtomically (path + ".meta", meta.str(), &why))
     return fail (error, "saveModel: cannot write " + path + " (" + why + ")");
   return true;
@@ -930,12 +953,24 @@ RecognitionByFitting::loadModel (const std::string& name,
   if (!same)
     return fail (error,
                  "loadModel: cache " + path + " is for other settings or another mesh");
+  // A cache whose files were changed after the save (truncated, bit flips that still
+  // parse) is not loaded: the caller describes the model again.
+  std::string sum;
+  if (!cacheChecksum (path, sum, error) || kv["checksum"] != sum)
+    return fail (
+        error, "loadModel: cache " + path + " does not match its checksum (corrupted)");
   LibraryModel m;
   m.name = name;
   m.mesh = described;
   pcl::PointCloud<pcl::PointXYZINormal> kp;
   if (!io::loadPCDFileChecked (path + ".keypoints.pcd", kp))
     return fail (error, "loadModel: cannot read " + path + ".keypoints.pcd");
+  // The vertex index rides in a float: finite, integral and in range before any cast.
+  for (const auto& p : kp)
+    if (!(p.intensity >= 0.f && p.intensity < described->numVertices()) ||
+        p.intensity != std::floor (p.intensity) || !p.getVector3fMap().allFinite() ||
+        !p.getNormalVector3fMap().allFinite())
+      return fail (error, "loadModel: invalid keypoint in " + path + ".keypoints.pcd");
   if (descriptor_ == DescriptorType::MCHMM) {
     pcl::PointCloud<MCHMMSignature> sig;
     if (!io::loadPCDFileChecked (path, sig) || sig.size() != kp.size())

@@ -377,34 +377,7 @@ TEST (RecognitionByFitting, SceneGridSkipsTheSupportPlaneAndTheBorders)
   EXPECT_GT (on_table, 10);
 }
 
-TEST (RecognitionByFitting, CorruptedModelCacheIsNotLoaded)
-{
-  // Issue #21: a cache whose content changed after the save (here one byte of the
-  // signature data, which still parses as a PCD) is refused, so the caller describes
-  // the model again instead of matching against garbage.
-  const Fixture& f = fixture();
-  RecognitionSettings s = testSettings();
-  RecognitionByFitting rec;
-  rec.setSettings (s);
-  std::string error;
-  ASSERT_TRUE (rec.addModel ("a", f.models[0], &error)) << error;
-  const std::string path = ::testing::TempDir() + "/mchmm_model_cache_corrupt.pcd";
-  ASSERT_TRUE (rec.saveModel (0, path, &error)) << error;
-  {
-    std::fstream file (path, std::ios::in | std::ios::out | std::ios::binary);
-    file.seekg (-5, std::ios::end);
-    const char c = static_cast<char> (file.get());
-    file.seekp (-5, std::ios::end);
-    file.put (static_cast<char> (c ^ 0x40));
-  }
-  RecognitionByFitting again;
-  again.setSettings (s);
-  EXPECT_FALSE (again.loadModel ("a", f.models[0], path, &error));
-  EXPECT_NE (error.find ("checksum"), std::string::npos) << error;
-  EXPECT_EQ (again.numModels(), 0);
-}
-
-TEST (RecognitionByFitting, ModelCacheRoundTripsAndRejectsOtherSettings)
+TEST (RecognitionByFitting, ModelCacheRoundTripsAndRejectsOtherSettingsOrCorruption)
 {
   const Fixture& f = fixture();
   RecognitionSettings s = testSettings();
@@ -434,6 +407,21 @@ TEST (RecognitionByFitting, ModelCacheRoundTripsAndRejectsOtherSettings)
   EXPECT_FALSE (other.loadModel ("a", f.models[0], path, &error));
   EXPECT_NE (error.find ("other settings"), std::string::npos) << error;
   EXPECT_EQ (other.numModels(), 0);
+  // Issue #21: a cache whose content changed after the save (one byte of the signature
+  // data, which still parses as a PCD) is refused too, so the caller describes the
+  // model again instead of matching against garbage.
+  {
+    std::fstream file (path, std::ios::in | std::ios::out | std::ios::binary);
+    file.seekg (-5, std::ios::end);
+    const char c = static_cast<char> (file.get());
+    file.seekp (-5, std::ios::end);
+    file.put (static_cast<char> (c ^ 0x40));
+  }
+  RecognitionByFitting corrupted;
+  corrupted.setSettings (testSettings());
+  EXPECT_FALSE (corrupted.loadModel ("a", f.models[0], path, &error));
+  EXPECT_NE (error.find ("checksum"), std::string::npos) << error;
+  EXPECT_EQ (corrupted.numModels(), 0);
 }
 
 TEST (RecognitionByFitting, CoarseModelsAreDescribedOnTheirSplitCopy)

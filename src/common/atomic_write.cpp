@@ -46,12 +46,22 @@ fileId (const std::string& path, FileId& id)
 }
 
 /// The mode a plain fopen would give (0666 minus the umask): mkstemps creates 0600.
+/// The umask is read from /proc (umask() can only be read by setting it, a race with
+/// other threads creating files); 022 when /proc is not there.
 mode_t
 defaultFileMode ()
 {
   static const mode_t mode = [] {
-    const mode_t mask = ::umask (0);
-    ::umask (mask);
+    mode_t mask = 022;
+    std::ifstream status ("/proc/self/status");
+    std::string key;
+    while (status >> key)
+      if (key == "Umask:") {
+        std::string octal;
+        status >> octal;
+        mask = static_cast<mode_t> (std::strtoul (octal.c_str(), nullptr, 8));
+        break;
+      }
     return static_cast<mode_t> (0666 & ~mask);
   }();
   return mode;

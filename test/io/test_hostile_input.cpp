@@ -338,6 +338,10 @@ TEST (AtomicWrite, UniqueTemporaryCleanedOnFailureAndOnException)
   EXPECT_TRUE (fs::is_empty (dir)) << "temporary files left behind";
   ASSERT_TRUE (writeTextAtomically (target, "x", &error)) << error;
   EXPECT_EQ (std::distance (fs::directory_iterator (dir), fs::directory_iterator()), 1);
+  // The file gets the mode a plain write would (mkstemps alone would leave 0600).
+  const std::string plain = ::testing::TempDir() + "atomic_write_plain_mode";
+  std::ofstream (plain) << "x";
+  EXPECT_EQ (fs::status (target).permissions(), fs::status (plain).permissions());
 }
 
 TEST (AtomicWrite, LongNamesAndUnwritableFoldersFailWithoutThrowing)

@@ -237,6 +237,15 @@ checkPLYData (const std::string& bytes, std::string* error, const std::string& n
   while (true) {
     if (!nextLine (bytes, pos, line))
       return fail (error, name, "the header has no end_header line");
+    // PCL's callbacks see the raw line and assert it starts with its keyword (fuzz_ply:
+    // ply_io.cpp:498 on "\fobj_info ..."): a header line starts with a letter and holds
+    // no control character but tabs.
+    if (!line.empty() && (!std::isalpha (static_cast<unsigned char> (line[0])) ||
+                          std::any_of (line.begin(), line.end(), [] (unsigned char c) {
+                            return c < 0x20 && c != '\t';
+                          })))
+      return fail (
+          error, name, "malformed header line (leading blank or control byte)");
     const std::vector<std::string> w = splitWords (line);
     if (w.empty())
       continue;
@@ -247,10 +256,14 @@ checkPLYData (const std::string& bytes, std::string* error, const std::string& n
     if (w[0] == "obj_info") {
       // PCL reads the grid size of a range scan from these two.
       if (w.size() >= 2 && (w[1] == "num_cols" || w[1] == "num_rows")) {
+        // Once, and before the elements: PCL sizes the cloud as it meets them
+        // (fuzz_ply: a num_cols after the vertex element reached ply_io.cpp:298 again).
         std::uint64_t v = 0;
-        if (w.size() != 3 || !parseCount (w[2], kMaxFileElements, v) || v == 0)
-          return fail (error, name, "bad '" + line + "'");
-        (w[1] == "num_cols" ? num_cols : num_rows) = v;
+        std::uint64_t& size = w[1] == "num_cols" ? num_cols : num_rows;
+        if (w.size() != 3 || !parseCount (w[2], kMaxFileElements, v) || v == 0 ||
+            size != 0 || !elements.empty())
+          return fail (error, name, "bad or misplaced '" + line + "'");
+        size = v;
       }
       continue;
     }

@@ -134,7 +134,9 @@ TEST (HostilePLY, EveryRegressionReproducerIsRejectedCleanly)
                            "binary_list_count_4e9.ply",
                            "no_end_header.ply",
                            "truncated_binary.ply",
-                           "found_grid_size_without_range_grid.ply"})
+                           "found_grid_size_without_range_grid.ply",
+                           "found_header_line_leading_control_byte.ply",
+                           "found_grid_size_after_the_elements.ply"})
     expectMeshRejected (fuzzCorpus ("regression", "ply", name));
 }
 

@@ -10,7 +10,7 @@ shift 2
 DATA=${PCL_MCHMM_DATA_DIR:-$(dirname "$0")/../../shared/data}
 MODELS=(armadillo bull dino homer parasaurolophus_6700)
 mkdir -p "$OUT"
-"$BUILD/apps/mchmm_make_scenes" --models "${MODELS[@]}" --count 50 --seed 1 --size-range 275,275 -o "$OUT/scenes"
+"$BUILD/apps/mchmm_make_scenes" --models "${MODELS[@]}" --count 50 --seed 1 -o "$OUT/scenes"
 "$BUILD/apps/mchmm_eval_recognition" --scenes "$OUT/scenes" --models "${MODELS[@]}" \
   --out "$OUT/recognition.json" --cache "$OUT/model_cache" "$@"
 RUN=()

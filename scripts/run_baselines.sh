@@ -99,7 +99,8 @@ Each baseline at the support radius that gave it the best mean P@1 on clean TOSC
 scan"; MC-HMM stays at d_K, its best); the keypoints stay the same. TOSCA, cells P@1 / P@5 / P@15:
 
 {read("tosca_tuned")}
-david0 + noise, the baselines also on MC-HMM's smoothed copies (their strongest setting under noise), cells P@1 /
+david0 + noise, the baselines also on MC-HMM's smoothed copies, at the radii tuned on clean data (a radius chosen
+on clean data is not the best under noise: at d_K on the same copies SHOT and RoPS do better, above), cells P@1 /
 P@15:
 
 {read("noise_tuned")}""".replace("$TUNED", sys.argv[2]))

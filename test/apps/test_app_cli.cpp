@@ -112,6 +112,11 @@ TEST (AppCommandLine, StrayArgumentsAndBadNumbersExitTwo)
   EXPECT_EQ (runApp ("mchmm_make_scenes", "--models cat -o x --count 0").status, 2);
   EXPECT_EQ (runApp ("mchmm_eval_tosca", "stray --out r.json").status, 2);
   EXPECT_EQ (runApp ("mchmm_eval_tosca", "--out r.json --score nope").status, 2);
+  EXPECT_EQ (runApp ("mchmm_eval_tosca", "--out r.json --radius-scale shot:0").status,
+             2);
+  EXPECT_EQ (runApp ("mchmm_eval_tosca", "--out r.json --radius-scale zzz:1").status,
+             2);
+  EXPECT_EQ (runApp ("mchmm_eval_tosca", "--out r.json --radius-scale abc").status, 2);
   EXPECT_EQ (runApp ("mchmm_recognize", "--scene s.ply -o r.json").status, 2); // models
   EXPECT_EQ (runApp ("mchmm_eval_recognition", "--scenes d --models m").status, 2);
   EXPECT_EQ (runApp ("mchmm_match", "a.pcd -o m.csv").status, 2); // one input

@@ -393,51 +393,46 @@ run (int argc, char** argv)
   if (baseline && !(descriptor == DescriptorType::SHOT && grouping == GroupingType::GC))
     runs.push_back (std::make_unique<MethodRun> (
         DescriptorType::SHOT, GroupingType::GC, settings, diagnose));
-  // A model has one physical size: scenes generated at other sizes than the library's
-  // would be scored against the wrong scale (issue #17: 0.28 instead of 0.96).
-  if (std::ifstream index{dir + "/scenes.json"}) {
-    const nlohmann::json meta = nlohmann::json::parse (index, nullptr, false);
-    const nlohmann::json* range = meta.is_object() && meta.contains ("settings") &&
-                                          meta["settings"].is_object() &&
-                                          meta["settings"].contains ("size_range")
-                                      ? &meta["settings"]["size_range"]
-                                      : nullptr;
-    if (range != nullptr && range->is_array() && range->size() == 2 &&
-        (*range)[0].is_number() && (*range)[1].is_number()) {
-      const double lo = (*range)[0].get<double>(), hi = (*range)[1].get<double>();
-      if (!(std::abs (lo - model_size) <= 1e-6 * model_size &&
-            std::abs (hi - model_size) <= 1e-6 * model_size)) {
-        std::cerr << "error: " << dir << "/scenes.json places models at " << lo << "-"
-                  << hi << " mm but the library is scaled to " << model_size
+  // Every scene's ground truth, read and validated by the library before any work: a
+  // missing field, a wrong type, an occlusion outside [0, 1] or a non-rigid pose is an
+  // error, never an exception or a scored truth. A model has one physical size: an
+  // instance placed at another size than the library's would be scored against the
+  // wrong scale (issue #17: 0.28 instead of 0.96), so that is an error too.
+  std::vector<recognition::SceneTruth> truths (scenes.size());
+  for (std::size_t i = 0; i < scenes.size(); ++i) {
+    std::string error;
+    if (!recognition::readSceneTruth (
+            dir + "/" + scenes[i] + ".json", truths[i], &error)) {
+      std::cerr << "error: " << error << "\n";
+      return 1;
+    }
+    for (const auto& m : truths[i].models)
+      if (model_size > 0.0 &&
+          std::abs (m.bbox_diagonal - model_size) > 1e-6 * model_size) {
+        std::cerr << "error: " << scenes[i] << ".json places " << m.name << " at "
+                  << m.bbox_diagonal << " mm but the library is scaled to "
+                  << model_size
                   << " mm (--model-size); generate the scenes with --size-range "
                   << model_size << "," << model_size << " or pass the matching "
                   << "--model-size\n";
         return 2;
       }
-    }
   }
   for (auto& r : runs)
     if (!r->loadLibrary (models, model_size, cache))
       return 1;
-  for (const auto& name : scenes) {
-    // Validated by the library: a missing field, a wrong type, an occlusion outside
-    // [0, 1] or a non-rigid pose is an error, never an exception or a scored truth.
-    recognition::SceneTruth truth;
+  for (std::size_t i = 0; i < scenes.size(); ++i) {
     std::string error;
-    if (!recognition::readSceneTruth (dir + "/" + name + ".json", truth, &error)) {
-      std::cerr << "error: " << error << "\n";
-      return 1;
-    }
     apps::Stopwatch clock;
     const std::shared_ptr<const mesh::TriangleMesh> scene = apps::loadScene (
-        dir + "/" + truth.mesh, settings.verification.viewpoint, error);
+        dir + "/" + truths[i].mesh, settings.verification.viewpoint, error);
     if (!scene) {
       std::cerr << "error: " << error << "\n";
       return 1;
     }
     const double load_seconds = clock.seconds();
     for (auto& r : runs)
-      if (!r->runScene (name, truth, scene, load_seconds))
+      if (!r->runScene (scenes[i], truths[i], scene, load_seconds))
         return 1;
   }
   std::vector<apps::Curve> curves;

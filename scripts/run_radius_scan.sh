@@ -8,13 +8,13 @@
 # About 2 to 8 minutes per scale on 2 cores.
 #   PCL_MCHMM_BUILD_DIR  build directory with mchmm_eval_tosca (default ./build)
 #   THREADS              OpenMP threads (default: nproc)
-#   SCALES               space-separated scales (default "0.25 0.35 0.5 0.6 0.75 1 1.5 2")
+#   SCALES               space-separated scales (default "0.15 0.25 0.35 0.5 0.6 0.75 1 1.5 2")
 # Usage: bash scripts/run_radius_scan.sh [--report-only]
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/env.sh"
 OUT="${RADIUS_SCAN_OUT:-$ROOT/results/radius_scan}"
 APP="$BUILD_DIR/apps/mchmm_eval_tosca"
-SCALES="${SCALES:-0.25 0.35 0.5 0.6 0.75 1 1.5 2}"
+SCALES="${SCALES:-0.15 0.25 0.35 0.5 0.6 0.75 1 1.5 2}"
 
 if [ "${1:-}" != "--report-only" ]; then
   [ -x "$APP" ] || { echo "error: $APP not built (bash scripts/build.sh)" >&2; exit 1; }
@@ -34,7 +34,7 @@ import json, pathlib, sys
 out = pathlib.Path(sys.argv[1])
 names = ["mchmm", "gsi", "emd", "shot", "fpfh", "spin", "rops"]
 scales = sorted((p.name for p in out.iterdir() if p.is_dir()), key=float)
-p1 = {}
+p1, tuned = {}, []
 for f in scales:
     for n in names:
         r = out / f / f"RESULT_{n}.json"
@@ -52,6 +52,9 @@ for n in names:
     per = p1[(n, best)][1]
     print(f"| {n} | " + " | ".join(cells) + f" | {best} | " +
           " / ".join("%.2f" % per[c] for c in ["cat", "centaur", "david", "dog"]) + " |")
+    if n != "mchmm":
+        tuned.append(f"{n}:{best}")
+print(f"\nThe best scales as scripts/run_baselines.sh takes them (its TUNED default must match): `{','.join(tuned)}`")
 PY
 cat "$OUT/BLOCK.md"
 python3 "$ROOT/scripts/update_doc_block.py" "$ROOT/docs/results.md" radius_scan "$OUT/BLOCK.md" \

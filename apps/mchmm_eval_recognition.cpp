@@ -1,6 +1,7 @@
 // mchmm_eval_recognition: recognition rate vs occlusion on generated scenes (GitHub
-// issue #7), MC-HMM recognition by fitting against PCL's classic SHOT +
-// GeometricConsistencyGrouping pipeline (same ICP and verification) in the same run.
+// issues #7, #17), MC-HMM recognition by fitting against PCL's SHOT + GC, RoPS + GC and
+// FPFH + SampleConsensusPrerejective pipelines (same ICP and verification) in the same
+// run.
 #include <pcl_mchmm/recognition/scene_truth.h>
 
 #include <pcl/kdtree/kdtree_flann.h>
@@ -13,6 +14,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <sstream>
 
 using namespace pcl_mchmm;
 namespace po = boost::program_options;
@@ -330,6 +332,7 @@ run (int argc, char** argv)
       "<\n10% of its bounding-box diagonal. A reported model absent from the scene or "
       "in a wrong pose is a false\npositive.");
   std::string dir, out, desc_name = "mchmm", group_name,
+                        baseline_names = "shot,rops,fpfh",
                         cache = apps::defaultCacheDir();
   std::vector<std::string> models;
   int max_scenes = -1;
@@ -345,11 +348,17 @@ run (int argc, char** argv)
       "(required)") ("out,o",
                      po::value (&out)->required()->value_name ("FILE"),
                      "result JSON (required)") (
-      "descriptor", apps::bound (desc_name, "mchmm|shot"), "main method") (
+      "descriptor", apps::bound (desc_name, "mchmm|shot|rops|fpfh"), "main method") (
       "grouping",
-      apps::optional (group_name, "fitting|gc|hough"),
-      "grouping (default fitting for mchmm, gc for shot)") (
-      "no-baseline", po::bool_switch (&no_baseline), "skip the SHOT + GC baseline") (
+      apps::optional (group_name, "fitting|gc|hough|prerejective"),
+      "grouping of the main method (default fitting for mchmm, gc for shot and rops, "
+      "prerejective for fpfh)") (
+      "baselines",
+      apps::bound (baseline_names, "LIST"),
+      "PCL baselines run on the same scenes, each with its own grouping: any of shot "
+      "(SHOT + GC), rops (RoPS + GC), fpfh (FPFH + SampleConsensusPrerejective), "
+      "comma-separated, or none") (
+      "no-baseline", po::bool_switch (&no_baseline), "same as --baselines none") (
       "max-scenes", apps::bound (max_scenes, "N"), "first N scenes only (-1 = all)") (
       "diagnose",
       po::bool_switch (&diagnose),
@@ -359,18 +368,29 @@ run (int argc, char** argv)
   apps::addRecognitionOptions (cli, settings, model_size, cache);
   if (const auto status = cli.parse (argc, argv))
     return *status;
-  const bool baseline = !no_baseline;
   DescriptorType descriptor;
-  GroupingType grouping = GroupingType::Fitting;
   if (!recognition::parseDescriptorType (desc_name, descriptor)) {
-    std::cerr << "error: --descriptor must be mchmm or shot\n";
+    std::cerr << "error: --descriptor must be mchmm, shot, rops or fpfh\n";
     return 2;
   }
-  if (descriptor == DescriptorType::SHOT)
-    grouping = GroupingType::GC;
+  GroupingType grouping = recognition::defaultGrouping (descriptor);
   if (!group_name.empty() && !recognition::parseGroupingType (group_name, grouping)) {
-    std::cerr << "error: --grouping must be fitting, gc or hough\n";
+    std::cerr << "error: --grouping must be fitting, gc, hough or prerejective\n";
     return 2;
+  }
+  std::vector<DescriptorType> baselines;
+  if (!no_baseline && baseline_names != "none") {
+    std::stringstream list (baseline_names);
+    for (std::string name; std::getline (list, name, ',');) {
+      DescriptorType b;
+      if (!recognition::parseDescriptorType (name, b) || b == DescriptorType::MCHMM) {
+        std::cerr << "error: --baselines takes shot, rops and fpfh (or none), not '"
+                  << name << "'\n";
+        return 2;
+      }
+      if (!(b == descriptor && grouping == recognition::defaultGrouping (b)))
+        baselines.push_back (b);
+    }
   }
   if (!apps::prepareOutputPath (out))
     return 1;
@@ -386,13 +406,13 @@ run (int argc, char** argv)
     std::cerr << "error: no scene_*.json in " << dir << "\n";
     return 1;
   }
-  // The method and, unless --no-baseline, PCL's SHOT + GC, interleaved scene by scene.
+  // The method and the baselines, interleaved scene by scene.
   std::vector<std::unique_ptr<MethodRun>> runs;
   runs.push_back (
       std::make_unique<MethodRun> (descriptor, grouping, settings, diagnose));
-  if (baseline && !(descriptor == DescriptorType::SHOT && grouping == GroupingType::GC))
+  for (DescriptorType b : baselines)
     runs.push_back (std::make_unique<MethodRun> (
-        DescriptorType::SHOT, GroupingType::GC, settings, diagnose));
+        b, recognition::defaultGrouping (b), settings, diagnose));
   // Every scene's ground truth, read and validated by the library before any work: a
   // missing field, a wrong type, an occlusion outside [0, 1] or a non-rigid pose is an
   // error, never an exception or a scored truth. A model has one physical size: an
@@ -437,13 +457,17 @@ run (int argc, char** argv)
   }
   std::vector<apps::Curve> curves;
   nlohmann::json result = runs[0]->finish (model_size, curves);
-  if (runs.size() > 1) {
-    result["baseline"] = runs[1]->finish (model_size, curves);
-    // Both ran on each scene back to back, so this ratio is what the machine's load
+  result["baselines"] = nlohmann::json::array();
+  for (std::size_t k = 1; k < runs.size(); ++k) {
+    nlohmann::json b = runs[k]->finish (model_size, curves);
+    // All ran on each scene back to back, so this ratio is what the machine's load
     // drift leaves least touched.
-    result["seconds_ratio_to_baseline"] = runs[0]->seconds() / runs[1]->seconds();
-    std::cerr << "time ratio to the baseline (interleaved per scene): "
-              << runs[0]->seconds() / runs[1]->seconds() << "\n";
+    b["seconds_ratio_of_main_method"] = runs[0]->seconds() / runs[k]->seconds();
+    std::cerr << "time ratio of the main method to "
+              << b["descriptor"].get<std::string>()
+              << " (interleaved per scene): " << runs[0]->seconds() / runs[k]->seconds()
+              << "\n";
+    result["baselines"].push_back (b);
   }
   if (!apps::writeJson (out, result))
     return 1;

@@ -111,7 +111,7 @@ run (int argc, char** argv)
       "cloud without faces,\nwhich is triangulated first); prints and writes each "
       "recognised model with its pose and verification\nscores. Exit status 1 when no "
       "model is recognised.");
-  std::string scene_path, out, shot, desc_name = "mchmm", group_name = "fitting",
+  std::string scene_path, out, shot, desc_name = "mchmm", group_name,
                                      cache = apps::defaultCacheDir(), vp_text = "0,0,0";
   std::vector<std::string> models;
   double model_size = recognition::kDefaultModelDiagonal, voxel = 0.0;
@@ -126,12 +126,13 @@ run (int argc, char** argv)
       "(required)") ("out,o",
                      po::value (&out)->required()->value_name ("FILE"),
                      "result JSON (required)") (
-      "descriptor", apps::bound (desc_name, "mchmm|shot"), "descriptor") (
+      "descriptor", apps::bound (desc_name, "mchmm|shot|rops|fpfh"), "descriptor") (
       "grouping",
-      apps::bound (group_name, "fitting|gc|hough"),
-      "correspondence grouping") ("screenshot",
-                                  apps::optional (shot, "FILE.png"),
-                                  "overlay of the recognised models on the scene") (
+      apps::optional (group_name, "fitting|gc|hough|prerejective"),
+      "correspondence grouping (default fitting for mchmm, gc for shot and rops, "
+      "prerejective for fpfh)") ("screenshot",
+                                 apps::optional (shot, "FILE.png"),
+                                 "overlay of the recognised models on the scene") (
       "triangulate-voxel",
       apps::bound (voxel, "V"),
       "voxel size for clouds without faces (0 = 0.5 x support radius)") (
@@ -153,9 +154,12 @@ run (int argc, char** argv)
     settings.verification.viewpoint = Eigen::Vector3d (x, y, z);
   }
   recognition::DescriptorType descriptor;
-  recognition::GroupingType grouping;
-  if (!recognition::parseDescriptorType (desc_name, descriptor) ||
-      !recognition::parseGroupingType (group_name, grouping)) {
+  recognition::GroupingType grouping = recognition::GroupingType::Fitting;
+  const bool known = recognition::parseDescriptorType (desc_name, descriptor);
+  if (known)
+    grouping = recognition::defaultGrouping (descriptor);
+  if (!known ||
+      (!group_name.empty() && !recognition::parseGroupingType (group_name, grouping))) {
     std::cerr << "error: bad --descriptor or --grouping\n";
     return 2;
   }

@@ -105,12 +105,42 @@ addRecognitionOptions (CommandLine& cli,
       "icp-min-visible",
       bound (s.icp_min_visible_fraction, "F"),
       "visible fraction of the ICP early exit") (
-      "shot-max-distance",
-      bound (s.shot_max_distance, "D"),
-      "SHOT baseline: squared-L2 cut of a match") (
+      "baseline-scene-sampling",
+      bound (s.baseline.scene_sampling_ratio, "F"),
+      "PCL baselines: scene keypoints on a voxel grid of F d_K") (
+      "baseline-model-sampling",
+      bound (s.baseline.model_sampling_ratio, "F"),
+      "PCL baselines: model keypoints on a voxel grid of F d_K") (
+      "baseline-normal-radius",
+      bound (s.baseline.normal_radius_ratio, "F"),
+      "PCL baselines: PCA normals over F d_K") (
+      "baseline-max-distance",
+      bound (s.baseline.max_squared_distance, "D"),
+      "PCL baselines: squared-L2 cut of a nearest-neighbour match (inf = none)") (
+      "baseline-gc-size",
+      bound (s.baseline.gc_size_ratio, "F"),
+      "PCL baselines: GC consensus size, F d_K") ("baseline-gc-threshold",
+                                                  bound (s.baseline.gc_threshold, "N"),
+                                                  "PCL baselines: GC cluster size") (
+      "baseline-hypotheses",
+      bound (s.baseline.hypotheses_per_model, "N"),
+      "PCL baselines: GC clusters per model that go to ICP + verification") (
       "shot-radius",
-      bound (s.shot_radius, "R"),
-      "SHOT baseline support radius (<= 0: 1.5 d_K)") (
+      bound (s.baseline.shot_radius_ratio, "F"),
+      "SHOT support radius, F d_K") ("rops-radius",
+                                     bound (s.baseline.rops_radius_ratio, "F"),
+                                     "RoPS support radius, F d_K") (
+      "fpfh-radius",
+      bound (s.baseline.fpfh_radius_ratio, "F"),
+      "FPFH support radius, F d_K") ("prerejective-iterations",
+                                     bound (s.baseline.prerejective_iterations, "N"),
+                                     "SampleConsensusPrerejective iterations") (
+      "prerejective-randomness",
+      bound (s.baseline.prerejective_randomness, "K"),
+      "SampleConsensusPrerejective: k nearest features per sample") (
+      "prerejective-inclusion",
+      bound (s.baseline.prerejective_inclusion_fraction, "F"),
+      "SampleConsensusPrerejective: fraction of model keypoints that must be inliers") (
       "hmm-tolerance",
       bound (s.descriptor.hmm.tolerance, "E"),
       "EM stops below a gain of E nats per observation") (
@@ -122,7 +152,8 @@ addRecognitionOptions (CommandLine& cli,
   cli.addCheck ([&s, lever_ratio] (const po::variables_map& vm) {
     if (vm.count ("ransac-normal-lever"))
       s.ransac.normal_lever = *lever_ratio * s.support_radius;
-    return std::string();
+    std::string error;
+    return s.baseline.validate (&error) ? std::string() : error;
   });
 }
 

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Acceptance run of issue #7: generates the 50 benchmark scenes (seed 1, the 5-model library, every model at a
-# 275 mm bounding-box diagonal), runs MC-HMM recognition by fitting and PCL's SHOT + GC baseline on them in one
-# process (mchmm_eval_recognition), then recognises the Chef in the real UWA scene rs1 with a screenshot.
+# Acceptance run of issues #7 and #17: generates the 50 benchmark scenes (seed 1, the 5-model library, every
+# model at a 275 mm bounding-box diagonal), runs MC-HMM recognition by fitting and PCL's SHOT + GC, RoPS + GC
+# and FPFH + SampleConsensusPrerejective baselines on them in one process (mchmm_eval_recognition; ~1-1.5 h on
+# 2 cores, most of it the baselines), then recognises the Chef in the real UWA scene rs1 with a screenshot.
 # Usage: scripts/run_recognition.sh BUILD_DIR OUT_DIR [extra mchmm_eval_recognition options]
 set -euo pipefail
 BUILD=${1:?build dir}

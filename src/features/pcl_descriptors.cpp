@@ -67,6 +67,24 @@ computePCLDescriptors (PCLDescriptorType type,
                        std::vector<char>& valid,
                        std::string* error)
 {
+  DescriptorSurface surface;
+  surface.points = mesh.vertices();
+  surface.normals = mesh.vertexNormals();
+  surface.triangles = mesh.faces();
+  return computePCLDescriptors (
+      type, surface, vertices, support_radius, threads, out, valid, error);
+}
+
+bool
+computePCLDescriptors (PCLDescriptorType type,
+                       const DescriptorSurface& input,
+                       const std::vector<int>& vertices,
+                       double support_radius,
+                       int threads,
+                       Eigen::MatrixXf& out,
+                       std::vector<char>& valid,
+                       std::string* error)
+{
   out.resize (0, 0);
   valid.clear();
   auto fail = [&] (const std::string& why) {
@@ -74,20 +92,29 @@ computePCLDescriptors (PCLDescriptorType type,
       *error = why;
     return false;
   };
-  if (mesh.empty())
-    return fail ("the mesh is empty");
+  const int n = static_cast<int> (input.points.size());
+  if (n == 0)
+    return fail ("the surface is empty");
+  if (input.normals.size() != input.points.size())
+    return fail ("the surface has " + std::to_string (input.normals.size()) +
+                 " normals for " + std::to_string (n) + " points");
+  if (type == PCLDescriptorType::RoPS && input.triangles.empty())
+    return fail ("RoPS needs the surface's triangles");
+  for (const auto& t : input.triangles)
+    if (t.minCoeff() < 0 || t.maxCoeff() >= n)
+      return fail ("a triangle indexes a point out of range");
   if (!(support_radius > 0.0) || !std::isfinite (support_radius))
     return fail ("the support radius must be a positive finite length");
   for (int v : vertices)
-    if (v < 0 || v >= mesh.numVertices())
+    if (v < 0 || v >= n)
       return fail ("vertex " + std::to_string (v) + " out of range");
 
   auto surface = pcl::make_shared<pcl::PointCloud<pcl::PointNormal>>();
-  surface->resize (mesh.numVertices());
-  for (int v = 0; v < mesh.numVertices(); ++v) {
+  surface->resize (n);
+  for (int v = 0; v < n; ++v) {
     auto& p = (*surface)[v];
-    p.getVector3fMap() = mesh.vertex (v).cast<float>();
-    p.getNormalVector3fMap() = mesh.vertexNormals()[v].cast<float>();
+    p.getVector3fMap() = input.points[v].cast<float>();
+    p.getNormalVector3fMap() = input.normals[v].cast<float>();
     p.curvature = 0.f;
   }
   auto keypoints = pcl::make_shared<pcl::PointCloud<pcl::PointNormal>>();
@@ -149,9 +176,11 @@ computePCLDescriptors (PCLDescriptorType type,
     pcl::copyPointCloud (*surface, *xyz);
     auto kp = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
     pcl::copyPointCloud (*keypoints, *kp);
-    std::vector<pcl::Vertices> triangles (mesh.numFaces());
-    for (int f = 0; f < mesh.numFaces(); ++f)
-      triangles[f].vertices = {mesh.face (f)[0], mesh.face (f)[1], mesh.face (f)[2]};
+    std::vector<pcl::Vertices> triangles (input.triangles.size());
+    for (std::size_t f = 0; f < triangles.size(); ++f) {
+      const Eigen::Vector3i& t = input.triangles[f];
+      triangles[f].vertices = {t[0], t[1], t[2]};
+    }
     pcl::ROPSEstimation<pcl::PointXYZ, pcl::Histogram<135>> rops;
     rops.setSearchMethod (pcl::make_shared<pcl::search::KdTree<pcl::PointXYZ>>());
     rops.setSearchSurface (xyz);

@@ -1,5 +1,6 @@
 #include <pcl_mchmm/common/atomic_write.h>
 #include <pcl_mchmm/common/file_checks.h>
+#include <pcl_mchmm/features/pcl_descriptors.h>
 #include <pcl_mchmm/io/checked_io.h>
 #include <pcl_mchmm/mesh/primitives.h>
 #include <pcl_mchmm/mesh/stanford_conf.h>
@@ -10,11 +11,11 @@
 
 #include <pcl/features/board.h>
 #include <pcl/features/normal_3d_omp.h>
-#include <pcl/features/shot_omp.h>
 #include <pcl/io/pcd_io.h>
 #include <pcl/kdtree/kdtree_flann.h>
 #include <pcl/recognition/cg/geometric_consistency.h>
 #include <pcl/recognition/cg/hough_3d.h>
+#include <pcl/registration/sample_consensus_prerejective.h>
 #include <pcl/segmentation/sac_segmentation.h>
 
 #include <Eigen/SVD>
@@ -24,9 +25,11 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <iomanip>
 #include <map>
+#include <mutex>
 #include <numeric>
 #include <sstream>
 #include <unordered_map>
@@ -67,6 +70,51 @@ cacheChecksum (const std::string& path, std::string& sum, std::string* error)
   std::ostringstream out;
   out << std::hex << h;
   sum = out.str();
+  return true;
+}
+
+/// A baseline model's histograms as a binary PCD with one FLOAT32 field "histogram" of
+/// as many values as the descriptor has (352 SHOT, 135 RoPS, 33 FPFH).
+bool
+saveHistograms (const std::string& path, const Eigen::MatrixXf& histograms)
+{
+  pcl::PCLPointCloud2 cloud;
+  pcl::PCLPointField field;
+  field.name = "histogram";
+  field.offset = 0;
+  field.datatype = pcl::PCLPointField::FLOAT32;
+  field.count = static_cast<std::uint32_t> (histograms.cols());
+  cloud.fields.push_back (field);
+  cloud.width = static_cast<std::uint32_t> (histograms.rows());
+  cloud.height = 1;
+  cloud.is_dense = true;
+  cloud.point_step = static_cast<std::uint32_t> (sizeof (float) * histograms.cols());
+  cloud.row_step = cloud.point_step * cloud.width;
+  cloud.data.resize (cloud.row_step);
+  const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> rows =
+      histograms;
+  std::memcpy (cloud.data.data(), rows.data(), cloud.data.size());
+  pcl::PCDWriter writer;
+  return writer.writeBinary (path, cloud) == 0;
+}
+
+/// saveHistograms' file back; false unless it is exactly that layout.
+bool
+loadHistograms (const std::string& path, Eigen::MatrixXf& histograms)
+{
+  pcl::PCLPointCloud2 cloud;
+  if (!io::loadPCDFileChecked (path, cloud) || cloud.fields.size() != 1)
+    return false;
+  const pcl::PCLPointField& f = cloud.fields[0];
+  const std::size_t n = static_cast<std::size_t> (cloud.width) * cloud.height;
+  if (f.name != "histogram" || f.datatype != pcl::PCLPointField::FLOAT32 ||
+      f.count == 0 || f.offset != 0 || cloud.point_step != sizeof (float) * f.count ||
+      cloud.data.size() != n * cloud.point_step)
+    return false;
+  Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> rows (
+      static_cast<Eigen::Index> (n), static_cast<Eigen::Index> (f.count));
+  std::memcpy (rows.data(), cloud.data.data(), cloud.data.size());
+  histograms = rows;
   return true;
 }
 
@@ -187,6 +235,10 @@ parseDescriptorType (const std::string& name, DescriptorType& type)
     type = DescriptorType::MCHMM;
   else if (name == "shot")
     type = DescriptorType::SHOT;
+  else if (name == "rops")
+    type = DescriptorType::RoPS;
+  else if (name == "fpfh")
+    type = DescriptorType::FPFH;
   else
     return false;
   return true;
@@ -201,6 +253,8 @@ parseGroupingType (const std::string& name, GroupingType& type)
     type = GroupingType::GC;
   else if (name == "hough")
     type = GroupingType::Hough;
+  else if (name == "prerejective")
+    type = GroupingType::Prerejective;
   else
     return false;
   return true;
@@ -209,7 +263,66 @@ parseGroupingType (const std::string& name, GroupingType& type)
 std::string
 toString (DescriptorType type)
 {
-  return type == DescriptorType::MCHMM ? "mchmm" : "shot";
+  switch (type) {
+  case DescriptorType::MCHMM:
+    return "mchmm";
+  case DescriptorType::SHOT:
+    return "shot";
+  case DescriptorType::RoPS:
+    return "rops";
+  case DescriptorType::FPFH:
+    return "fpfh";
+  }
+  return "unknown";
+}
+
+GroupingType
+defaultGrouping (DescriptorType type)
+{
+  switch (type) {
+  case DescriptorType::MCHMM:
+    return GroupingType::Fitting;
+  case DescriptorType::FPFH:
+    return GroupingType::Prerejective;
+  default:
+    return GroupingType::GC;
+  }
+}
+
+bool
+BaselineSettings::validate (std::string* error) const
+{
+  auto bad = [&] (const std::string& what) {
+    if (error)
+      *error = "BaselineSettings: " + what;
+    return false;
+  };
+  auto positive = [] (double x) { return x > 0.0 && std::isfinite (x); };
+  if (!positive (scene_sampling_ratio) || !positive (model_sampling_ratio))
+    return bad ("scene_sampling_ratio and model_sampling_ratio must be > 0");
+  if (!std::isfinite (surface_spacing_ratio))
+    return bad ("surface_spacing_ratio must be finite");
+  if (!positive (normal_radius_ratio))
+    return bad ("normal_radius_ratio must be > 0");
+  if (!positive (shot_radius_ratio) || !positive (rops_radius_ratio) ||
+      !positive (fpfh_radius_ratio))
+    return bad ("shot/rops/fpfh_radius_ratio must be > 0");
+  if (!(max_squared_distance > 0.0))
+    return bad ("max_squared_distance must be > 0 (+inf: no cut)");
+  if (!positive (gc_size_ratio) || gc_threshold < 3)
+    return bad ("gc_size_ratio must be > 0 and gc_threshold >= 3");
+  if (hypotheses_per_model < 1)
+    return bad ("hypotheses_per_model must be >= 1");
+  if (prerejective_iterations < 1 || prerejective_randomness < 1)
+    return bad ("prerejective_iterations and prerejective_randomness must be >= 1");
+  if (!(prerejective_similarity > 0.0 && prerejective_similarity < 1.0))
+    return bad ("prerejective_similarity must be in (0, 1)");
+  if (!positive (prerejective_inlier_ratio))
+    return bad ("prerejective_inlier_ratio must be > 0");
+  if (!(prerejective_inclusion_fraction >= 0.0 &&
+        prerejective_inclusion_fraction <= 1.0))
+    return bad ("prerejective_inclusion_fraction must be in [0, 1]");
+  return true;
 }
 
 std::string
@@ -220,9 +333,12 @@ toString (GroupingType type)
     return "fitting";
   case GroupingType::GC:
     return "gc";
-  default:
+  case GroupingType::Hough:
     return "hough";
+  case GroupingType::Prerejective:
+    return "prerejective";
   }
+  return "unknown";
 }
 
 void
@@ -554,11 +670,9 @@ RecognitionByFitting::inlierThreshold() const
                                                  : 0.5 * settings_.support_radius;
 }
 
-std::vector<int>
-RecognitionByFitting::selectSceneKeypoints (const mesh::TriangleMesh& scene,
-                                            const std::vector<int>& candidates) const
+Eigen::Vector4d
+RecognitionByFitting::supportPlane (const mesh::TriangleMesh& scene) const
 {
-  std::vector<int> out;
   const double dk = settings_.support_radius;
   const double tol = settings_.support_plane_distance_ratio * dk;
   Eigen::Vector4d plane = Eigen::Vector4d::Zero();
@@ -586,6 +700,28 @@ RecognitionByFitting::selectSceneKeypoints (const mesh::TriangleMesh& scene,
       for (int k = 0; k < 4; ++k)
         plane[k] = coefficients.values[k];
   }
+  return plane;
+}
+
+namespace {
+
+/// Whether `p` lies within `tol` of `plane` (never, for a zero plane).
+bool
+onPlane (const Eigen::Vector4d& plane, const Eigen::Vector3d& p, double tol)
+{
+  const double n = plane.head<3>().norm();
+  return n > 0.0 && std::abs (plane.head<3>().dot (p) + plane[3]) / n < tol;
+}
+
+} // namespace
+
+std::vector<int>
+RecognitionByFitting::selectSceneKeypoints (const mesh::TriangleMesh& scene,
+                                            const std::vector<int>& candidates) const
+{
+  std::vector<int> out;
+  const double tol = settings_.support_plane_distance_ratio * settings_.support_radius;
+  const Eigen::Vector4d plane = supportPlane (scene);
   // A vertex on or next to a depth-jump border gets no valid rings (measured: ~70% of
   // the grid vertices rejected by the describer on generated scenes were), so those
   // are skipped before the costly description.
@@ -598,11 +734,8 @@ RecognitionByFitting::selectSceneKeypoints (const mesh::TriangleMesh& scene,
         return true;
     return false;
   };
-  const double n = plane.head<3>().norm();
   for (int v : candidates)
-    if (!nearBorder (v) &&
-        (!(n > 0.0) ||
-         std::abs (plane.head<3>().dot (scene.vertex (v)) + plane[3]) / n >= tol))
+    if (!nearBorder (v) && !onPlane (plane, scene.vertex (v), tol))
       out.push_back (v);
   // Over the cap: the most salient ones (candidates in saliency order), or an even
   // subset of a grid (candidates in vertex order, i.e. image rows).
@@ -624,14 +757,14 @@ RecognitionByFitting::describeMesh (const mesh::TriangleMesh::ConstPtr& mesh,
                                     std::vector<Eigen::Vector3d>& kn,
                                     std::vector<int>& kv,
                                     std::vector<features::KeypointDescription>& mchmm,
-                                    std::vector<std::vector<float>>& shot,
+                                    Eigen::MatrixXf& histograms,
                                     std::string* error)
 {
   kp.clear();
   kn.clear();
   kv.clear();
   mchmm.clear();
-  shot.clear();
+  histograms.resize (0, 0);
   const double dk = settings_.support_radius;
   if (!(dk > 0.0) || !std::isfinite (dk))
     return fail (error, "RecognitionByFitting: support_radius must be > 0");
@@ -684,83 +817,117 @@ RecognitionByFitting::describeMesh (const mesh::TriangleMesh::ConstPtr& mesh,
       timings_.scene_describe += secondsSince (start);
     return true;
   }
-  // SHOT: uniform keypoints (voxel of shot_sampling), SHOT352 over the full surface.
-  const double sampling =
-      settings_.shot_sampling > 0.0 ? settings_.shot_sampling : 0.5 * dk;
-  const double radius = settings_.shot_radius > 0.0 ? settings_.shot_radius : 1.5 * dk;
-  // SHOT weighs every support point alike, so a model mesh's own vertex distribution
-  // (large flat triangles, dense detail) biases its histograms against the scan's
-  // near-uniform pixel grid: the model's support surface is resampled uniformly at the
-  // scene's density (shot_surface_spacing) instead.
-  std::vector<Eigen::Vector3d> V = mesh->vertices();
-  std::vector<Eigen::Vector3d> N = mesh->vertexNormals();
-  if (!is_scene && settings_.shot_surface_spacing >= 0.0)
-    sampleSurface (*mesh,
-                   settings_.shot_surface_spacing > 0.0 ? settings_.shot_surface_spacing
-                                                        : 0.06 * dk,
-                   V,
-                   N);
+  if (!describeBaseline (*mesh, is_scene, kp, kn, kv, histograms, error))
+    return false;
   if (is_scene)
-    for (std::size_t i = 0; i < V.size(); ++i)
-      if (N[i].dot (settings_.verification.viewpoint - V[i]) < 0.0)
-        N[i] = -N[i];
+    timings_.scene_describe += secondsSince (start);
+  return true;
+}
+
+bool
+RecognitionByFitting::describeBaseline (const mesh::TriangleMesh& mesh,
+                                        bool is_scene,
+                                        std::vector<Eigen::Vector3d>& kp,
+                                        std::vector<Eigen::Vector3d>& kn,
+                                        std::vector<int>& kv,
+                                        Eigen::MatrixXf& histograms,
+                                        std::string* error)
+{
+  const BaselineSettings& b = settings_.baseline;
+  std::string why;
+  if (!b.validate (&why))
+    return fail (error, "RecognitionByFitting: " + why);
+  const double dk = settings_.support_radius;
+  // The support surface and, per point, the mesh vertex it is (-1 for a resampled
+  // model point).
+  features::DescriptorSurface surface;
+  std::vector<int> vertex_of;
+  if (!is_scene && descriptor_ != DescriptorType::RoPS && b.surface_spacing_ratio > 0.0)
+    sampleSurface (mesh, b.surface_spacing_ratio * dk, surface.points, surface.normals);
+  else {
+    surface.points = mesh.vertices();
+    surface.normals = mesh.vertexNormals();
+    if (descriptor_ == DescriptorType::RoPS)
+      surface.triangles = mesh.faces();
+  }
+  vertex_of.assign (surface.points.size(), -1);
+  if (surface.points.size() == mesh.vertices().size())
+    std::iota (vertex_of.begin(), vertex_of.end(), 0);
+  if (is_scene) {
+    for (std::size_t i = 0; i < surface.points.size(); ++i)
+      if (surface.normals[i].dot (settings_.verification.viewpoint -
+                                  surface.points[i]) < 0.0)
+        surface.normals[i] = -surface.normals[i];
+    // The table is no model surface: off the support plane only, so that neither the
+    // keypoints nor the supports of the objects' lower parts see it.
+    const double tol = settings_.support_plane_distance_ratio * dk;
+    const Eigen::Vector4d plane =
+        b.remove_support_plane ? supportPlane (mesh) : Eigen::Vector4d::Zero();
+    std::vector<int> index (surface.points.size(), -1);
+    features::DescriptorSurface kept;
+    std::vector<int> kept_vertex;
+    for (std::size_t i = 0; i < surface.points.size(); ++i)
+      if (!onPlane (plane, surface.points[i], tol)) {
+        index[i] = static_cast<int> (kept.points.size());
+        kept.points.push_back (surface.points[i]);
+        kept.normals.push_back (surface.normals[i]);
+        kept_vertex.push_back (static_cast<int> (i));
+      }
+    for (const auto& t : surface.triangles)
+      if (index[t[0]] >= 0 && index[t[1]] >= 0 && index[t[2]] >= 0)
+        kept.triangles.emplace_back (index[t[0]], index[t[1]], index[t[2]]);
+    surface = std::move (kept);
+    vertex_of.swap (kept_vertex);
+  }
+  if (surface.points.empty())
+    return fail (error, "RecognitionByFitting: no surface left to describe");
   {
-    // SHOT bins the angles between the keypoint's and its neighbours' normals, so the
-    // normals must come from one metric scale on both sides: 1-ring mesh normals of a
-    // scan with 0.3 mm noise on 1.2 mm pixels tilt by ~20 degrees, while a 3 mm-edge
-    // model's are smooth. As in PCL's correspondence-grouping tutorial, normals are
-    // estimated by PCA (here over the curvature radius, 0.4 d_K when that is unset),
-    // then oriented like the mesh's.
-    auto cloud = toCloud (V);
+    // Descriptors that bin normal angles need normals from one metric scale on both
+    // sides: 1-ring normals of a scan with 0.3 mm noise on 1.2 mm pixels tilt by ~20
+    // degrees, while a 3 mm-edge model's are smooth. PCA normals over
+    // normal_radius_ratio d_K, oriented like the surface's.
+    auto cloud = toCloud (surface.points);
     pcl::NormalEstimationOMP<pcl::PointXYZ, pcl::Normal> ne;
-    ne.setNumberOfThreads (settings_.num_threads);
-    ne.setRadiusSearch ((settings_.descriptor.curvature_radius_ratio > 0.0
-                             ? settings_.descriptor.curvature_radius_ratio
-                             : 0.4) *
-                        dk);
+    ne.setNumberOfThreads (std::max (1, settings_.num_threads));
+    ne.setRadiusSearch (b.normal_radius_ratio * dk);
     ne.setInputCloud (cloud);
     pcl::PointCloud<pcl::Normal> pca;
     ne.compute (pca);
-    for (std::size_t i = 0; i < V.size(); ++i) {
+    for (std::size_t i = 0; i < surface.points.size(); ++i) {
       const Eigen::Vector3d n = pca[i].getNormalVector3fMap().cast<double>();
       if (n.allFinite() && n.norm() > 0.5)
-        N[i] = n.dot (N[i]) < 0.0 ? -n : n;
+        surface.normals[i] = n.dot (surface.normals[i]) < 0.0 ? -n : n;
     }
   }
-  kv = voxelSample (V, sampling);
-  for (int v : kv) {
-    kp.push_back (V[v]);
-    kn.push_back (N[v]);
+  const std::vector<int> samples =
+      voxelSample (surface.points,
+                   (is_scene ? b.scene_sampling_ratio : b.model_sampling_ratio) * dk);
+  features::PCLDescriptorType type = features::PCLDescriptorType::SHOT;
+  double radius = b.shot_radius_ratio * dk;
+  if (descriptor_ == DescriptorType::RoPS) {
+    type = features::PCLDescriptorType::RoPS;
+    radius = b.rops_radius_ratio * dk;
   }
-  if (is_scene)
-    timings_.scene_setup += secondsSince (start);
-  start = std::chrono::steady_clock::now();
-  pcl::SHOTEstimationOMP<pcl::PointXYZ, pcl::Normal, pcl::SHOT352> est;
-  est.setNumberOfThreads (settings_.num_threads);
-  est.setRadiusSearch (radius);
-  est.setInputCloud (toCloud (kp));
-  est.setSearchSurface (toCloud (V));
-  est.setInputNormals (toNormals (N));
-  pcl::PointCloud<pcl::SHOT352> out;
-  est.compute (out);
-  std::vector<Eigen::Vector3d> kp2, kn2;
-  std::vector<int> kv2;
-  for (std::size_t i = 0; i < out.size(); ++i) {
-    bool finite = true;
-    for (float x : out[i].descriptor)
-      finite = finite && std::isfinite (x);
-    if (!finite)
-      continue;
-    shot.emplace_back (out[i].descriptor, out[i].descriptor + 352);
-    kp2.push_back (kp[i]);
-    kn2.push_back (kn[i]);
-    kv2.push_back (kv[i]);
+  else if (descriptor_ == DescriptorType::FPFH) {
+    type = features::PCLDescriptorType::FPFH;
+    radius = b.fpfh_radius_ratio * dk;
   }
-  kp.swap (kp2);
-  kn.swap (kn2);
-  kv.swap (kv2);
-  if (is_scene)
-    timings_.scene_describe += secondsSince (start);
+  Eigen::MatrixXf all;
+  std::vector<char> valid;
+  if (!features::computePCLDescriptors (
+          type, surface, samples, radius, settings_.num_threads, all, valid, &why))
+    return fail (error, "RecognitionByFitting: " + why);
+  std::vector<int> rows;
+  for (std::size_t i = 0; i < samples.size(); ++i)
+    if (valid[i]) {
+      rows.push_back (static_cast<int> (i));
+      kp.push_back (surface.points[samples[i]]);
+      kn.push_back (surface.normals[samples[i]]);
+      kv.push_back (vertex_of[samples[i]]);
+    }
+  histograms.resize (static_cast<Eigen::Index> (rows.size()), all.cols());
+  for (std::size_t r = 0; r < rows.size(); ++r)
+    histograms.row (static_cast<Eigen::Index> (r)) = all.row (rows[r]);
   return true;
 }
 
@@ -796,15 +963,17 @@ RecognitionByFitting::libraryMesh (
     std::string* error) const
 {
   out = mesh;
-  if (descriptor_ != DescriptorType::MCHMM || !(settings_.model_max_edge_ratio > 0.0))
+  double max_edge = 0.0;
+  if (descriptor_ == DescriptorType::MCHMM)
+    max_edge = settings_.model_max_edge_ratio;
+  else if (descriptor_ == DescriptorType::RoPS)
+    max_edge = settings_.baseline.surface_spacing_ratio;
+  if (!(max_edge > 0.0))
     return true;
   auto split = std::make_shared<mesh::TriangleMesh>();
   std::string why;
-  if (!surface::subdivideLongEdges (*mesh,
-                                    settings_.model_max_edge_ratio *
-                                        settings_.support_radius,
-                                    *split,
-                                    &why))
+  if (!surface::subdivideLongEdges (
+          *mesh, max_edge * settings_.support_radius, *split, &why))
     return fail (error, "RecognitionByFitting: " + why);
   out = split;
   return true;
@@ -827,7 +996,7 @@ RecognitionByFitting::addModel (const std::string& name,
                      m.keypoint_normals,
                      m.keypoint_vertices,
                      m.mchmm,
-                     m.shot,
+                     m.histograms,
                      error))
     return false;
   if (m.keypoints.size() < 3)
@@ -848,9 +1017,12 @@ RecognitionByFitting::cacheSettings (const mesh::TriangleMesh& mesh) const
           {"model_keypoint_spacing", settings_.model_keypoint_spacing},
           {"model_max_edge_ratio", settings_.model_max_edge_ratio},
           {"model_keypoints", settings_.model_keypoints},
-          {"shot_sampling", settings_.shot_sampling},
-          {"shot_radius", settings_.shot_radius},
-          {"shot_surface_spacing", settings_.shot_surface_spacing},
+          {"baseline_model_sampling", settings_.baseline.model_sampling_ratio},
+          {"baseline_surface_spacing", settings_.baseline.surface_spacing_ratio},
+          {"baseline_normal_radius", settings_.baseline.normal_radius_ratio},
+          {"baseline_shot_radius", settings_.baseline.shot_radius_ratio},
+          {"baseline_rops_radius", settings_.baseline.rops_radius_ratio},
+          {"baseline_fpfh_radius", settings_.baseline.fpfh_radius_ratio},
           {"hmm_states", settings_.descriptor.hmm.num_states},
           {"hmm_tolerance", settings_.descriptor.hmm.tolerance},
           {"hmm_max_iterations", settings_.descriptor.hmm.max_iterations},
@@ -905,16 +1077,11 @@ RecognitionByFitting::saveModel (int index,
     }
     ok = savePCD (path, sig);
   }
-  else if (ok) {
-    pcl::PointCloud<pcl::SHOT352> sig;
-    for (const auto& d : m.shot) {
-      pcl::SHOT352 s;
-      std::copy (d.begin(), d.end(), s.descriptor);
-      std::fill (s.rf, s.rf + 9, 0.f);
-      sig.push_back (s);
-    }
-    ok = savePCD (path, sig);
-  }
+  else if (ok)
+    ok = writeFileAtomically (
+        path,
+        [&] (const std::string& tmp) { return saveHistograms (tmp, m.histograms); },
+        &why);
   std::ostringstream meta;
   meta << "descriptor " << toString (descriptor_) << "\n" << std::setprecision (17);
   for (const auto& [key, value] : cacheSettings (*m.mesh))
@@ -965,9 +1132,11 @@ RecognitionByFitting::loadModel (const std::string& name,
   pcl::PointCloud<pcl::PointXYZINormal> kp;
   if (!io::loadPCDFileChecked (path + ".keypoints.pcd", kp))
     return fail (error, "loadModel: cannot read " + path + ".keypoints.pcd");
-  // The vertex index rides in a float: finite, integral and in range before any cast.
+  // The vertex index rides in a float: finite, integral and in range before any cast
+  // (-1 for a baseline's resampled point, which is no mesh vertex).
+  const float lowest = descriptor_ == DescriptorType::MCHMM ? 0.f : -1.f;
   for (const auto& p : kp)
-    if (!(p.intensity >= 0.f && p.intensity < described->numVertices()) ||
+    if (!(p.intensity >= lowest && p.intensity < described->numVertices()) ||
         p.intensity != std::floor (p.intensity) || !p.getVector3fMap().allFinite() ||
         !p.getNormalVector3fMap().allFinite())
       return fail (error, "loadModel: invalid keypoint in " + path + ".keypoints.pcd");
@@ -984,13 +1153,10 @@ RecognitionByFitting::loadModel (const std::string& name,
       m.mchmm.push_back (std::move (d));
     }
   }
-  else {
-    pcl::PointCloud<pcl::SHOT352> sig;
-    if (!io::loadPCDFileChecked (path, sig) || sig.size() != kp.size())
-      return fail (error, "loadModel: cannot read " + path);
-    for (const auto& s : sig)
-      m.shot.emplace_back (s.descriptor, s.descriptor + 352);
-  }
+  else if (!loadHistograms (path, m.histograms) ||
+           m.histograms.rows() != static_cast<Eigen::Index> (kp.size()) ||
+           !m.histograms.allFinite())
+    return fail (error, "loadModel: cannot read " + path);
   for (const auto& p : kp) {
     m.keypoints.push_back (p.getVector3fMap().cast<double>());
     m.keypoint_normals.push_back (p.getNormalVector3fMap().cast<double>());
@@ -1009,13 +1175,17 @@ RecognitionByFitting::setScene (std::shared_ptr<const mesh::TriangleMesh> scene,
   cost_.clear();
   if (!scene || scene->empty())
     return fail (error, "setScene: the scene mesh is empty");
+  if (grouping_ == GroupingType::Prerejective && descriptor_ != DescriptorType::FPFH &&
+      descriptor_ != DescriptorType::SHOT)
+    return fail (error,
+                 "setScene: the prerejective grouping needs fpfh or shot features");
   if (!describeMesh (scene,
                      true,
                      scene_keypoints_,
                      scene_normals_,
                      scene_vertices_,
                      scene_mchmm_,
-                     scene_shot_,
+                     scene_histograms_,
                      error))
     return false;
   scene_active_.assign (scene_keypoints_.size(), 1);
@@ -1059,20 +1229,17 @@ RecognitionByFitting::setScene (std::shared_ptr<const mesh::TriangleMesh> scene,
     }
   }
   else {
-    // Squared L2 between SHOT descriptors (brute force; deterministic).
-    const int ns = static_cast<int> (scene_shot_.size());
-    Eigen::MatrixXf S (352, ns);
-    for (int j = 0; j < ns; ++j)
-      S.col (j) = Eigen::Map<const Eigen::VectorXf> (scene_shot_[j].data(), 352);
-    const Eigen::VectorXf s2 = S.colwise().squaredNorm().transpose();
+    // Squared L2 between the histograms (brute force; deterministic).
+    const Eigen::MatrixXf& S = scene_histograms_;
+    const Eigen::VectorXf s2 = S.rowwise().squaredNorm();
     for (std::size_t m = 0; m < models_.size(); ++m) {
-      const int nm = static_cast<int> (models_[m].shot.size());
-      Eigen::MatrixXf M (352, nm);
-      for (int i = 0; i < nm; ++i)
-        M.col (i) = Eigen::Map<const Eigen::VectorXf> (models_[m].shot[i].data(), 352);
-      const Eigen::VectorXf m2 = M.colwise().squaredNorm().transpose();
-      Eigen::MatrixXf D = -2.0f * (M.transpose() * S);
-      D.colwise() += m2;
+      const Eigen::MatrixXf& M = models_[m].histograms;
+      if (M.cols() != S.cols())
+        return fail (error,
+                     "setScene: model " + models_[m].name +
+                         " was described with another descriptor");
+      Eigen::MatrixXf D = -2.0f * (M * S.transpose());
+      D.colwise() += M.rowwise().squaredNorm();
       D.rowwise() += s2.transpose();
       cost_[m] = D.cast<double>().cwiseMax (0.0);
     }
@@ -1091,15 +1258,15 @@ RecognitionByFitting::correspondences (int index, pcl::Correspondences& out) con
   for (int j = 0; j < C.cols(); ++j)
     if (!scene_active_[j])
       C.col (j).setConstant (std::numeric_limits<double>::infinity());
-  if (descriptor_ == DescriptorType::SHOT) {
-    // PCL tutorial convention: for each scene keypoint its nearest model descriptor,
-    // kept when the squared distance is below shot_max_distance.
+  if (descriptor_ != DescriptorType::MCHMM) {
+    // PCL convention: for each scene keypoint its nearest model descriptor, kept when
+    // the squared distance is below max_squared_distance (+inf by default).
     for (int j = 0; j < C.cols(); ++j) {
-      if (!scene_active_[j])
+      if (!scene_active_[j] || C.rows() == 0)
         continue;
       Eigen::Index i;
       const double d = C.col (j).minCoeff (&i);
-      if (d < settings_.shot_max_distance)
+      if (d < settings_.baseline.max_squared_distance)
         out.emplace_back (static_cast<int> (i), j, static_cast<float> (d));
     }
   }
@@ -1156,6 +1323,16 @@ RecognitionByFitting::hypothesesFor (int index,
     out.push_back (h);
   };
   const double tau_in = inlierThreshold();
+  const bool pcl_baseline = descriptor_ != DescriptorType::MCHMM;
+  const int max_hypotheses = pcl_baseline ? settings_.baseline.hypotheses_per_model
+                                          : settings_.max_hypotheses_per_model;
+  if (grouping_ == GroupingType::Prerejective) {
+    Eigen::Matrix4d pose;
+    int inliers = 0;
+    if (prerejectivePose (index, pose, inliers))
+      make (pose, inliers);
+    return;
+  }
   if (grouping_ == GroupingType::Fitting) {
     std::vector<std::pair<int, int>> pairs;
     for (const auto& c : corr)
@@ -1165,7 +1342,7 @@ RecognitionByFitting::hypothesesFor (int index,
     // Sequential RANSAC: the consensus of a clutter pose can beat the true one (on
     // generated scenes 4-16 of ~110 assignment pairs are right), so after each pose its
     // inliers are set aside and the rest is searched again; verification decides.
-    for (int h = 0; h < settings_.max_hypotheses_per_model && pairs.size() >= 3; ++h) {
+    for (int h = 0; h < max_hypotheses && pairs.size() >= 3; ++h) {
       registration::RigidRANSACResult result;
       // The normals only act with rs.normal_lever > 0 (default 0).
       if (!registration::estimateRigidRANSAC (model.keypoints,
@@ -1195,8 +1372,14 @@ RecognitionByFitting::hypothesesFor (int index,
   std::vector<pcl::Correspondences> clusters;
   if (grouping_ == GroupingType::GC) {
     pcl::GeometricConsistencyGrouping<pcl::PointXYZ, pcl::PointXYZ> gc;
-    gc.setGCSize (settings_.gc_size > 0.0 ? settings_.gc_size : tau_in);
-    gc.setGCThreshold (settings_.gc_threshold);
+    if (pcl_baseline) {
+      gc.setGCSize (settings_.baseline.gc_size_ratio * settings_.support_radius);
+      gc.setGCThreshold (settings_.baseline.gc_threshold);
+    }
+    else {
+      gc.setGCSize (settings_.gc_size > 0.0 ? settings_.gc_size : tau_in);
+      gc.setGCThreshold (settings_.gc_threshold);
+    }
     gc.setInputCloud (model_cloud);
     gc.setSceneCloud (scene_cloud);
     gc.setModelSceneCorrespondences (cptr);
@@ -1249,15 +1432,151 @@ RecognitionByFitting::hypothesesFor (int index,
   std::stable_sort (order.begin(), order.end(), [&] (int a, int b) {
     return clusters[a].size() > clusters[b].size();
   });
+  // Gotcha 1: a cluster whose RANSAC failed comes back with the identity pose.
+  order.erase (std::remove_if (order.begin(),
+                               order.end(),
+                               [&] (int k) {
+                                 const Eigen::Matrix4d T = poses[k].cast<double>();
+                                 return T.isIdentity (1e-9) || !isRigid (T);
+                               }),
+               order.end());
+  if (pcl_baseline && static_cast<int> (order.size()) > max_hypotheses && verifier_) {
+    // Visibility pre-ranking, as PCL pipelines do before their ICP: GC returns a
+    // cluster per consistent subset, most of them clutter, and the largest are not the
+    // ones that put the model on the scene surface. One verification without ICP per
+    // cluster (~1/25 of an ICP) ranks them by the model points that land on the scan
+    // minus those the scan contradicts.
+    std::vector<int> score (poses.size(), 0);
+    for (int k : order) {
+      const VerificationResult v = verifier_->verify (
+          model.samples, model.sample_normals, poses[k].cast<double>());
+      score[k] = v.inliers - v.conflicts;
+    }
+    std::stable_sort (
+        order.begin(), order.end(), [&] (int a, int b) { return score[a] > score[b]; });
+  }
   for (int k : order) {
-    const Eigen::Matrix4d T = poses[k].cast<double>();
-    // Gotcha 1: a cluster whose RANSAC failed comes back with the identity pose.
-    if (T.isIdentity (1e-9) || !isRigid (T))
-      continue;
-    make (T, static_cast<int> (clusters[k].size()));
-    if (static_cast<int> (out.size()) >= settings_.max_hypotheses_per_model)
+    make (poses[k].cast<double>(), static_cast<int> (clusters[k].size()));
+    if (static_cast<int> (out.size()) >= max_hypotheses)
       break;
   }
+}
+
+namespace {
+
+/// Rows of `histograms` as PCL feature points.
+template <typename FeatureT, int N>
+typename pcl::PointCloud<FeatureT>::Ptr
+toFeatures (const Eigen::MatrixXf& histograms,
+            const std::vector<int>& rows,
+            float* (*data) (FeatureT&))
+{
+  typename pcl::PointCloud<FeatureT>::Ptr out (new pcl::PointCloud<FeatureT>);
+  out->resize (rows.size());
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    float* d = data ((*out)[i]);
+    for (int k = 0; k < N; ++k)
+      d[k] = histograms (rows[i], k);
+  }
+  return out;
+}
+
+/// pcl::SampleConsensusPrerejective of model keypoints onto scene keypoints. It draws
+/// its samples with std::rand, a process-wide state: the seed and the run are one
+/// critical section, so the pose does not depend on the thread count or on the other
+/// models' runs.
+template <typename FeatureT, int N>
+bool
+alignPrerejective (const std::vector<Eigen::Vector3d>& model_points,
+                   const Eigen::MatrixXf& model_histograms,
+                   const std::vector<Eigen::Vector3d>& scene_points,
+                   const Eigen::MatrixXf& scene_histograms,
+                   const std::vector<int>& scene_rows,
+                   float* (*data) (FeatureT&),
+                   const BaselineSettings& b,
+                   double support_radius,
+                   Eigen::Matrix4d& pose,
+                   int& inliers)
+{
+  std::vector<int> model_rows (model_points.size());
+  std::iota (model_rows.begin(), model_rows.end(), 0);
+  std::vector<Eigen::Vector3d> scene_active;
+  for (int j : scene_rows)
+    scene_active.push_back (scene_points[j]);
+  pcl::SampleConsensusPrerejective<pcl::PointXYZ, pcl::PointXYZ, FeatureT> align;
+  align.setInputSource (toCloud (model_points));
+  align.setSourceFeatures (
+      toFeatures<FeatureT, N> (model_histograms, model_rows, data));
+  align.setInputTarget (toCloud (scene_active));
+  align.setTargetFeatures (
+      toFeatures<FeatureT, N> (scene_histograms, scene_rows, data));
+  align.setMaximumIterations (b.prerejective_iterations);
+  align.setNumberOfSamples (3);
+  align.setCorrespondenceRandomness (b.prerejective_randomness);
+  align.setSimilarityThreshold (static_cast<float> (b.prerejective_similarity));
+  align.setMaxCorrespondenceDistance (b.prerejective_inlier_ratio * support_radius);
+  align.setInlierFraction (static_cast<float> (b.prerejective_inclusion_fraction));
+  pcl::PointCloud<pcl::PointXYZ> aligned;
+  static std::mutex rand_mutex;
+  {
+    std::lock_guard<std::mutex> lock (rand_mutex);
+    std::srand (0x5eed);
+    align.align (aligned);
+  }
+  if (!align.hasConverged())
+    return false;
+  pose = align.getFinalTransformation().template cast<double>();
+  inliers = static_cast<int> (align.getInliers().size());
+  return isRigid (pose);
+}
+
+float*
+fpfhData (pcl::FPFHSignature33& p)
+{
+  return p.histogram;
+}
+
+float*
+shotData (pcl::SHOT352& p)
+{
+  return p.descriptor;
+}
+
+} // namespace
+
+bool
+RecognitionByFitting::prerejectivePose (int index,
+                                        Eigen::Matrix4d& pose,
+                                        int& inliers) const
+{
+  const LibraryModel& model = models_[index];
+  std::vector<int> scene_rows;
+  for (int j = 0; j < static_cast<int> (scene_active_.size()); ++j)
+    if (scene_active_[j])
+      scene_rows.push_back (j);
+  if (scene_rows.size() < 3 || model.keypoints.size() < 3)
+    return false;
+  if (descriptor_ == DescriptorType::FPFH)
+    return alignPrerejective<pcl::FPFHSignature33, 33> (model.keypoints,
+                                                        model.histograms,
+                                                        scene_keypoints_,
+                                                        scene_histograms_,
+                                                        scene_rows,
+                                                        fpfhData,
+                                                        settings_.baseline,
+                                                        settings_.support_radius,
+                                                        pose,
+                                                        inliers);
+  return alignPrerejective<pcl::SHOT352, 352> (model.keypoints,
+                                               model.histograms,
+                                               scene_keypoints_,
+                                               scene_histograms_,
+                                               scene_rows,
+                                               shotData,
+                                               settings_.baseline,
+                                               settings_.support_radius,
+                                               pose,
+                                               inliers);
 }
 
 VerificationResult
@@ -1307,7 +1626,16 @@ RecognitionByFitting::recognize (std::vector<RecognitionHypothesis>& out,
       if (!remaining[m])
         continue;
       std::vector<RecognitionHypothesis> all;
-      hypothesesFor (m, all);
+      // PCL's GC / Hough pipelines group once per scene: a model's clusters hardly
+      // depend on the other objects' keypoints, and the first round's poses stay
+      // candidates (re-verified below). Regrouping every round cost ~5x the grouping
+      // and ICP time for the same clusters. Fitting and prerejective give one or a few
+      // poses per model, so they search again on the reduced scene.
+      const bool group_once =
+          descriptor_ != DescriptorType::MCHMM &&
+          (grouping_ == GroupingType::GC || grouping_ == GroupingType::Hough);
+      if (round == 0 || !group_once)
+        hypothesesFor (m, all);
       // A later round mostly finds the poses of the earlier ones again (the scene lost
       // only the recognised objects' keypoints); those are already refined and are
       // re-verified below, so only new starting poses go through ICP.

@@ -119,6 +119,18 @@ TEST (AppCommandLine, StrayArgumentsAndBadNumbersExitTwo)
   EXPECT_EQ (runApp ("mchmm_eval_tosca", "--out r.json --radius-scale abc").status, 2);
   EXPECT_EQ (runApp ("mchmm_recognize", "--scene s.ply -o r.json").status, 2); // models
   EXPECT_EQ (runApp ("mchmm_eval_recognition", "--scenes d --models m").status, 2);
+  EXPECT_EQ (runApp ("mchmm_eval_recognition",
+                     "--scenes d --models m -o r.json --baselines shot,sift")
+                 .status,
+             2);
+  EXPECT_EQ (runApp ("mchmm_eval_recognition",
+                     "--scenes d --models m -o r.json --baseline-gc-threshold 1")
+                 .status,
+             2);
+  EXPECT_EQ (
+      runApp ("mchmm_recognize", "--models m --scene s -o r.json --descriptor sift")
+          .status,
+      2);
   EXPECT_EQ (runApp ("mchmm_match", "a.pcd -o m.csv").status, 2); // one input
   EXPECT_EQ (runApp ("mchmm_match", "a.pcd b.pcd c.pcd -o m.csv").status, 2);
   // A missing input is an error with a message, not a crash.
@@ -179,6 +191,11 @@ TEST (AppCommandLine, HelpStatesTheRecognitionAndSceneDefaultsOfTheCode)
     EXPECT_EQ (h["curvature-ratio"],
                apps::formatDefault (d.descriptor.curvature_radius_ratio));
     EXPECT_EQ (h["cache"], apps::defaultCacheDir());
+    EXPECT_EQ (h["baseline-scene-sampling"],
+               apps::formatDefault (d.baseline.scene_sampling_ratio));
+    EXPECT_EQ (h["baseline-hypotheses"],
+               apps::formatDefault (d.baseline.hypotheses_per_model));
+    EXPECT_EQ (h["shot-radius"], apps::formatDefault (d.baseline.shot_radius_ratio));
   }
   const recognition::SceneSettings s;
   auto h = helpDefaults (runApp ("mchmm_make_scenes", "--help").output);

@@ -355,6 +355,62 @@ TEST (Baselines, PCLDescriptorsRigidCopy)
   }
 }
 
+TEST (Baselines, PCLDescriptorsOnAPointSurfaceMatchTheMeshOverload)
+{
+  // The surface overload (recognition's resampled model clouds) is the same
+  // computation: given the mesh's points, normals and triangles it returns the same
+  // rows.
+  const auto kp = spreadVertices (8, 97);
+  const mesh::TriangleMesh ref = bumpySphere();
+  const double radius = kSupportRatio * ref.boundingBoxDiagonal();
+  features::DescriptorSurface surface;
+  surface.points = ref.vertices();
+  surface.normals = ref.vertexNormals();
+  surface.triangles = ref.faces();
+  for (auto type : {features::PCLDescriptorType::SHOT,
+                    features::PCLDescriptorType::FPFH,
+                    features::PCLDescriptorType::RoPS}) {
+    Eigen::MatrixXf a, b;
+    std::vector<char> va, vb;
+    std::string error;
+    ASSERT_TRUE (
+        features::computePCLDescriptors (type, ref, kp, radius, 1, a, va, &error))
+        << error;
+    ASSERT_TRUE (
+        features::computePCLDescriptors (type, surface, kp, radius, 1, b, vb, &error))
+        << error;
+    EXPECT_EQ (a, b) << features::toString (type);
+    EXPECT_EQ (va, vb);
+  }
+  // Clear errors, no output, on a surface that cannot be described.
+  Eigen::MatrixXf out;
+  std::vector<char> valid;
+  std::string error;
+  features::DescriptorSurface no_triangles = surface;
+  no_triangles.triangles.clear();
+  EXPECT_FALSE (features::computePCLDescriptors (features::PCLDescriptorType::RoPS,
+                                                 no_triangles,
+                                                 kp,
+                                                 radius,
+                                                 1,
+                                                 out,
+                                                 valid,
+                                                 &error));
+  EXPECT_NE (error.find ("triangles"), std::string::npos) << error;
+  features::DescriptorSurface short_normals = surface;
+  short_normals.normals.pop_back();
+  EXPECT_FALSE (features::computePCLDescriptors (features::PCLDescriptorType::SHOT,
+                                                 short_normals,
+                                                 kp,
+                                                 radius,
+                                                 1,
+                                                 out,
+                                                 valid,
+                                                 &error));
+  EXPECT_NE (error.find ("normals"), std::string::npos) << error;
+  EXPECT_EQ (out.size(), 0);
+}
+
 TEST (Baselines, PCLFeatureLayersMatchTheCoreAndRoundTripThroughPCD)
 {
   const mesh::TriangleMesh m = bumpySphere();

@@ -17,6 +17,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <functional>
 #include <limits>
 #include <random>
 
@@ -465,6 +466,113 @@ TEST (RecognitionByFitting, CoarseModelsAreDescribedOnTheirSplitCopy)
   shot.setDescriptor (DescriptorType::SHOT);
   ASSERT_TRUE (shot.addModel ("a", coarse, &error)) << error;
   EXPECT_EQ (shot.model (0).mesh.get(), coarse.get());
+}
+
+/// The fixture's settings for the PCL baselines: coarser samplings than the
+/// benchmark's, so that RoPS on the split spheres stays fast.
+RecognitionSettings
+baselineTestSettings ()
+{
+  RecognitionSettings s = testSettings();
+  s.baseline.scene_sampling_ratio = 0.5;
+  s.baseline.model_sampling_ratio = 0.4;
+  s.baseline.surface_spacing_ratio = 0.15;
+  s.baseline.hypotheses_per_model = 4;
+  s.baseline.prerejective_iterations = 5000;
+  return s;
+}
+
+TEST (RecognitionByFitting, EveryPclBaselineFindsBothObjects)
+{
+  // Issue #17: SHOT + GC, RoPS + GC and FPFH + SampleConsensusPrerejective, each with
+  // its own default grouping and the shared ICP + verification, recover both spheres
+  // within the tolerances of the MC-HMM test and never report the absent one.
+  const Fixture& f = fixture();
+  for (DescriptorType d :
+       {DescriptorType::SHOT, DescriptorType::RoPS, DescriptorType::FPFH}) {
+    RecognitionByFitting rec;
+    rec.setSettings (baselineTestSettings());
+    rec.setDescriptor (d);
+    rec.setGrouping (defaultGrouping (d));
+    std::string error;
+    for (int m = 0; m < 3; ++m)
+      ASSERT_TRUE (rec.addModel (
+          std::string (1, static_cast<char> ('a' + m)), f.models[m], &error))
+          << error;
+    const int dims = d == DescriptorType::SHOT   ? 352
+                     : d == DescriptorType::RoPS ? 135
+                                                 : 33;
+    EXPECT_EQ (rec.model (0).histograms.cols(), dims);
+    EXPECT_EQ (rec.model (0).histograms.rows(),
+               static_cast<Eigen::Index> (rec.model (0).keypoints.size()));
+    ASSERT_TRUE (rec.setScene (f.scene, &error)) << error;
+    std::vector<RecognitionHypothesis> found;
+    ASSERT_TRUE (rec.recognize (found, &error)) << error;
+    ASSERT_EQ (found.size(), 2u) << toString (d);
+    for (const auto& h : found) {
+      ASSERT_NE (h.name, "c") << toString (d) << " reported the absent model";
+      expectPose (h.pose, h.name == "a" ? f.pose_a : f.pose_b, 3.0, 2.0);
+    }
+  }
+}
+
+TEST (RecognitionByFitting, BaselineCacheRoundTripsTheHistogramsExactly)
+{
+  const Fixture& f = fixture();
+  for (DescriptorType d : {DescriptorType::RoPS, DescriptorType::FPFH}) {
+    RecognitionByFitting rec;
+    rec.setSettings (baselineTestSettings());
+    rec.setDescriptor (d);
+    std::string error;
+    ASSERT_TRUE (rec.addModel ("a", f.models[0], &error)) << error;
+    const std::string path =
+        ::testing::TempDir() + "/mchmm_baseline_cache_" + toString (d) + ".pcd";
+    ASSERT_TRUE (rec.saveModel (0, path, &error)) << error;
+    RecognitionByFitting again;
+    again.setSettings (baselineTestSettings());
+    again.setDescriptor (d);
+    ASSERT_TRUE (again.loadModel ("a", f.models[0], path, &error)) << error;
+    EXPECT_EQ (again.model (0).histograms, rec.model (0).histograms);
+    EXPECT_EQ (again.model (0).keypoint_vertices, rec.model (0).keypoint_vertices);
+    // Another descriptor never loads it.
+    RecognitionByFitting shot;
+    shot.setSettings (baselineTestSettings());
+    shot.setDescriptor (DescriptorType::SHOT);
+    EXPECT_FALSE (shot.loadModel ("a", f.models[0], path, &error));
+  }
+}
+
+TEST (RecognitionByFitting, BaselineSettingsAreValidatedBeforeDescribing)
+{
+  std::string error;
+  EXPECT_TRUE (BaselineSettings().validate (&error)) << error;
+  const auto rejects = [&] (const std::function<void (BaselineSettings&)>& change,
+                            const std::string& field) {
+    RecognitionSettings s = baselineTestSettings();
+    change (s.baseline);
+    EXPECT_FALSE (s.baseline.validate (&error)) << field;
+    EXPECT_NE (error.find (field), std::string::npos) << error;
+    RecognitionByFitting rec;
+    rec.setSettings (s);
+    rec.setDescriptor (DescriptorType::SHOT);
+    EXPECT_FALSE (rec.addModel ("a", fixture().models[0], &error)) << field;
+    EXPECT_EQ (rec.numModels(), 0);
+  };
+  rejects ([] (auto& b) { b.scene_sampling_ratio = 0.0; }, "scene_sampling_ratio");
+  rejects ([] (auto& b) { b.normal_radius_ratio = std::nan (""); },
+           "normal_radius_ratio");
+  rejects ([] (auto& b) { b.max_squared_distance = -1.0; }, "max_squared_distance");
+  rejects ([] (auto& b) { b.gc_threshold = 2; }, "gc_threshold");
+  rejects ([] (auto& b) { b.prerejective_similarity = 1.0; },
+           "prerejective_similarity");
+  // The prerejective grouping needs features PCL can index (FPFH or SHOT).
+  RecognitionByFitting rops;
+  rops.setSettings (baselineTestSettings());
+  rops.setDescriptor (DescriptorType::RoPS);
+  rops.setGrouping (GroupingType::Prerejective);
+  ASSERT_TRUE (rops.addModel ("a", fixture().models[0], &error)) << error;
+  EXPECT_FALSE (rops.setScene (fixture().scene, &error));
+  EXPECT_NE (error.find ("prerejective"), std::string::npos) << error;
 }
 
 TEST (RecognitionByFitting, BadInputFailsCleanly)

@@ -33,6 +33,29 @@ enum class PCLDescriptorType {
 std::string
 toString (PCLDescriptorType type);
 
+/** \brief A support surface for PCL's descriptors: points with consistently oriented
+ * unit normals, and (RoPS only) the triangles over them, as indices into `points`. */
+struct DescriptorSurface {
+  std::vector<Eigen::Vector3d> points, normals;
+  std::vector<Eigen::Vector3i> triangles;
+};
+
+/** \brief Descriptors at `keypoints` (indices into surface.points), computed over the
+ * whole surface, with the surface's normals. Row i of `out` describes keypoints[i];
+ * `valid[i]` = 0 when PCL returned a non-finite descriptor (e.g. SHOT's LRF failed).
+ * `threads` applies to SHOT and FPFH (the others are single-threaded in PCL). \return
+ * false with `error` on an empty surface, mismatched normals, an index out of range, a
+ * RoPS surface without triangles or a non-positive radius. */
+bool
+computePCLDescriptors (PCLDescriptorType type,
+                       const DescriptorSurface& surface,
+                       const std::vector<int>& keypoints,
+                       double support_radius,
+                       int threads,
+                       Eigen::MatrixXf& out,
+                       std::vector<char>& valid,
+                       std::string* error = nullptr);
+
 /** \brief Descriptors at `vertices` of `mesh`, computed on the whole mesh as the search
  * surface, with the mesh's vertex normals (consistently oriented, not PCL's
  * viewpoint-flipped estimates). Row i of `out` describes vertices[i]; `valid[i]` = 0

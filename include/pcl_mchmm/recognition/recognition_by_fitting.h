@@ -44,18 +44,22 @@ namespace recognition {
 /** \brief Which local descriptor produces the model-scene correspondences. */
 enum class DescriptorType {
   MCHMM, ///< MC-HMM on saliency keypoints, JR distance (the paper's)
-  SHOT   ///< PCL's SHOT352 on uniformly sampled keypoints, L2 nearest neighbour
-         ///< (baseline)
+  SHOT,  ///< PCL's SHOT352 on uniformly sampled keypoints (baseline)
+  RoPS,  ///< PCL's RoPS (135 floats) on the triangles (baseline)
+  FPFH   ///< PCL's FPFH33 (baseline)
 };
 
 /** \brief How correspondences become pose hypotheses. */
 enum class GroupingType {
-  Fitting, ///< one-to-one assignment + rigid RANSAC (method.md §7.3): one pose per
-           ///< model
-  GC,      ///< pcl::GeometricConsistencyGrouping: one pose per cluster
-  Hough    ///< pcl::Hough3DGrouping with BOARD frames: one pose per cluster
+  Fitting,     ///< one-to-one assignment + rigid RANSAC (method.md §7.3): one pose per
+               ///< model
+  GC,          ///< pcl::GeometricConsistencyGrouping: one pose per cluster
+  Hough,       ///< pcl::Hough3DGrouping with BOARD frames: one pose per cluster
+  Prerejective ///< pcl::SampleConsensusPrerejective per model (FPFH or SHOT
+               ///< features): one pose per model
 };
 
+/** \brief "mchmm", "shot", "rops" or "fpfh". */
 bool
 parseDescriptorType (const std::string& name, DescriptorType& type);
 bool
@@ -64,6 +68,60 @@ std::string
 toString (DescriptorType type);
 std::string
 toString (GroupingType type);
+/** \brief The grouping each descriptor's pipeline uses unless told otherwise: fitting
+ * for MC-HMM, GC for SHOT and RoPS, prerejective for FPFH. */
+GroupingType
+defaultGrouping (DescriptorType type);
+
+/** \brief Settings of the PCL baseline pipelines (SHOT / RoPS + GC, FPFH +
+ * SampleConsensusPrerejective), as an experienced PCL user would configure them for
+ * range scans (issue #17): lengths are fractions of d_K (20 mm in the benchmark, so
+ * 0.3 = 6 mm). Chosen on the first 10 seed-1 scenes, then fixed (docs/results.md). */
+struct BaselineSettings {
+  /// Keypoints: every point of a voxel grid of this pitch, on the scene (default 0.3)
+  /// and on the model (default 0.2): the model side is sampled more densely, so that a
+  /// scene keypoint has a model keypoint close to the same surface spot.
+  double scene_sampling_ratio = 0.3;
+  double model_sampling_ratio = 0.2;
+  /// Model support surface: SHOT and FPFH resample the model uniformly at this pitch
+  /// (default 0.06 = 1.2 mm, the generated scans' pixel footprint), since they count
+  /// points and a mesh's vertex density is not a scan's; RoPS, which projects the
+  /// vertices, describes a copy split to edges no longer than it. <= 0 keeps the mesh.
+  double surface_spacing_ratio = 0.06;
+  /// Normals by PCA over this radius (default 0.3), oriented to the scanner on the
+  /// scene and outward on the model: 1-ring normals of a noisy scan tilt by ~20 deg.
+  double normal_radius_ratio = 0.3;
+  /// Descriptor support radii (defaults: SHOT 1.5, RoPS 1.5, FPFH 1.0).
+  double shot_radius_ratio = 1.5;
+  double rops_radius_ratio = 1.5;
+  double fpfh_radius_ratio = 1.0;
+  /// The support plane (RecognitionSettings::support_plane_distance_ratio) is removed
+  /// from the scene before normals, keypoints and descriptors (default true), as the
+  /// PCL pipelines do: the table is no model surface.
+  bool remove_support_plane = true;
+  /// Matching: each scene keypoint's nearest model descriptor (squared L2), kept when
+  /// below this (default +inf: no cut; GC and verification decide). PCL's tutorial
+  /// value 0.25 was tuned for other data and left 0.05 of the instances.
+  double max_squared_distance = std::numeric_limits<double>::infinity();
+  /// GC: consensus size (default 0.3) and threshold (default 4), and at most this many
+  /// clusters per model go to ICP + verification, largest first (default 16).
+  double gc_size_ratio = 0.3;
+  int gc_threshold = 4;
+  int hypotheses_per_model = 16;
+  /// SampleConsensusPrerejective: iterations (default 20000), k nearest features a
+  /// sample draws from (default 3), edge-length similarity (default 0.9), inlier
+  /// distance (default 0.5) and the fraction of the model's keypoints that must be
+  /// inliers (default 0.05: an instance at 84% occlusion shows ~16% of its surface).
+  int prerejective_iterations = 20000;
+  int prerejective_randomness = 3;
+  double prerejective_similarity = 0.9;
+  double prerejective_inlier_ratio = 0.5;
+  double prerejective_inclusion_fraction = 0.05;
+
+  /// \return false with a message naming the field when a setting is out of range.
+  bool
+  validate (std::string* error = nullptr) const;
+};
 
 /** \brief Settings of the verification stage (SceneVerifier). Lengths in mesh units. */
 struct VerificationSettings {
@@ -288,17 +346,8 @@ struct RecognitionSettings {
   /// Hypotheses per model per round (GC / Hough clusters, largest first; sequential
   /// RANSAC poses for fitting; default 5).
   int max_hypotheses_per_model = 5;
-  /// SHOT baseline: keypoint sampling radius (<= 0 means 0.5 d_K), SHOT radius (<= 0
-  /// means 1.5 d_K: SHOT needs a larger support than rings to be stable) and the
-  /// squared-L2 acceptance (default 0.25, the PCL tutorial's).
-  double shot_sampling = 0.0;
-  double shot_radius = 0.0;
-  double shot_max_distance = 0.25;
-  /// SHOT baseline: the model's support surface is resampled uniformly at this spacing
-  /// (0, the default, means 0.06 d_K = 1.2 mm, the generated scans' pixel footprint;
-  /// < 0 keeps the mesh vertices), since SHOT counts points and a mesh's vertex density
-  /// is not a scan's.
-  double shot_surface_spacing = 0.0;
+  /// The PCL baselines' own pipeline settings.
+  BaselineSettings baseline;
   /// ICP iterations (default 25) and start gate (<= 0 means d_K).
   int icp_iterations = 25;
   double icp_start_gate = 0.0;
@@ -358,9 +407,11 @@ struct LibraryModel {
   std::string name;
   std::shared_ptr<const mesh::TriangleMesh> mesh;
   std::vector<Eigen::Vector3d> keypoints, keypoint_normals;
-  std::vector<int> keypoint_vertices; ///< MC-HMM: mesh vertex; SHOT: surface sample
+  /// The mesh vertex of each keypoint; -1 for SHOT's and FPFH's resampled points.
+  std::vector<int> keypoint_vertices;
   std::vector<features::KeypointDescription> mchmm; ///< one per keypoint (MC-HMM)
-  std::vector<std::vector<float>> shot; ///< one per keypoint (SHOT), 352 floats
+  /// PCL baselines: one row per keypoint (352 SHOT, 135 RoPS or 33 FPFH floats).
+  Eigen::MatrixXf histograms;
   std::vector<Eigen::Vector3d> samples, sample_normals; ///< for ICP and verification
   /// MC-HMM: the JR self terms L̄_ii, one per keypoint, with the tr(A^T) normalisation
   /// flag they were computed with.
@@ -516,8 +567,20 @@ private:
                 std::vector<Eigen::Vector3d>& kn,
                 std::vector<int>& kv,
                 std::vector<features::KeypointDescription>& mchmm,
-                std::vector<std::vector<float>>& shot,
+                Eigen::MatrixXf& histograms,
                 std::string* error);
+  /// The PCL baselines' keypoints and histograms (describeMesh's second half).
+  bool
+  describeBaseline (const mesh::TriangleMesh& mesh,
+                    bool is_scene,
+                    std::vector<Eigen::Vector3d>& kp,
+                    std::vector<Eigen::Vector3d>& kn,
+                    std::vector<int>& kv,
+                    Eigen::MatrixXf& histograms,
+                    std::string* error);
+  /// FPFH / SHOT + SampleConsensusPrerejective: model `index`'s pose, if any.
+  bool
+  prerejectivePose (int index, Eigen::Matrix4d& pose, int& inliers) const;
   void
   hypothesesFor (int model, std::vector<RecognitionHypothesis>& out) const;
   double
@@ -530,7 +593,8 @@ private:
   double
   saliencyDiagonal () const;
   /// The mesh a library model is described on: `mesh` split by model_max_edge_ratio
-  /// for MC-HMM, `mesh` itself otherwise (SHOT resamples the surface on its own).
+  /// for MC-HMM and by baseline.surface_spacing_ratio for RoPS, `mesh` itself for SHOT
+  /// and FPFH (they resample the surface on their own).
   bool
   libraryMesh (const std::shared_ptr<const mesh::TriangleMesh>& mesh,
                std::shared_ptr<const mesh::TriangleMesh>& out,
@@ -538,6 +602,10 @@ private:
   /// Samples the model for ICP / verification, caches its JR self terms, adds it.
   void
   addPreparedModel (LibraryModel&& m);
+  /// The dominant (support) plane of the scene, (n, d) with n.p + d = 0; zero when
+  /// support_plane_distance_ratio is 0 or no plane holds > 30% of the scene.
+  Eigen::Vector4d
+  supportPlane (const mesh::TriangleMesh& scene) const;
   /// At most scene_keypoints of `candidates`, skipping the dominant (support) plane and
   /// the vertices on or next to a mesh border.
   std::vector<int>
@@ -555,7 +623,7 @@ private:
   std::vector<Eigen::Vector3d> scene_keypoints_, scene_normals_;
   std::vector<int> scene_vertices_;
   std::vector<features::KeypointDescription> scene_mchmm_;
-  std::vector<std::vector<float>> scene_shot_;
+  Eigen::MatrixXf scene_histograms_;
   std::vector<char> scene_active_;
   std::vector<Eigen::MatrixXd> cost_; ///< per model: model keypoints x scene keypoints
   std::unique_ptr<SceneVerifier> verifier_;

@@ -673,6 +673,55 @@ trueRanks (const Eigen::MatrixXd& cost, const std::vector<char>& ref_valid)
   return ranks;
 }
 
+/// Mean of the k smallest finite entries of `values` (0 when none is finite).
+double
+meanOfSmallest (std::vector<double> values, int k)
+{
+  values.erase (std::remove_if (values.begin(),
+                                values.end(),
+                                [] (double v) { return !std::isfinite (v); }),
+                values.end());
+  if (values.empty())
+    return 0.0;
+  const std::size_t n = std::min<std::size_t> (k, values.size());
+  std::partial_sort (values.begin(), values.begin() + n, values.end());
+  double sum = 0.0;
+  for (std::size_t i = 0; i < n; ++i)
+    sum += values[i];
+  return sum / static_cast<double> (n);
+}
+
+/// Cross-domain similarity local scaling (CSLS, Conneau et al. 2018) of a ref x test
+/// cost matrix: c'(i, j) = 2 c(i, j) - r_i - s_j, with r_i the mean of the k smallest
+/// costs of row i and s_j that of column j (finite entries only). A "hub", a test
+/// keypoint close to many references, gets a low s_j and so a higher cost everywhere.
+/// The row term does not change a row's ranking; it keeps c' symmetric in its roles.
+/// Every descriptor gets the same transform (--csls), since it changes the protocol.
+Eigen::MatrixXd
+cslsCost (const Eigen::MatrixXd& cost, int k)
+{
+  const Eigen::Index rows = cost.rows(), cols = cost.cols();
+  Eigen::VectorXd r (rows), c (cols);
+  std::vector<double> buffer;
+  for (Eigen::Index i = 0; i < rows; ++i) {
+    buffer.clear();
+    for (Eigen::Index j = 0; j < cols; ++j)
+      buffer.push_back (cost (i, j));
+    r[i] = meanOfSmallest (buffer, k);
+  }
+  for (Eigen::Index j = 0; j < cols; ++j) {
+    buffer.clear();
+    for (Eigen::Index i = 0; i < rows; ++i)
+      buffer.push_back (cost (i, j));
+    c[j] = meanOfSmallest (buffer, k);
+  }
+  Eigen::MatrixXd out (rows, cols);
+  for (Eigen::Index i = 0; i < rows; ++i)
+    for (Eigen::Index j = 0; j < cols; ++j)
+      out (i, j) = 2.0 * cost (i, j) - r[i] - c[j];
+  return out;
+}
+
 std::vector<double>
 precisionCurve (const std::vector<int>& ranks, int length)
 {
@@ -804,10 +853,14 @@ accumulate (EngineRun& run,
             const std::string& key,
             const Described& test,
             int tests_in_key,
+            int csls_k,
             const std::vector<int>* twins = nullptr)
 {
   apps::Stopwatch watch;
-  const auto costs = run.engine->costs (*run.ref, test);
+  auto costs = run.engine->costs (*run.ref, test);
+  if (csls_k > 0)
+    for (auto& entry : costs)
+      entry.second = cslsCost (entry.second, csls_k);
   const double seconds = watch.seconds();
   run.match_seconds += seconds;
   ClassResult& r = run.results[key];
@@ -851,17 +904,19 @@ resultJson (const EngineRun& run,
   json out = {{"descriptor", run.engine->name()},
               {"score", primary},
               {"normalized", run.engine->normalized()}};
-  out["settings"] = {{"support_ratio", settings.support_ratio},
-                     {"support_radius", settings.support_radius},
-                     {"observations", geodesic::toString (settings.observations.rows)},
-                     {"tangent_span", settings.observations.tangent_span},
-                     {"curvature_radius_factor", settings.curvature.radius_factor},
-                     {"curvature_radius_ratio", settings.curvature_radius_ratio},
-                     {"smoothing_scale", settings.smoothing_scale},
-                     {"max_keypoints", settings.saliency.max_keypoints},
-                     {"threads", settings.num_threads},
-                     {"seed", settings.seed},
-                     {"descriptor", run.engine->settingsJson()}};
+  out["settings"] = {
+      {"support_ratio", settings.support_ratio},
+      {"support_radius", settings.support_radius},
+      {"observations", geodesic::toString (settings.observations.rows)},
+      {"tangent_span", settings.observations.tangent_span},
+      {"curvature_radius_factor", settings.curvature.radius_factor},
+      {"curvature_radius_ratio", settings.curvature_radius_ratio},
+      {"second_curvature_radius_ratio", settings.second_curvature_radius_ratio},
+      {"smoothing_scale", settings.smoothing_scale},
+      {"max_keypoints", settings.saliency.max_keypoints},
+      {"threads", settings.num_threads},
+      {"seed", settings.seed},
+      {"descriptor", run.engine->settingsJson()}};
   out["classes"] = json::object();
   std::map<std::string, double> mean_sum;
   for (const auto& name : run.order) {
@@ -992,6 +1047,7 @@ run (int argc, char** argv)
               classes_arg = "cat,centaur,david,dog";
   std::string descriptor_arg = "mchmm", noise_arg, noise_class = "david";
   double gsi_lambda = 3.0, baseline_smoothing = 0.0;
+  int csls_k = 0;
   std::string radius_scale_arg;
   features::MCHMMSettings settings;
   hmm::ScoreMatrixSettings score;
@@ -1024,7 +1080,11 @@ run (int argc, char** argv)
       apps::optional (radius_scale_arg, "LIST"),
       "support radius per descriptor in units of d_K, \"shot:0.5,emd:0.5\", or one "
       "number for every descriptor but MC-HMM (default: all at d_K; the keypoints "
-      "stay)");
+      "stay)") (
+      "csls",
+      apps::bound (csls_k, "K"),
+      "rank every descriptor's costs after CSLS hubness reduction, 2 c(i,j) - "
+      "mean of row i's K smallest - mean of column j's K smallest (0 = off)");
   apps::addDescriptorOptions (cli, settings);
   apps::addScoreOptions (cli, score);
   if (const auto status = cli.parse (argc, argv))
@@ -1032,6 +1092,10 @@ run (int argc, char** argv)
   score.num_threads = settings.num_threads;
   if (!(baseline_smoothing >= 0.0) || !std::isfinite (baseline_smoothing)) {
     pcl::console::print_error ("error: --baseline-smoothing must be >= 0\n");
+    return 2;
+  }
+  if (csls_k < 0) {
+    pcl::console::print_error ("error: --csls must be >= 0\n");
     return 2;
   }
 
@@ -1202,6 +1266,7 @@ run (int argc, char** argv)
                     key,
                     *test,
                     noise_mode ? 1 : static_cast<int> (tests.size()),
+                    csls_k,
                     noise_mode ? nullptr : &twins);
         const auto& c = run.results[key].curves.at (run.engine->primary());
         std::cerr << "  test " << ctx.name << " " << run.engine->name() << ": "
@@ -1239,6 +1304,7 @@ run (int argc, char** argv)
   for (const auto& run : runs) {
     json out = resultJson (run, settings, noise_mode);
     out["settings"]["radius_scale"] = radius_scales.of (run.engine->name());
+    out["settings"]["csls_k"] = csls_k;
     if (run.engine->name() != "mchmm")
       out["settings"]["baseline_smoothing"] = baseline_smoothing;
     std::printf ("\n== %s (%s)\n%-14s %5s %7s %7s %7s %9s\n",

@@ -161,7 +161,8 @@ cacheKey (const View& view,
       << s.hmm.restarts << '|' << s.hmm.max_iterations << '|'
       << geodesic::toString (s.observations.rows) << '|' << s.observations.tangent_span
       << '|' << s.smoothing_scale << '|' << s.curvature_radius_ratio << '|'
-      << s.curvature.radius_factor << '|' << stride << "|v2";
+      << s.curvature.radius_factor << '|' << s.second_curvature_radius_ratio << '|'
+      << stride << "|v2";
   return key.str();
 }
 

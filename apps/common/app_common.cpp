@@ -348,6 +348,9 @@ addDescriptorOptions (
       "curvature-radius-ratio",
       bound (s.curvature_radius_ratio, "Q"),
       "quadric-fit radius as a fraction of d_K; > 0 overrides the factor") (
+      "si2-radius-ratio",
+      bound (s.second_curvature_radius_ratio, "Q"),
+      "quadric-fit radius of the si2 row (a second shape index) as a fraction of d_K") (
       "smoothing-scale",
       bound (s.smoothing_scale, "S"),
       "describe on a Taubin-smoothed copy, smoothing length S ring spacings (0 = "

@@ -139,6 +139,9 @@ MCHMMSettings::validate (std::string* error) const
     why = "support_radius must be finite and >= 0, support_ratio finite and > 0";
   else if (!finite_nonneg (smoothing_scale) || !finite_nonneg (curvature_radius_ratio))
     why = "smoothing_scale and curvature_radius_ratio must be finite and >= 0";
+  else if (!(std::isfinite (second_curvature_radius_ratio) &&
+             second_curvature_radius_ratio > 0.0))
+    why = "second_curvature_radius_ratio must be finite and > 0";
   else if (rings.num_rings > MCHMM_MAX_RINGS)
     why = "at most " + std::to_string (MCHMM_MAX_RINGS) + " rings fit in a signature";
   else if (rings.validate (&why) && hmm.validate (&why))
@@ -197,6 +200,13 @@ MCHMMDescriber::setMesh (std::shared_ptr<const mesh::TriangleMesh> mesh,
     return fail (error, "MCHMMDescriber::setMesh: curvature_radius_ratio must be >= 0");
   if (!geometry::computeCurvature (*surface, curvature_settings, curvature_, &why))
     return fail (error, "MCHMMDescriber::setMesh: curvature: " + why);
+  curvature_2_ = geometry::CurvatureField();
+  if (settings_.observations.usesCoarseShapeIndex()) {
+    curvature_settings.radius =
+        settings_.second_curvature_radius_ratio * support_radius_;
+    if (!geometry::computeCurvature (*surface, curvature_settings, curvature_2_, &why))
+      return fail (error, "MCHMMDescriber::setMesh: second curvature: " + why);
+  }
   timings_.curvature += seconds (start);
 
   saliency_ = keypoints::SaliencyResult();
@@ -255,6 +265,8 @@ MCHMMDescriber::describe (const std::vector<int>& vertices,
   fields.shape_index = &curvature_.shape_index;
   fields.normals = &curvature_.normals;
   fields.directions = &curvature_.directions;
+  if (settings_.observations.usesCoarseShapeIndex())
+    fields.shape_index_2 = &curvature_2_.shape_index;
   fields.saliency =
       settings_.observations.usesSaliency() ? &saliency_by_mean_ : nullptr;
 

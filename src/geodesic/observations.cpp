@@ -54,16 +54,21 @@ constexpr ObservationName kObservationNames[] = {
     {Observation::PrincipalAngle, "pdir"},
     {Observation::EuclideanRatio, "er"},
     {Observation::Elevation, "el"},
+    {Observation::PrincipalAngleCos, "pcos"},
+    {Observation::ShapeIndexCoarse, "si2"},
 };
 
-/// sin 2 theta between each corner's principal direction and the ring tangent (about
-/// the corner normal; invariant to the direction's sign), interpolated at the sample.
+/// sin 2 theta (or, with `cosine`, cos 2 theta) between each corner's principal
+/// direction and the ring tangent (about the corner normal; invariant to the
+/// direction's sign), interpolated at the sample. With d and t unit vectors of the
+/// corner's tangent plane, cos theta = d . t and sin theta = (d x t) . n.
 double
 principalAngle (const Eigen::Vector3i& corners,
                 const Eigen::Vector3d& barycentric,
                 const std::vector<Eigen::Vector3d>& directions,
                 const std::vector<Eigen::Vector3d>& normals,
-                const Eigen::Vector3d& tangent)
+                const Eigen::Vector3d& tangent,
+                bool cosine = false)
 {
   double value = 0.0;
   for (int k = 0; k < 3; ++k) {
@@ -74,16 +79,19 @@ principalAngle (const Eigen::Vector3i& corners,
     if (d.isZero() || !(len > 1e-12))
       continue;
     t /= len;
-    value += barycentric[k] * 2.0 * d.dot (t) * d.cross (t).dot (n);
+    const double c = d.dot (t), sn = d.cross (t).dot (n);
+    value += barycentric[k] * (cosine ? c * c - sn * sn : 2.0 * c * sn);
   }
   return value;
 }
 
+/// Rows that read the ring tangent tau_t: the chiral ones, and pcos.
 bool
-isChiral (Observation o)
+needsTangent (Observation o)
 {
   return o == Observation::Slope || o == Observation::RadialSlope ||
-         o == Observation::ShapeIndexSlope || o == Observation::PrincipalAngle;
+         o == Observation::ShapeIndexSlope || o == Observation::PrincipalAngle ||
+         o == Observation::PrincipalAngleCos;
 }
 
 } // namespace
@@ -166,6 +174,13 @@ ObservationSettings::usesSaliency() const
 }
 
 bool
+ObservationSettings::usesCoarseShapeIndex() const
+{
+  return std::find (rows.begin(), rows.end(), Observation::ShapeIndexCoarse) !=
+         rows.end();
+}
+
+bool
 computeObservations (const mesh::TriangleMesh& mesh,
                      const KeypointRings& rings,
                      const VertexFields& fields,
@@ -197,7 +212,7 @@ computeObservations (const mesh::TriangleMesh& mesh,
     return false;
   }
   const bool chiral =
-      std::any_of (settings.rows.begin(), settings.rows.end(), isChiral);
+      std::any_of (settings.rows.begin(), settings.rows.end(), needsTangent);
   // Ring spacing d_K / K: the unit of the tangent chord and of d si / ds.
   const double spacing =
       rings.support_radius / std::max<std::size_t> (1, rings.rings.size());
@@ -212,7 +227,8 @@ computeObservations (const mesh::TriangleMesh& mesh,
   if ((fields.shape_index != nullptr && fields.shape_index->size() != nv) ||
       (fields.normals != nullptr && fields.normals->size() != nv) ||
       (fields.saliency != nullptr && fields.saliency->size() != nv) ||
-      (fields.directions != nullptr && fields.directions->size() != nv)) {
+      (fields.directions != nullptr && fields.directions->size() != nv) ||
+      (fields.shape_index_2 != nullptr && fields.shape_index_2->size() != nv)) {
     setError (
         error,
         "observations: a per-vertex field does not have one value per mesh vertex (" +
@@ -223,6 +239,7 @@ computeObservations (const mesh::TriangleMesh& mesh,
       fields.normals != nullptr ? *fields.normals : mesh.vertexNormals();
   const std::vector<double>* si = fields.shape_index;
   const std::vector<double>* sv = fields.saliency;
+  const std::vector<double>* si2 = fields.shape_index_2;
   const Eigen::Vector3d& ni = rings.normal;
   const Eigen::Vector3d& vi = mesh.vertex (rings.vertex);
   auto interpolate = [&] (const std::vector<double>* field,
@@ -341,6 +358,20 @@ computeObservations (const mesh::TriangleMesh& mesh,
                                         normals,
                                         tangent)
                       : 0.0;
+          break;
+        case Observation::PrincipalAngleCos:
+          value = fields.directions != nullptr
+                      ? principalAngle (mesh.face (ring.samples[t].face),
+                                        ring.samples[t].barycentric,
+                                        *fields.directions,
+                                        normals,
+                                        tangent,
+                                        true)
+                      : 0.0;
+          break;
+        case Observation::ShapeIndexCoarse:
+          value = interpolate (
+              si2, mesh.face (ring.samples[t].face), ring.samples[t].barycentric);
           break;
         case Observation::ShapeIndexSlope:
           value = chord > 1e-12 * spacing

@@ -862,6 +862,8 @@ RecognitionByFitting::cacheSettings (const mesh::TriangleMesh& mesh) const
            observationRowsCode (settings_.descriptor.observations.rows)},
           {"tangent_span", settings_.descriptor.observations.tangent_span},
           {"smoothing_scale", settings_.descriptor.smoothing_scale},
+          {"second_curvature_radius_ratio",
+           settings_.descriptor.second_curvature_radius_ratio},
           {"seed", static_cast<double> (settings_.descriptor.seed)}};
 }
 

@@ -351,6 +351,64 @@ TEST (MCHMMDescriber, DefaultObservationsTellAKeypointFromItsMirrorImage)
   EXPECT_GE (chiral_tells, count - 2);
 }
 
+TEST (MCHMMDescriber, SecondShapeIndexOnACylinderMatchesClosedForm)
+{
+  // A cylinder of radius 1 with outward normals has kappa1 = 1, kappa2 = 0 at any
+  // scale, so both quadric fits give the shape index of a ridge, (2/pi) atan2(1, 1) =
+  // 0.5, and so does the si2 row on every ring of a keypoint away from the ends. The
+  // second fit is made only when a row asks for it.
+  auto mesh =
+      std::make_shared<mesh::TriangleMesh> (mesh::makeCylinder (1.0, 3.0, 96, 145));
+  features::MCHMMSettings s;
+  s.compute_saliency = false;
+  s.smoothing_scale = 0.0;
+  s.support_radius = 0.5;
+  s.curvature_radius_ratio = 0.3;
+  s.second_curvature_radius_ratio = 0.8;
+  {
+    features::MCHMMDescriber describer (s);
+    ASSERT_TRUE (describer.setMesh (mesh));
+    EXPECT_TRUE (describer.secondCurvature().shape_index.empty());
+  }
+  s.observations.rows = {geodesic::Observation::ShapeIndex,
+                         geodesic::Observation::Slope,
+                         geodesic::Observation::PrincipalAngle,
+                         geodesic::Observation::ShapeIndexCoarse};
+  features::MCHMMDescriber describer (s);
+  std::string error;
+  ASSERT_TRUE (describer.setMesh (mesh, &error)) << error;
+  const auto& si = describer.curvature().shape_index;
+  const auto& si2 = describer.secondCurvature().shape_index;
+  ASSERT_EQ (si2.size(), static_cast<std::size_t> (mesh->numVertices()));
+  double worst_field = 0.0;
+  std::vector<int> middle;
+  for (int v = 0; v < mesh->numVertices(); ++v)
+    if (std::abs (mesh->vertex (v).z()) < 1.5) { // 1.5 from the ends: > d_K + radius
+      worst_field =
+          std::max ({worst_field, std::abs (si[v] - 0.5), std::abs (si2[v] - 0.5)});
+      if (v % 997 == 0)
+        middle.push_back (v);
+    }
+  std::vector<features::KeypointDescription> d;
+  ASSERT_FALSE (middle.empty());
+  describer.describe (middle, d);
+  double worst_row = 0.0;
+  for (const auto& k : d) {
+    ASSERT_TRUE (k.valid) << k.reason;
+    for (const auto& o : k.observations)
+      worst_row = std::max (worst_row, (o.row (3).array() - 0.5).abs().maxCoeff());
+  }
+  std::printf ("[ cylinder si2 ] max |si - 0.5| and |si2 - 0.5| %.2e, si2 row %.2e\n",
+               worst_field,
+               worst_row);
+  EXPECT_LT (worst_field, 0.01);
+  EXPECT_LT (worst_row, 0.01);
+  // A non-positive second radius is refused.
+  s.second_curvature_radius_ratio = 0.0;
+  features::MCHMMDescriber bad (s);
+  EXPECT_FALSE (bad.setMesh (mesh, &error));
+}
+
 TEST (MCHMMSettings, Presets)
 {
   features::MCHMMSettings s;

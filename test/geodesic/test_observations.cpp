@@ -326,6 +326,82 @@ TEST (Observations, ChiralRowsOnATiltedPlaneMatchClosedForm)
   EXPECT_LT (worst[2], 0.05 * spacing);
 }
 
+TEST (Observations, PrincipalAngleRowsOnAPlaneMatchClosedForm)
+{
+  // Plane z = 0, normals +z, a constant k1 direction d = (1, 0, 0): a ring sample in
+  // direction u from the keypoint has the clockwise tangent tau = (u_y, -u_x, 0), so
+  // cos theta = d . tau = u_y and sin theta = (d x tau) . n = -u_x. Hence pdir =
+  // sin 2 theta = -2 u_x u_y and pcos = cos 2 theta = u_y^2 - u_x^2; with d = 0 (no
+  // direction) both rows are 0. The second-scale shape index si2 is a field
+  // interpolated like si: linear fields (si = x, si2 = y) are reproduced exactly.
+  const mesh::TriangleMesh m = mesh::makeGridPlane (1.0, 40, 0.3, 7);
+  RingSettings rs;
+  rs.support_radius = 0.6;
+  GeodesicRingExtractor ex (m, rs);
+  KeypointRings kp;
+  const int v = test::closestVertex (m, Eigen::Vector3d::Zero());
+  ASSERT_TRUE (ex.compute (v, kp));
+  std::vector<Eigen::Vector3d> normals (m.numVertices(), Eigen::Vector3d::UnitZ());
+  std::vector<Eigen::Vector3d> directions (m.numVertices(), Eigen::Vector3d::UnitX());
+  std::vector<double> si (m.numVertices()), si2 (m.numVertices());
+  for (int i = 0; i < m.numVertices(); ++i) {
+    si[i] = m.vertex (i).x();
+    si2[i] = m.vertex (i).y();
+  }
+  // One corner without a direction contributes 0 (as in pdir).
+  directions[v] = Eigen::Vector3d::Zero();
+  VertexFields fields;
+  fields.shape_index = &si;
+  fields.normals = &normals;
+  fields.directions = &directions;
+  fields.shape_index_2 = &si2;
+  ObservationSettings settings;
+  settings.rows = {Observation::PrincipalAngle,
+                   Observation::PrincipalAngleCos,
+                   Observation::ShapeIndex,
+                   Observation::ShapeIndexCoarse};
+  std::vector<Eigen::MatrixXd> obs;
+  std::string error;
+  ASSERT_TRUE (computeObservations (m, kp, fields, settings, obs, &error)) << error;
+  ASSERT_EQ (obs.size(), 15u);
+  double worst[2] = {0, 0}, worst_field = 0.0;
+  // The two innermost rings lie in the keypoint's first faces (polygons, not
+  // circles, and next to the corner without a direction).
+  for (int r = 2; r < 15; ++r)
+    for (int t = 0; t < 150; ++t) {
+      const Eigen::Vector3d& p = kp.rings[r].samples[t].position;
+      const Eigen::Vector3d u = (p - m.vertex (v)).normalized();
+      worst[0] = std::max (worst[0], std::abs (obs[r](0, t) + 2.0 * u.x() * u.y()));
+      worst[1] = std::max (worst[1],
+                           std::abs (obs[r](1, t) - (u.y() * u.y() - u.x() * u.x())));
+      worst_field = std::max ({worst_field,
+                               std::abs (obs[r](2, t) - p.x()),
+                               std::abs (obs[r](3, t) - p.y())});
+    }
+  std::printf (
+      "[ plane principal angle ] max error pdir %.2e, pcos %.2e, fields %.2e\n",
+      worst[0],
+      worst[1],
+      worst_field);
+  // The chord tangent of a fast-marching contour wobbles by a few degrees; sin 2 theta
+  // and cos 2 theta move by at most twice that.
+  EXPECT_LT (worst[0], 0.1);
+  EXPECT_LT (worst[1], 0.1);
+  EXPECT_LT (worst_field, 1e-12);
+  // Without directions, and without the second field, the rows are 0.
+  fields.directions = nullptr;
+  fields.shape_index_2 = nullptr;
+  ASSERT_TRUE (computeObservations (m, kp, fields, settings, obs, &error)) << error;
+  for (const auto& o : obs) {
+    EXPECT_EQ (o.row (1).cwiseAbs().maxCoeff(), 0.0);
+    EXPECT_EQ (o.row (3).cwiseAbs().maxCoeff(), 0.0);
+  }
+  // A second field of the wrong size is an error.
+  std::vector<double> short_field (3, 0.0);
+  fields.shape_index_2 = &short_field;
+  EXPECT_FALSE (computeObservations (m, kp, fields, settings, obs, &error));
+}
+
 TEST (Observations, ChiralRowsFlipUnderAReflection)
 {
   // A reflection maps the rings of a vertex to the mirrored rings read backwards (the
@@ -351,8 +427,10 @@ TEST (Observations, ChiralRowsFlipUnderAReflection)
                    Observation::Slope,
                    Observation::RadialSlope,
                    Observation::ShapeIndexSlope,
-                   Observation::PrincipalAngle};
-  const std::vector<double> sign = {1, 1, 1, -1, -1, -1, -1};
+                   Observation::PrincipalAngle,
+                   Observation::PrincipalAngleCos};
+  // pcos (cos 2 theta) is the same under a reflection: theta changes sign.
+  const std::vector<double> sign = {1, 1, 1, -1, -1, -1, -1, 1};
   RingSettings rs;
   rs.support_radius = 0.5;
   GeodesicRingExtractor ex (m, rs), ex_mirrored (mirrored, rs);
@@ -383,9 +461,10 @@ TEST (Observations, ChiralRowsFlipUnderAReflection)
       const double err = test::bestFractionalCircularMatch (na, reversed);
       worst = std::max (worst, err);
       // Without the sign flip the chiral rows do not fit: they carry the handedness.
-      worst_unflipped = std::max (worst_unflipped,
-                                  test::bestFractionalCircularMatch (
-                                      na.bottomRows (4), unflipped.bottomRows (4)));
+      worst_unflipped =
+          std::max (worst_unflipped,
+                    test::bestFractionalCircularMatch (na.middleRows (3, 4),
+                                                       unflipped.middleRows (3, 4)));
     }
   }
   std::printf ("[ reflection ] worst max-abs difference in row ranges: %.4f flipped, "
@@ -414,7 +493,9 @@ TEST (Observations, RowNames)
                            "rho",
                            "pdir",
                            "er",
-                           "el"}) {
+                           "el",
+                           "pcos",
+                           "si2"}) {
     Observation o;
     ASSERT_TRUE (parseObservation (name, o)) << name;
     EXPECT_EQ (toString (o), name);
@@ -425,7 +506,7 @@ TEST (Observations, RowNames)
   std::string spaced = all;
   spaced.erase (std::remove (spaced.begin(), spaced.end(), ' '), spaced.end());
   ASSERT_TRUE (parseObservationList (spaced, every)) << all;
-  EXPECT_EQ (every.size(), 12u);
+  EXPECT_EQ (every.size(), 14u);
   std::string error;
   EXPECT_FALSE (parseObservationList ("si,,nd", rows, &error));
   EXPECT_FALSE (parseObservationList ("si,curl", rows, &error));

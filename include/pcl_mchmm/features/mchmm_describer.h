@@ -63,6 +63,11 @@ struct MCHMMSettings {
   /// paper(), whose radius is 4 mean edge lengths). A radius tied to the support
   /// belongs to the shape, one tied to the mesh resolution does not.
   double curvature_radius_ratio = 0.0;
+  /// Quadric-fit radius of the second shape index (the si2 observation row), as a
+  /// fraction of d_K (default 0.15; > 0). Computed over the whole traced surface, and
+  /// only when a row asks for si2: a second scale of the same curvature, so that a
+  /// crease and a rounded ridge of one shape index at one scale differ at the other.
+  double second_curvature_radius_ratio = 0.15;
   /// Rings and observations are computed on a Taubin-smoothed copy of the mesh (same
   /// vertices and faces; keypoints and saliency stay those of the mesh itself) whose
   /// smoothing length is this many ring spacings d_K / K: Taubin steps until sqrt(n)
@@ -176,6 +181,13 @@ public:
   {
     return curvature_;
   }
+  /// The second quadric fit (second_curvature_radius_ratio), empty unless a row uses
+  /// si2.
+  const geometry::CurvatureField&
+  secondCurvature () const
+  {
+    return curvature_2_;
+  }
   /** \brief Saliency map and detected keypoints of the current mesh. */
   const keypoints::SaliencyResult&
   saliency () const
@@ -203,6 +215,7 @@ private:
   MCHMMSettings settings_;
   std::shared_ptr<const mesh::TriangleMesh> mesh_;
   geometry::CurvatureField curvature_;
+  geometry::CurvatureField curvature_2_;
   keypoints::SaliencyResult saliency_;
   std::vector<double> saliency_by_mean_;
   double support_radius_ = 0.0;

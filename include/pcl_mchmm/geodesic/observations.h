@@ -42,13 +42,22 @@ enum class Observation {
   EuclideanRatio,     ///< "er": |s - v_i| / d_r, (0, 1]: how much the surface folds
                       ///< between the keypoint and the sample (1 on a plane; a position
                       ///< feature, so it integrates instead of differentiating)
-  Elevation           ///< "el": n_i . (s - v_i) / d_r, [-1, 1]: bv per ring radius, the
+  Elevation,          ///< "el": n_i . (s - v_i) / d_r, [-1, 1]: bv per ring radius, the
                       ///< sine of the sample's elevation over the tangent plane (every
                       ///< ring weighs alike, where bv's outer rings dominate)
+  PrincipalAngleCos,  ///< "pcos": cos 2 theta, theta as in pdir: whether the ring runs
+                      ///< along (+1) or across (-1) the k1 direction. Not chiral (a
+                      ///< reflection leaves it unchanged), but it completes pdir: sin
+                      ///< 2 theta alone cannot tell theta from 90 deg - theta (0 where
+                      ///< the direction is undefined; needs VertexFields::directions)
+  ShapeIndexCoarse    ///< "si2": the shape index of a second quadric fit
+                      ///< (VertexFields::shape_index_2, MCHMMSettings::
+                      ///< second_curvature_radius_ratio), [-1, 1]: the same
+                      ///< curvature seen at another scale
 };
 
 /** \brief Short name of an observation ("si", "bv", "sv", "nd", "slope", "rslope",
- * "dsi", "rho", "pdir", "er", "el", "0"). */
+ * "dsi", "rho", "pdir", "er", "el", "pcos", "si2", "0"). */
 std::string
 toString (Observation observation);
 
@@ -97,6 +106,9 @@ struct ObservationSettings {
   /// True when a row holds the saliency (the describer must then compute it).
   bool
   usesSaliency () const;
+  /// True when a row holds the second-scale shape index (si2).
+  bool
+  usesCoarseShapeIndex () const;
 };
 
 /** \brief Per-vertex fields of the ORIGINAL mesh, interpolated barycentrically at the
@@ -114,8 +126,12 @@ struct VertexFields {
   const std::vector<double>* shape_index = nullptr;
   const std::vector<Eigen::Vector3d>* normals = nullptr;
   const std::vector<double>* saliency = nullptr;
-  /// Unit k1 principal directions (zero = undefined); null => the pdir row is 0.
+  /// Unit k1 principal directions (zero = undefined); null => the pdir and pcos rows
+  /// are 0.
   const std::vector<Eigen::Vector3d>* directions = nullptr;
+  /// Shape index of a second quadric fit, at another radius; null => the si2 row is
+  /// 0.
+  const std::vector<double>* shape_index_2 = nullptr;
 };
 
 /** \brief out[v] = in[v] / mean(in). \return false (out = in) when the mean is not

@@ -159,10 +159,10 @@ cacheKey (const View& view,
       << s.saliency.threshold << '|' << s.saliency.nms_radius_ratio << '|'
       << s.hmm.kmeans_restarts << '|' << s.hmm.tolerance << '|' << s.seed << '|'
       << s.hmm.restarts << '|' << s.hmm.max_iterations << '|'
-      << geodesic::toString (s.observations.rows) << '|' << s.observations.tangent_span
-      << '|' << s.smoothing_scale << '|' << s.curvature_radius_ratio << '|'
-      << s.curvature.radius_factor << '|' << s.second_curvature_radius_ratio << '|'
-      << stride << "|v2";
+      << s.hmm.variance_floor_ratio << '|' << geodesic::toString (s.observations.rows)
+      << '|' << s.observations.tangent_span << '|' << s.smoothing_scale << '|'
+      << s.curvature_radius_ratio << '|' << s.curvature.radius_factor << '|'
+      << s.second_curvature_radius_ratio << '|' << stride << "|v2";
   return key.str();
 }
 

@@ -9,6 +9,8 @@
 #   tosca_tuned, noise_tuned     every descriptor at its own best support radius (TUNED, chosen on clean TOSCA by
 #                                scripts/run_radius_scan.sh), the noise run also on the smoothed copies: the
 #                                baselines as their best users would run them.
+#   tosca_tuned_csls             tosca_tuned with every descriptor's costs ranked after CSLS hubness reduction
+#                                (--csls $CSLS): another ranking protocol, applied alike to all of them.
 # Writes results/baselines/<run>/ (RESULT_<name>.json, RESULTS.md, one PNG per class / noise level), validates every
 # JSON against docs/tosca_result.schema.json, copies the figures to docs/baselines/ and rewrites the block between the
 # "baselines:begin/end" markers of docs/experiments.md. About 45 minutes on 2 cores (FPFH at d_K takes a third).
@@ -23,6 +25,8 @@ SMOOTHING="${SMOOTHING:-6}"
 # Each descriptor's best support radius in units of d_K on clean TOSCA (docs/results.md, radius_scan block; MC-HMM's
 # is d_K itself).
 TUNED="${TUNED:-gsi:0.75,emd:0.6,shot:0.6,fpfh:0.25,spin:0.25,rops:0.35}"
+# Neighbourhood size of the CSLS run (mchmm_eval_tosca --csls).
+CSLS="${CSLS:-5}"
 OUT="$ROOT/results/baselines"
 APP="$BUILD_DIR/apps/mchmm_eval_tosca"
 if [ ! -x "$APP" ]; then
@@ -31,7 +35,7 @@ if [ ! -x "$APP" ]; then
 fi
 mkdir -p "$OUT"
 # RUNS: which of the four runs to (re)do (default all; the report needs all four on disk).
-RUNS="${RUNS:-tosca noise noise_smoothed tosca_smoothed tosca_tuned noise_tuned}"
+RUNS="${RUNS:-tosca noise noise_smoothed tosca_smoothed tosca_tuned noise_tuned tosca_tuned_csls}"
 run() { [[ " $RUNS " == *" $1 "* ]]; }
 if [ "${1:-}" != "--report-only" ]; then
   if run tosca; then
@@ -58,13 +62,17 @@ if [ "${1:-}" != "--report-only" ]; then
     "$APP" --descriptor all --out-dir "$OUT/noise_tuned" --noise 0.25,0.5,0.75,1.0 --radius-scale "$TUNED" \
       --baseline-smoothing "$SMOOTHING" --threads "$THREADS" 2>&1 | tee "$OUT/noise_tuned.log"
   fi
+  if run tosca_tuned_csls; then
+    "$APP" --descriptor all --out-dir "$OUT/tosca_tuned_csls" --radius-scale "$TUNED" --csls "$CSLS" \
+      --threads "$THREADS" 2>&1 | tee "$OUT/tosca_tuned_csls.log"
+  fi
 fi
 python3 "$ROOT/scripts/validate_results.py" "$OUT"/tosca/RESULT_*.json "$OUT"/noise/RESULT_*.json \
   "$OUT"/noise_smoothed/RESULT_*.json "$OUT"/tosca_smoothed/RESULT_*.json "$OUT"/tosca_tuned/RESULT_*.json \
-  "$OUT"/noise_tuned/RESULT_*.json
+  "$OUT"/noise_tuned/RESULT_*.json "$OUT"/tosca_tuned_csls/RESULT_*.json
 mkdir -p "$ROOT/docs/baselines"
 cp "$OUT"/tosca/*.png "$OUT"/noise/*.png "$ROOT/docs/baselines/"
-python3 - "$OUT" "$TUNED" > "$OUT/BLOCK.md" <<'PY'
+python3 - "$OUT" "$TUNED" "$CSLS" > "$OUT/BLOCK.md" <<'PY'
 import pathlib, sys
 out = pathlib.Path(sys.argv[1])
 read = lambda run: (out / run / "RESULTS.md").read_text()
@@ -103,7 +111,14 @@ david0 + noise, the baselines also on MC-HMM's smoothed copies, at the radii tun
 on clean data is not the best under noise: at d_K on the same copies SHOT and RoPS do better, above), cells P@1 /
 P@15:
 
-{read("noise_tuned")}""".replace("$TUNED", sys.argv[2]))
+{read("noise_tuned")}
+## The same, ranked after CSLS hubness reduction (`--radius-scale $TUNED --csls $CSLS`)
+
+Another ranking protocol, applied alike to every descriptor: each cost c(i, j) becomes 2 c(i, j) minus the mean of
+reference i's $CSLS smallest costs minus the mean of test keypoint j's $CSLS smallest, so that a test keypoint close to
+many references (a hub) no longer takes the first place of all of them. TOSCA, cells P@1 / P@5 / P@15:
+
+{read("tosca_tuned_csls")}""".replace("$TUNED", sys.argv[2]).replace("$CSLS", sys.argv[3]))
 PY
 python3 "$ROOT/scripts/update_doc_block.py" "$ROOT/docs/experiments.md" baselines "$OUT/BLOCK.md" \
   scripts/run_baselines.sh

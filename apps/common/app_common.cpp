@@ -366,7 +366,10 @@ addDescriptorOptions (
       "hmm-tolerance",
       bound (s.hmm.tolerance, "E"),
       "EM stops when the gain per observation is below E nats") (
-      "seed", bound (s.seed, "S"), "seed of the HMM initialisation");
+      "variance-floor",
+      bound (s.hmm.variance_floor_ratio, "F"),
+      "HMM state variances are floored at F x the keypoint's own variance of each "
+      "row") ("seed", bound (s.seed, "S"), "seed of the HMM initialisation");
   cli.addGroup (g);
 }
 

@@ -856,6 +856,7 @@ RecognitionByFitting::cacheSettings (const mesh::TriangleMesh& mesh) const
           {"hmm_max_iterations", settings_.descriptor.hmm.max_iterations},
           {"hmm_restarts", settings_.descriptor.hmm.restarts},
           {"hmm_kmeans_restarts", settings_.descriptor.hmm.kmeans_restarts},
+          {"hmm_variance_floor", settings_.descriptor.hmm.variance_floor_ratio},
           {"rings", settings_.descriptor.rings.num_rings},
           {"ring_samples", settings_.descriptor.rings.samples_per_ring},
           {"observation_rows",

@@ -117,6 +117,9 @@ TEST (AppCommandLine, StrayArgumentsAndBadNumbersExitTwo)
   EXPECT_EQ (runApp ("mchmm_eval_tosca", "--out r.json --radius-scale zzz:1").status,
              2);
   EXPECT_EQ (runApp ("mchmm_eval_tosca", "--out r.json --radius-scale abc").status, 2);
+  EXPECT_EQ (runApp ("mchmm_eval_tosca", "--out r.json --csls -1").status, 2);
+  EXPECT_EQ (runApp ("mchmm_eval_tosca", "--out r.json --si2-radius-ratio abc").status,
+             2);
   EXPECT_EQ (runApp ("mchmm_recognize", "--scene s.ply -o r.json").status, 2); // models
   EXPECT_EQ (runApp ("mchmm_eval_recognition", "--scenes d --models m").status, 2);
   EXPECT_EQ (runApp ("mchmm_match", "a.pcd -o m.csv").status, 2); // one input

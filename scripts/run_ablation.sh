@@ -19,6 +19,8 @@ NOISE=0.25,0.5,0.75,1.0
 # in the order they were run; "default" is the chosen set, the v2 default preset. Rows run before the default's
 # training became one k-means++ run to 1e-4 nats (the two "default+km" rows measured that change) pin the
 # training they ran with (--kmeans-restarts 10 --hmm-tolerance 1e-6), so every row reproduces as written.
+# The rows after "default+km1+tol1e-4" are the v3 round (docs/results.md): state counts, CSLS ranking (a
+# protocol change, --csls), cos 2 theta (pcos), a second-scale shape index (si2), variance floors.
 CONFIGS=(
   "paper|--preset paper"
   "v1|--preset paper --observations si,bv,0,nd"
@@ -66,6 +68,19 @@ CONFIGS=(
   "si,slope,pdir,el+sm6+qr0.3|--preset default --observations si,slope,pdir,el --kmeans-restarts 10 --hmm-tolerance 1e-6"
   "default+km3+tol1e-4|--preset default --kmeans-restarts 3 --hmm-tolerance 1e-4"
   "default+km1+tol1e-4|--preset default --kmeans-restarts 1 --hmm-tolerance 1e-4"
+  "default+N4|--preset default --hmm-states 4"
+  "default+N8|--preset default --hmm-states 8"
+  "default+csls5|--preset default --csls 5"
+  "si,slope,pdir,pcos|--preset default --observations si,slope,pdir,pcos"
+  "si,slope,pcos,nd|--preset default --observations si,slope,pcos,nd"
+  "si,slope,pdir,si2@0.15|--preset default --observations si,slope,pdir,si2 --si2-radius-ratio 0.15"
+  "si,slope,pdir,si2@0.6|--preset default --observations si,slope,pdir,si2 --si2-radius-ratio 0.6"
+  "si2@0.6,slope,pdir,nd|--preset default --observations si2,slope,pdir,nd --si2-radius-ratio 0.6"
+  "si,si2@0.6,slope,pdir,nd|--preset default --observations si,si2,slope,pdir,nd --si2-radius-ratio 0.6"
+  "si,slope,pdir,pcos,nd|--preset default --observations si,slope,pdir,pcos,nd"
+  "default+csls10|--preset default --csls 10"
+  "default+vfloor1e-3|--preset default --variance-floor 1e-3"
+  "default+vfloor5e-2|--preset default --variance-floor 5e-2"
 )
 
 run_one() {

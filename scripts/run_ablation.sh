@@ -81,6 +81,7 @@ CONFIGS=(
   "default+csls10|--preset default --csls 10"
   "default+vfloor1e-3|--preset default --variance-floor 1e-3"
   "default+vfloor5e-2|--preset default --variance-floor 5e-2"
+  "si,pdir,pcos,nd|--preset default --observations si,pdir,pcos,nd"
 )
 
 run_one() {

@@ -348,6 +348,9 @@ addDescriptorOptions (
       "curvature-radius-ratio",
       bound (s.curvature_radius_ratio, "Q"),
       "quadric-fit radius as a fraction of d_K; > 0 overrides the factor") (
+      "si2-radius-ratio",
+      bound (s.second_curvature_radius_ratio, "Q"),
+      "quadric-fit radius of the si2 row (a second shape index) as a fraction of d_K") (
       "smoothing-scale",
       bound (s.smoothing_scale, "S"),
       "describe on a Taubin-smoothed copy, smoothing length S ring spacings (0 = "
@@ -363,7 +366,10 @@ addDescriptorOptions (
       "hmm-tolerance",
       bound (s.hmm.tolerance, "E"),
       "EM stops when the gain per observation is below E nats") (
-      "seed", bound (s.seed, "S"), "seed of the HMM initialisation");
+      "variance-floor",
+      bound (s.hmm.variance_floor_ratio, "F"),
+      "HMM state variances are floored at F x the keypoint's own variance of each "
+      "row") ("seed", bound (s.seed, "S"), "seed of the HMM initialisation");
   cli.addGroup (g);
 }
 

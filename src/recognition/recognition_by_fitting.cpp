@@ -1028,12 +1028,15 @@ RecognitionByFitting::cacheSettings (const mesh::TriangleMesh& mesh) const
           {"hmm_max_iterations", settings_.descriptor.hmm.max_iterations},
           {"hmm_restarts", settings_.descriptor.hmm.restarts},
           {"hmm_kmeans_restarts", settings_.descriptor.hmm.kmeans_restarts},
+          {"hmm_variance_floor", settings_.descriptor.hmm.variance_floor_ratio},
           {"rings", settings_.descriptor.rings.num_rings},
           {"ring_samples", settings_.descriptor.rings.samples_per_ring},
           {"observation_rows",
            observationRowsCode (settings_.descriptor.observations.rows)},
           {"tangent_span", settings_.descriptor.observations.tangent_span},
           {"smoothing_scale", settings_.descriptor.smoothing_scale},
+          {"second_curvature_radius_ratio",
+           settings_.descriptor.second_curvature_radius_ratio},
           {"seed", static_cast<double> (settings_.descriptor.seed)}};
 }
 

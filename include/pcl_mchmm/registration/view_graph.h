@@ -7,6 +7,14 @@
  * Chaining along a spanning tree instead of the sequence k -> k-1 means a single failed
  * or weak pair does not break the chain (the tree routes around it), and each view is
  * reached through the best supported path. Eigen + Boost Graph only (no PCL).
+ *
+ * A spanning tree alone trusts every edge it takes: one confident wrong pair (issue
+ * #18: a 129 degree pose between two views with 3.5% overlap, whose inlier count beat
+ * the true pairs) enters the tree and drags a whole subtree with it.
+ * chainVerifiedSpanningTree first checks every edge against the cycles it closes: the
+ * motions around a cycle of correct edges compose to (nearly) the identity, while a
+ * cycle with one wrong edge cannot, so an edge that lies on no consistent cycle but on
+ * an inconsistent one is dropped before the tree is built.
  */
 
 #include <Eigen/Core>
@@ -57,6 +65,89 @@ chainMaximumSpanningTree (int num_views,
                           int reference,
                           ViewGraphSolution& solution,
                           std::string* error = nullptr);
+
+/** \brief Settings of the cycle-consistency check (chainVerifiedSpanningTree). */
+struct CycleConsistencySettings {
+  /// A cycle is consistent when the rotation of its composed motion is below this
+  /// (degrees; default 10: raw RANSAC poses of the bunny pairs err by up to ~3 degrees
+  /// each, so a 4-cycle of correct edges stays well inside, while the wrong poses of
+  /// issue #18 were 13-171 degrees off).
+  double max_rotation_deg = 10.0;
+  /// ... and it moves the anchor of the view where the cycle starts (its centre, see
+  /// chainVerifiedSpanningTree) by less than this (mesh units; REQUIRED > 0, no default
+  /// fits every scale: mchmm_register uses 1 d_K, four RANSAC inlier thresholds).
+  double max_translation = 0.0;
+  /// Longest cycles enumerated: 3 (triangles only) or 4 (default 4). Triangles need
+  /// three mutually overlapping views; 4-cycles also verify edges of a sparse turntable
+  /// ring where only neighbours overlap.
+  int max_cycle_length = 4;
+  /// Consistent cycles an edge needs to count as verified (default 1). One is enough:
+  /// a consistent cycle through a wrong edge needs a second wrong edge that cancels it.
+  int min_consistent_cycles = 1;
+  /// Edges that close no cycle at all (nothing confirms nor contradicts them) may still
+  /// connect views that the verified edges do not reach (default true; false: such
+  /// views stay unreached). Edges that close only inconsistent cycles are never used.
+  bool use_unverified_bridges = true;
+};
+
+/** \brief Per-edge outcome of the cycle check. */
+enum class EdgeStatus {
+  Unusable,     ///< weight <= 0 or non-finite weight / motion (a failed pair)
+  Verified,     ///< on >= min_consistent_cycles consistent cycles
+  Unverified,   ///< on no cycle at all
+  Contradicted, ///< on inconsistent cycles only: dropped
+};
+
+/** \brief The chained poses plus the evidence of the cycle check. */
+struct VerifiedViewGraphSolution : ViewGraphSolution {
+  /// One entry per input edge.
+  std::vector<EdgeStatus> status;
+  /// Consistent / inconsistent cycles through each input edge.
+  std::vector<int> consistent_cycles;
+  std::vector<int> inconsistent_cycles;
+  /// Non-tree usable edges whose motion agrees (within the cycle tolerances) with the
+  /// chained poses, and those that do not (after the drop of contradicted edges this
+  /// counts the disagreement that is left).
+  int agreeing_loop_closures = 0;
+  int disagreeing_loop_closures = 0;
+};
+
+/** \brief Rotation (degrees) and anchor displacement of a loop motion `loop` (a motion
+ * of one view's frame onto itself, ideally the identity), with `anchor` in that frame.
+ */
+void
+loopError (const Eigen::Matrix4d& loop,
+           const Eigen::Vector3d& anchor,
+           double& rotation_deg,
+           double& displacement);
+
+/** \brief Cycle-verified chaining.
+ *
+ * 1. Every cycle of 3 (and 4, see CycleConsistencySettings::max_cycle_length) distinct
+ *    views joined by usable edges is composed, starting at its lowest-numbered view;
+ *    it is consistent when loopError is within both tolerances, with the anchor
+ *    `view_centers[start]` (empty `view_centers`: the origin of each view's frame,
+ *    which makes the translation test depend on where the scanner put its origin;
+ *    give the centroids).
+ * 2. Each edge is Verified, Unverified (no cycle) or Contradicted (inconsistent
+ *    cycles only), see EdgeStatus.
+ * 3. Maximum spanning forest (weights as in chainMaximumSpanningTree) over the
+ *    verified edges; then, if allowed, unverified edges join views the forest left
+ *    apart, strongest first; contradicted edges never do. Breadth-first chaining from
+ *    `reference` as in chainMaximumSpanningTree.
+ *
+ * Deterministic (no randomness; ties by edge order). Cost: O(E * V^2) composed motions
+ * for 4-cycles, negligible next to pairwise registration for tens of views.
+ * \return false with `error` on the invalid input of chainMaximumSpanningTree, a
+ * `view_centers` of the wrong size, or invalid settings. */
+bool
+chainVerifiedSpanningTree (int num_views,
+                           const std::vector<ViewGraphEdge>& edges,
+                           int reference,
+                           const CycleConsistencySettings& settings,
+                           VerifiedViewGraphSolution& solution,
+                           const std::vector<Eigen::Vector3d>& view_centers = {},
+                           std::string* error = nullptr);
 
 } // namespace registration
 } // namespace pcl_mchmm

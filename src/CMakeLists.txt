@@ -100,9 +100,11 @@ set(PCL_MCHMM_REGISTRATION_SOURCES
   registration/correspondence_rejection_rigid_ransac.cpp
   registration/pairwise_registration.cpp
   registration/view_graph.cpp
+  registration/pair_verification.cpp
   registration/multiview_icp.cpp
 )
 set(PCL_MCHMM_RECOGNITION_SOURCES
+  recognition/scene_verifier.cpp
   recognition/recognition_by_fitting.cpp
 )
 # VTK (through PCL) mesh processing on TriangleMesh.

@@ -53,6 +53,7 @@ pcl_mchmm_add_test(test_scenes SOURCES recognition/test_scene_generator.cpp LIBS
 pcl_mchmm_add_test(test_baselines SOURCES features/test_baselines.cpp LIBS pcl_mchmm)
 pcl_mchmm_add_test(test_view_registration SOURCES registration/test_view_registration.cpp LIBS pcl_mchmm)
 pcl_mchmm_add_test(test_view_graph SOURCES registration/test_view_graph.cpp LIBS pcl_mchmm)
+pcl_mchmm_add_test(test_pair_verification SOURCES registration/test_pair_verification.cpp LIBS pcl_mchmm)
 pcl_mchmm_add_test(test_recognition SOURCES recognition/test_recognition.cpp LIBS pcl_mchmm)
 
 # Every app's command line (--help, unknown flags, defaults stated as the code uses them).

@@ -2,16 +2,19 @@
 // §4.2, issue #6).
 //
 // Per pair: keypoints + descriptors of both views -> one-to-one assignment -> rigid
-// RANSAC -> pose; then a view graph weighted by inlier counts, poses chained along its
-// maximum spanning tree, optional pairwise and joint ICP. The logic lives in the
-// library (registration/pairwise_registration.h, view_graph.h, multiview_icp.h); this
-// file loads, describes, evaluates and writes.
+// RANSAC -> pose; with --icp, pairwise ICP and the surface check (the refined pose must
+// explain the overlap from both scanners); then a view graph weighted by inlier counts
+// whose edges must survive the cycle check (issue #18), poses chained along its maximum
+// spanning tree, and joint ICP. The logic lives in the library
+// (registration/pairwise_registration.h, pair_verification.h, view_graph.h,
+// multiview_icp.h); this file loads, describes, evaluates and writes.
 #include <pcl_mchmm/common/atomic_write.h>
 #include <pcl_mchmm/io/checked_io.h>
 #include <pcl_mchmm/io/mesh_io.h>
 #include <pcl_mchmm/mesh/neighborhood.h>
 #include <pcl_mchmm/mesh/stanford_conf.h>
 #include <pcl_mchmm/registration/multiview_icp.h>
+#include <pcl_mchmm/registration/pair_verification.h>
 #include <pcl_mchmm/registration/pairwise_registration.h>
 #include <pcl_mchmm/registration/view_graph.h>
 
@@ -75,13 +78,18 @@ voxelize (const Cloud::ConstPtr& in, double leaf)
 }
 
 bool
-loadView (const std::string& path, int stride, View& view)
+loadView (const std::string& path,
+          int stride,
+          const Eigen::Vector3d& viewpoint,
+          View& view)
 {
   view.path = path;
   view.name = fs::path (path).filename().string();
   std::string error;
   pcl::PolygonMesh polygon_mesh;
   io::MeshSource source = io::MeshSource::Surface;
+  io::RangeScanSettings range;
+  range.viewpoint = viewpoint;
   const std::string ext = fs::path (path).extension().string();
   bool loaded = false;
   if (stride > 1 && (ext == ".ply" || ext == ".pcd")) {
@@ -100,8 +108,7 @@ loadView (const std::string& path, int stride, View& view)
       sub.width = (organized.width + stride - 1) / stride;
       sub.height = (organized.height + stride - 1) / stride;
       sub.is_dense = false;
-      if (!io::triangulateOrganizedCloud (
-              sub, polygon_mesh, io::RangeScanSettings(), &error)) {
+      if (!io::triangulateOrganizedCloud (sub, polygon_mesh, range, &error)) {
         pcl::console::print_error ("error: %s: %s\n", path.c_str(), error.c_str());
         return false;
       }
@@ -109,14 +116,14 @@ loadView (const std::string& path, int stride, View& view)
       loaded = true;
     }
   }
-  if (!loaded && !io::loadPolygonMesh (path, polygon_mesh, &error, &source)) {
+  if (!loaded && !io::loadPolygonMesh (path, polygon_mesh, &error, &source, range)) {
     pcl::console::print_error ("error: %s\n", error.c_str());
     return false;
   }
   mesh::MeshBuildSettings build;
   if (source == io::MeshSource::RangeScan) {
     build.orient_outward = false;
-    build.viewpoint = io::RangeScanSettings().viewpoint;
+    build.viewpoint = viewpoint;
   }
   view.mesh = std::make_shared<mesh::TriangleMesh>();
   if (!io::toTriangleMesh (polygon_mesh, *view.mesh, build, &error) ||
@@ -268,6 +275,10 @@ struct PairRecord {
       -1.0; ///< fraction of the source within the last ICP gate after refinement
   bool verified =
       true; ///< false when --icp found too little contact at the refined pose
+  /// With --icp: the surface check of the refined pose
+  /// (registration/pair_verification.h).
+  registration::PairVerificationResult verification;
+  bool verification_run = false;
 };
 
 struct Errors {
@@ -363,8 +374,10 @@ run (int argc, char** argv)
       "VIEW... -o OUT_DIR [options]",
       "Registers partially overlapping views (meshes .off/.ply/.obj, Stanford "
       "range-scan .ply, organized .pcd)\ninto the frame of the first view: keypoints + "
-      "descriptors -> one-to-one assignment -> rigid RANSAC per\npair, poses chained "
-      "along the maximum spanning tree of the inlier-weighted view graph.\n"
+      "descriptors -> one-to-one assignment -> rigid RANSAC per\npair (with --icp: "
+      "ICP and a surface check), poses chained along the maximum spanning tree of\n"
+      "the inlier-weighted view graph after dropping edges that close only "
+      "inconsistent cycles.\n"
       "Registration's descriptor default is preset v1 (the first wave's); --preset "
       "default for v2.");
   apps::Stopwatch total_watch;
@@ -374,6 +387,11 @@ run (int argc, char** argv)
   bool use_icp = false, no_cache = false;
   double inlier_ratio = 0.25, dummy_quantile = 0.5, voxel_mm = 1.0, unit_mm = 1000.0;
   double normal_lever_ratio = 1.0, min_verified_overlap = 0.05;
+  std::string viewpoint_text = "0,0,1000", graph_mode = "verified";
+  registration::CycleConsistencySettings cycles;
+  double cycle_translation_ratio = 1.0;
+  registration::PairVerificationSettings pair_check;
+  bool surface_check = true;
   int stride = 1, top_k = 0;
   cli.setPositionals ("VIEW", view_paths, 2, -1);
   cli.add() (
@@ -412,6 +430,33 @@ run (int argc, char** argv)
       apps::bound (min_verified_overlap, "F"),
       "with --icp, drop a pair whose refined pose leaves less than F of its source "
       "within the last gate of the target") (
+      "viewpoint",
+      apps::bound (viewpoint_text, "X,Y,Z"),
+      "scanner position in every view's own frame (the Stanford scans and range "
+      "images: +z, far; a pinhole camera's frame: 0,0,0); orients the faces and "
+      "places the scanner for the surface check") (
+      "graph",
+      apps::bound (graph_mode, "verified|mst"),
+      "verified: drop edges that close only inconsistent 3-/4-cycles, then the "
+      "maximum spanning tree; mst: the plain maximum spanning tree") (
+      "cycle-rotation",
+      apps::bound (cycles.max_rotation_deg, "DEG"),
+      "--graph verified: largest rotation of a consistent cycle") (
+      "cycle-translation",
+      apps::bound (cycle_translation_ratio, "F"),
+      "--graph verified: largest displacement of a view's centroid around a "
+      "consistent cycle, as a fraction of d_K") (
+      "surface-check",
+      po::value (&surface_check)->default_value (surface_check)->value_name ("0|1"),
+      "with --icp, a refined pair must explain its overlap from both scanners "
+      "(on-surface points vs free-space violations); 0 turns it off") (
+      "min-consistent-fraction",
+      apps::bound (pair_check.min_consistent_fraction, "F"),
+      "surface check: on-surface / (on-surface + free-space violations), both "
+      "directions") (
+      "min-surface-overlap",
+      apps::bound (pair_check.min_overlap_fraction, "F"),
+      "surface check: fraction of one view's points on the other's surface") (
       "grid-stride",
       apps::bound (stride, "S"),
       "keep every S-th row/column of range scans before meshing") (
@@ -455,6 +500,36 @@ run (int argc, char** argv)
   if (!(inlier_ratio > 0.0) || !(voxel_mm > 0.0) || !(unit_mm > 0.0) || stride < 1) {
     pcl::console::print_error (
         "error: --inlier-ratio, --voxel-mm, --unit-mm and --grid-stride must be > 0\n");
+    return 2;
+  }
+  Eigen::Vector3d viewpoint;
+  {
+    double x, y, z;
+    char rest = 0;
+    if (std::sscanf (viewpoint_text.c_str(), "%lf,%lf,%lf%c", &x, &y, &z, &rest) != 3 ||
+        !std::isfinite (x) || !std::isfinite (y) || !std::isfinite (z)) {
+      pcl::console::print_error ("error: --viewpoint needs X,Y,Z\n");
+      return 2;
+    }
+    viewpoint = Eigen::Vector3d (x, y, z);
+  }
+  if (graph_mode != "verified" && graph_mode != "mst") {
+    pcl::console::print_error ("error: --graph must be verified or mst\n");
+    return 2;
+  }
+  if (!(cycles.max_rotation_deg > 0.0) || !(cycle_translation_ratio > 0.0) ||
+      !std::isfinite (cycles.max_rotation_deg) ||
+      !std::isfinite (cycle_translation_ratio)) {
+    pcl::console::print_error (
+        "error: --cycle-rotation and --cycle-translation must be finite and > 0\n");
+    return 2;
+  }
+  if (!(pair_check.min_consistent_fraction >= 0.0) ||
+      !(pair_check.min_consistent_fraction <= 1.0) ||
+      !(pair_check.min_overlap_fraction >= 0.0) ||
+      !(pair_check.min_overlap_fraction <= 1.0)) {
+    pcl::console::print_error ("error: --min-consistent-fraction and "
+                               "--min-surface-overlap must be in [0, 1]\n");
     return 2;
   }
   if (!(normal_lever_ratio >= 0.0) || !std::isfinite (normal_lever_ratio)) {
@@ -502,7 +577,7 @@ run (int argc, char** argv)
   const int n = static_cast<int> (view_paths.size());
   std::vector<View> views (n);
   for (int v = 0; v < n; ++v)
-    if (!loadView (view_paths[v], stride, views[v]))
+    if (!loadView (view_paths[v], stride, viewpoint, views[v]))
       return 1;
   const double leaf = voxel_mm / unit_mm;
   for (auto& view : views) {
@@ -520,6 +595,27 @@ run (int argc, char** argv)
   // keypoints that sit up to tau_in apart in two views (radius tau_in / 2 gave the
   // bunny pairs 1.08 deg mean rotation error before ICP, tau_in 1.25, 2 tau_in 1.43).
   const double normal_radius = 0.5 * inlier_ratio * d_k;
+  // Cycle check: a view's centroid is the anchor whose displacement around a cycle is
+  // measured (the origin of a scanner frame can lie far from the data, where a small
+  // rotation error would look like a large translation).
+  cycles.max_translation = cycle_translation_ratio * d_k;
+  std::vector<Eigen::Vector3d> view_centers;
+  for (const auto& view : views) {
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    for (const auto& p : *view.dense)
+      c += p.getVector3fMap().cast<double>();
+    view_centers.push_back (c / std::max<std::size_t> (1, view.dense->size()));
+  }
+  std::vector<std::unique_ptr<registration::VerificationView>> verifiers;
+  if (use_icp && surface_check)
+    for (const auto& view : views) {
+      verifiers.push_back (std::make_unique<registration::VerificationView>());
+      std::string error;
+      if (!verifiers.back()->setView (view.mesh, viewpoint, pair_check, &error)) {
+        pcl::console::print_error ("error: %s: %s\n", view.name.c_str(), error.c_str());
+        return 1;
+      }
+    }
   const double load_seconds = load_watch.seconds();
   std::cerr << "loaded " << n << " views in " << load_seconds << " s; d_K = " << d_k
             << " (first view diagonal " << diagonal << ")\n";
@@ -792,7 +888,7 @@ run (int argc, char** argv)
 
     // --- view graph
     // -------------------------------------------------------------------------------
-    auto chain = [&] (bool refined, registration::ViewGraphSolution& solution) {
+    auto chain = [&] (bool refined, registration::VerifiedViewGraphSolution& solution) {
       std::vector<registration::ViewGraphEdge> edges;
       for (const auto& rec : records) {
         registration::ViewGraphEdge e;
@@ -803,10 +899,18 @@ run (int argc, char** argv)
         edges.push_back (e);
       }
       std::string error;
-      if (!registration::chainMaximumSpanningTree (n, edges, 0, solution, &error))
+      bool ok;
+      if (graph_mode == "mst") {
+        ok = registration::chainMaximumSpanningTree (n, edges, 0, solution, &error);
+        solution.status.assign (edges.size(), registration::EdgeStatus::Unverified);
+      }
+      else
+        ok = registration::chainVerifiedSpanningTree (
+            n, edges, 0, cycles, solution, view_centers, &error);
+      if (!ok)
         pcl::console::print_error ("error: %s\n", error.c_str());
     };
-    registration::ViewGraphSolution graph;
+    registration::VerifiedViewGraphSolution graph;
     chain (false, graph);
     std::vector<Eigen::Matrix4d> poses_before = graph.poses;
 
@@ -835,6 +939,14 @@ run (int argc, char** argv)
         // Geometric verification: a wrong RANSAC pose leaves (almost) no surface in
         // contact after ICP.
         rec.verified = rec.refined && rec.icp_overlap >= min_verified_overlap;
+        // Surface check: the refined pose must explain the overlap from both
+        // scanners (no chance consensus of a handful of keypoints survives it).
+        if (rec.verified && surface_check) {
+          rec.verification = registration::verifyPair (
+              *verifiers[rec.i], *verifiers[rec.j], rec.t_icp, pair_check);
+          rec.verification_run = true;
+          rec.verified = rec.verification.accepted;
+        }
         rec.icp_seconds = w.seconds();
       }
       icp_pair_total = pw.seconds();
@@ -866,9 +978,22 @@ run (int argc, char** argv)
     std::vector<bool> in_tree (records.size(), false);
     for (int e : graph.tree_edges)
       in_tree[e] = true;
+    // Acceptance figures of issue #18: pairs with >= 30% true overlap registered within
+    // 5 degrees before ICP, and wrong poses (> 10 degrees) that the final graph kept
+    // (a usable edge not dropped by the surface or cycle checks) or chained (tree).
+    int overlapping_pairs = 0, overlapping_ok = 0, wrong_kept = 0, wrong_in_tree = 0,
+        edges_kept = 0, edges_contradicted = 0, pairs_rejected_by_surface = 0;
+    const bool refined_graph = use_icp;
     for (std::size_t p = 0; p < records.size(); ++p) {
       const auto& rec = records[p];
       Errors before, after, global;
+      const auto status = p < graph.status.size() ? graph.status[p]
+                                                  : registration::EdgeStatus::Unusable;
+      const bool kept = status == registration::EdgeStatus::Verified ||
+                        status == registration::EdgeStatus::Unverified;
+      edges_kept += kept;
+      edges_contradicted += status == registration::EdgeStatus::Contradicted;
+      pairs_rejected_by_surface += rec.verification_run && !rec.verification.accepted;
       if (have_gt) {
         const Eigen::Matrix4d truth = inverseRigid (views[rec.i].gt) * views[rec.j].gt;
         if (rec.converged)
@@ -878,6 +1003,15 @@ run (int argc, char** argv)
         if (graph.reached[rec.i] && graph.reached[rec.j])
           global =
               motionError (inverseRigid (poses[rec.i]) * poses[rec.j], truth, unit_mm);
+        if (rec.overlap >= 0.3) {
+          ++overlapping_pairs;
+          overlapping_ok += rec.converged && before.rot < 5.0;
+        }
+        const Errors used = refined_graph && rec.refined ? after : before;
+        if (kept && used.rot > 10.0) {
+          ++wrong_kept;
+          wrong_in_tree += in_tree[p];
+        }
       }
       const std::string name = views[rec.i].name + "-" + views[rec.j].name;
       csv << name << ',' << views[rec.i].name << ',' << views[rec.j].name << ','
@@ -886,26 +1020,42 @@ run (int argc, char** argv)
           << in_tree[p] << ',' << before.rot << ',' << before.trans << ',' << after.rot
           << ',' << after.trans << ',' << global.rot << ',' << global.trans << ','
           << rec.seconds << ',' << rec.icp_seconds << ",\"" << rec.message << "\"\n";
-      jpairs.push_back ({{"pair", name},
-                         {"gt_overlap", num (rec.overlap)},
-                         {"candidates", rec.candidates},
-                         {"gt_repeatable_keypoints", rec.gt_repeatable},
-                         {"gt_true_candidates", rec.gt_true_candidates},
-                         {"inliers", rec.inliers},
-                         {"converged", rec.converged},
-                         {"in_tree", static_cast<bool> (in_tree[p])},
-                         {"rot_err_deg", num (before.rot)},
-                         {"trans_err_mm", num (before.trans)},
-                         {"rot_err_icp_deg", num (after.rot)},
-                         {"trans_err_icp_mm", num (after.trans)},
-                         {"rot_err_global_deg", num (global.rot)},
-                         {"trans_err_global_mm", num (global.trans)},
-                         {"seconds", rec.seconds},
-                         {"cost_seconds", rec.cost_seconds},
-                         {"icp_seconds", rec.icp_seconds},
-                         {"icp_overlap", num (rec.icp_overlap)},
-                         {"verified", rec.verified},
-                         {"message", rec.message}});
+      jpairs.push_back (
+          {{"pair", name},
+           {"gt_overlap", num (rec.overlap)},
+           {"candidates", rec.candidates},
+           {"gt_repeatable_keypoints", rec.gt_repeatable},
+           {"gt_true_candidates", rec.gt_true_candidates},
+           {"inliers", rec.inliers},
+           {"converged", rec.converged},
+           {"in_tree", static_cast<bool> (in_tree[p])},
+           {"rot_err_deg", num (before.rot)},
+           {"trans_err_mm", num (before.trans)},
+           {"rot_err_icp_deg", num (after.rot)},
+           {"trans_err_icp_mm", num (after.trans)},
+           {"rot_err_global_deg", num (global.rot)},
+           {"trans_err_global_mm", num (global.trans)},
+           {"seconds", rec.seconds},
+           {"cost_seconds", rec.cost_seconds},
+           {"icp_seconds", rec.icp_seconds},
+           {"icp_overlap", num (rec.icp_overlap)},
+           {"verified", rec.verified},
+           {"edge_status",
+            status == registration::EdgeStatus::Verified       ? "verified"
+            : status == registration::EdgeStatus::Unverified   ? "unverified"
+            : status == registration::EdgeStatus::Contradicted ? "contradicted"
+                                                               : "unusable"},
+           {"consistent_cycles",
+            p < graph.consistent_cycles.size() ? graph.consistent_cycles[p] : 0},
+           {"inconsistent_cycles",
+            p < graph.inconsistent_cycles.size() ? graph.inconsistent_cycles[p] : 0},
+           {"surface_consistent_fraction",
+            rec.verification_run ? num (rec.verification.consistent_fraction)
+                                 : nlohmann::json (nullptr)},
+           {"surface_overlap_fraction",
+            rec.verification_run ? num (rec.verification.overlap_fraction)
+                                 : nlohmann::json (nullptr)},
+           {"message", rec.message}});
     }
     // Per view, in the ground truth's frame anchored at the first view.
     nlohmann::json jviews = nlohmann::json::array();
@@ -942,7 +1092,19 @@ run (int argc, char** argv)
       }
       jviews.push_back (jv);
     }
-    nlohmann::json global = {{"reached_views", reached}};
+    nlohmann::json global = {
+        {"reached_views", reached},
+        {"edges_kept", edges_kept},
+        {"edges_contradicted", edges_contradicted},
+        {"pairs_rejected_by_surface_check", pairs_rejected_by_surface},
+        {"agreeing_loop_closures", graph.agreeing_loop_closures},
+        {"disagreeing_loop_closures", graph.disagreeing_loop_closures}};
+    if (have_gt) {
+      global["overlapping_pairs"] = overlapping_pairs;
+      global["overlapping_pairs_within_5deg"] = overlapping_ok;
+      global["wrong_edges_kept"] = wrong_kept;
+      global["wrong_edges_in_tree"] = wrong_in_tree;
+    }
     if (have_gt && !rot_errs.empty()) {
       std::sort (rot_errs.begin(), rot_errs.end());
       const std::size_t m = rot_errs.size();
@@ -1026,6 +1188,12 @@ run (int argc, char** argv)
         std::cerr << "  screenshot " << shot_path << "\n";
     }
     std::cerr << "  " << method << ": " << reached << "/" << n << " views reached";
+    if (have_gt)
+      std::cerr << ", overlapping pairs < 5 deg " << overlapping_ok << "/"
+                << overlapping_pairs << ", wrong edges kept " << wrong_kept
+                << " (in tree " << wrong_in_tree << ")";
+    std::cerr << ", edges contradicted " << edges_contradicted
+              << ", rejected by surface check " << pairs_rejected_by_surface;
     if (have_gt && !rot_errs.empty())
       std::cerr << ", max rot " << max_rot << " deg, max trans " << max_trans << " mm";
     std::cerr << "; " << method_seconds << " s (load " << load_seconds << ", describe "

@@ -114,31 +114,6 @@ chainForest (int num_views,
   }
 }
 
-/// Union-find with path halving (Kruskal).
-struct DisjointSets {
-  explicit DisjointSets (int n) : parent (n)
-  {
-    std::iota (parent.begin(), parent.end(), 0);
-  }
-  int
-  find (int v)
-  {
-    while (parent[v] != v)
-      v = parent[v] = parent[parent[v]];
-    return v;
-  }
-  bool
-  unite (int a, int b)
-  {
-    a = find (a), b = find (b);
-    if (a == b)
-      return false;
-    parent[std::max (a, b)] = std::min (a, b);
-    return true;
-  }
-  std::vector<int> parent;
-};
-
 } // namespace
 
 void
@@ -302,21 +277,69 @@ chainVerifiedSpanningTree (int num_views,
       solution.status[e] = EdgeStatus::Contradicted;
   }
 
-  // Kruskal: verified edges first, strongest first (ties: edge order), then the
-  // unverified bridges.
-  std::vector<int> order (num_edges);
-  std::iota (order.begin(), order.end(), 0);
-  std::stable_sort (order.begin(), order.end(), [&] (int x, int y) {
-    return edges[x].weight > edges[y].weight;
-  });
-  DisjointSets sets (num_views);
+  // Consensus growth from the reference. A spanning tree built by weight alone
+  // (Kruskal) joins two views by whatever edge is strongest when they are first
+  // connected, unchecked; on objects where most pairs are chance poses (a symmetric
+  // figure: 40 of 66 raw pairs > 10 degrees off), chance cycles then verify some wrong
+  // edges and Kruskal takes them. Growing instead places, at each step, the unplaced
+  // view whose proposed pose (placed neighbour's pose times the edge) most of its
+  // edges to placed views agree with: a view is placed where its neighbours vote, and
+  // a lone wrong edge cannot outvote two true ones.
   std::vector<int> tree_edges;
+  std::vector<Eigen::Matrix4d> placed_pose (num_views, Eigen::Matrix4d::Identity());
+  std::vector<bool> placed (num_views, false);
+  placed[reference] = true;
+  auto agrees = [&] (int f, int w, const Eigen::Matrix4d& pose_w) {
+    // Edge f joins w to a placed view u: u_from_w (edge) vs poses[u]^-1 pose_w.
+    const auto& edge = edges[f];
+    const int u = edge.source == w ? edge.target : edge.source;
+    const Eigen::Matrix4d loop =
+        inverseRigid (motionFrom (edge, w)) * inverseRigid (placed_pose[u]) * pose_w;
+    double rotation, displacement;
+    loopError (loop, center (w), rotation, displacement);
+    return rotation <= settings.max_rotation_deg &&
+           displacement <= settings.max_translation;
+  };
   for (const EdgeStatus pass : {EdgeStatus::Verified, EdgeStatus::Unverified}) {
     if (pass == EdgeStatus::Unverified && !settings.use_unverified_bridges)
       break;
-    for (int e : order)
-      if (solution.status[e] == pass && sets.unite (edges[e].source, edges[e].target))
-        tree_edges.push_back (e);
+    while (true) {
+      int best_edge = -1, best_view = -1, best_support = 0;
+      Eigen::Matrix4d best_pose;
+      for (int w = 0; w < num_views; ++w) {
+        if (placed[w])
+          continue;
+        for (const auto& [e, v] : adjacent[w]) {
+          if (!placed[v] || solution.status[e] != pass)
+            continue;
+          const Eigen::Matrix4d pose_w = placed_pose[v] * motionFrom (edges[e], w);
+          int support = 0;
+          for (const auto& [f, u] : adjacent[w])
+            if (placed[u] && agrees (f, w, pose_w))
+              ++support;
+          // Most support, then most consistent cycles, then weight, then edge order.
+          const bool better =
+              best_edge < 0 || support > best_support ||
+              (support == best_support &&
+               (solution.consistent_cycles[e] > solution.consistent_cycles[best_edge] ||
+                (solution.consistent_cycles[e] ==
+                     solution.consistent_cycles[best_edge] &&
+                 (edges[e].weight > edges[best_edge].weight ||
+                  (edges[e].weight == edges[best_edge].weight && e < best_edge)))));
+          if (better) {
+            best_edge = e;
+            best_view = w;
+            best_support = support;
+            best_pose = pose_w;
+          }
+        }
+      }
+      if (best_edge < 0)
+        break;
+      placed[best_view] = true;
+      placed_pose[best_view] = best_pose;
+      tree_edges.push_back (best_edge);
+    }
   }
   chainForest (num_views, edges, tree_edges, reference, solution);
 

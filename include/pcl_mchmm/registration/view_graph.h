@@ -121,7 +121,8 @@ loopError (const Eigen::Matrix4d& loop,
            double& rotation_deg,
            double& displacement);
 
-/** \brief Cycle-verified chaining.
+/** \brief Cycle-verified chaining (only the reference's component is placed; views
+ * the usable edges do not connect to it stay unreached).
  *
  * 1. Every cycle of 3 (and 4, see CycleConsistencySettings::max_cycle_length) distinct
  *    views joined by usable edges is composed, starting at its lowest-numbered view;
@@ -131,10 +132,16 @@ loopError (const Eigen::Matrix4d& loop,
  *    give the centroids).
  * 2. Each edge is Verified, Unverified (no cycle) or Contradicted (inconsistent
  *    cycles only), see EdgeStatus.
- * 3. Maximum spanning forest (weights as in chainMaximumSpanningTree) over the
- *    verified edges; then, if allowed, unverified edges join views the forest left
- *    apart, strongest first; contradicted edges never do. Breadth-first chaining from
- *    `reference` as in chainMaximumSpanningTree.
+ * 3. Consensus growth from `reference`: repeatedly, the unplaced view is placed whose
+ *    pose proposed by one verified edge to a placed view agrees (loopError within the
+ *    tolerances) with the most of its usable edges to placed views (ties: the edge's
+ *    consistent cycles, then its weight, then edge order); that edge joins the tree.
+ *    Then, if allowed, unverified edges place the views left, the same way;
+ *    contradicted edges never place a view. Why not Kruskal on the verified edges:
+ *    where most pairs are chance poses (40 of 66 raw pairs of a symmetric synthetic
+ *    figure), chance cycles verify some wrong edges, and a weight order takes them
+ *    unchecked; growth lets each view's neighbours vote. The poses are then chained as
+ *    in chainMaximumSpanningTree (tree_edges in placement order).
  *
  * Deterministic (no randomness; ties by edge order). Cost: O(E * V^2) composed motions
  * for 4-cycles, negligible next to pairwise registration for tens of views.

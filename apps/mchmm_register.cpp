@@ -164,11 +164,12 @@ cacheKey (const View& view,
       << '|' << method << '|' << std::setprecision (12) << s.support_radius << '|'
       << s.saliency.diagonal << '|' << s.saliency.max_keypoints << '|'
       << s.saliency.threshold << '|' << s.saliency.nms_radius_ratio << '|'
-      << s.hmm.kmeans_restarts << '|' << s.hmm.tolerance << '|' << s.seed << '|'
-      << s.hmm.restarts << '|' << s.hmm.max_iterations << '|'
-      << geodesic::toString (s.observations.rows) << '|' << s.observations.tangent_span
-      << '|' << s.smoothing_scale << '|' << s.curvature_radius_ratio << '|'
-      << s.curvature.radius_factor << '|' << stride << "|v2";
+      << s.saliency.coverage_density << '|' << s.hmm.kmeans_restarts << '|'
+      << s.hmm.tolerance << '|' << s.seed << '|' << s.hmm.restarts << '|'
+      << s.hmm.max_iterations << '|' << geodesic::toString (s.observations.rows) << '|'
+      << s.observations.tangent_span << '|' << s.smoothing_scale << '|'
+      << s.curvature_radius_ratio << '|' << s.curvature.radius_factor << '|' << stride
+      << "|v2";
   return key.str();
 }
 
@@ -682,6 +683,12 @@ run (int argc, char** argv)
       return false;
     }
     views[v].keypoint_vertices = describers[v]->saliency().keypoints;
+    {
+      const auto& sal = describers[v]->saliency();
+      std::cerr << "  " << views[v].name << ": " << sal.keypoints.size()
+                << " keypoints (" << sal.num_coverage << " for coverage), surface "
+                << sal.eligible_area / (d_k * d_k) << " d_K^2 away from borders\n";
+    }
     setKeypointGeometry (views[v], normal_radius);
     have_keypoints[v] = true;
     keypoint_seconds += w.seconds();
@@ -1060,7 +1067,7 @@ run (int argc, char** argv)
     // Per view, in the ground truth's frame anchored at the first view.
     nlohmann::json jviews = nlohmann::json::array();
     std::vector<double> rot_errs;
-    double max_rot = 0.0, max_trans = 0.0;
+    double max_rot = 0.0, max_trans = 0.0, max_centroid = 0.0;
     int reached = 0;
     std::vector<mesh::ScanPose> conf_out;
     for (int v = 0; v < n; ++v) {
@@ -1071,7 +1078,8 @@ run (int argc, char** argv)
       nlohmann::json jv = {
           {"view", views[v].name},
           {"reached", static_cast<bool> (graph.reached[v])},
-          {"parent", graph.parent[v] >= 0 ? views[graph.parent[v]].name : ""}};
+          {"parent", graph.parent[v] >= 0 ? views[graph.parent[v]].name : ""},
+          {"keypoints", views[v].keypoints.size()}};
       if (graph.reached[v]) {
         ++reached;
         mesh::ScanPose sp;
@@ -1083,6 +1091,14 @@ run (int argc, char** argv)
           const Errors eb = motionError (world_before, views[v].gt, unit_mm);
           jv["rot_err_deg"] = num (e.rot);
           jv["trans_err_mm"] = num (e.trans);
+          // The translation error depends on where the scanner frame's origin is (the
+          // bunny's scans sit 0.13 m from it, a synthetic camera 1 m): the error of the
+          // view's centroid is what the data sees.
+          const Eigen::Vector4d c = view_centers[v].homogeneous();
+          const double centroid =
+              (world * c - views[v].gt * c).head<3>().norm() * unit_mm;
+          jv["centroid_err_mm"] = num (centroid);
+          max_centroid = std::max (max_centroid, centroid);
           jv["rot_err_before_icp_deg"] = num (eb.rot);
           jv["trans_err_before_icp_mm"] = num (eb.trans);
           rot_errs.push_back (e.rot);
@@ -1117,6 +1133,8 @@ run (int argc, char** argv)
           reached == n ? num (max_trans) : nlohmann::json (nullptr);
       global["max_rot_err_reached_deg"] = num (max_rot);
       global["max_trans_err_reached_mm"] = num (max_trans);
+      global["max_centroid_err_mm"] =
+          reached == n ? num (max_centroid) : nlohmann::json (nullptr);
     }
     double describe_cpu_like = 0.0;
     for (double s : describe_seconds)
@@ -1195,7 +1213,8 @@ run (int argc, char** argv)
     std::cerr << ", edges contradicted " << edges_contradicted
               << ", rejected by surface check " << pairs_rejected_by_surface;
     if (have_gt && !rot_errs.empty())
-      std::cerr << ", max rot " << max_rot << " deg, max trans " << max_trans << " mm";
+      std::cerr << ", max rot " << max_rot << " deg, max trans " << max_trans
+                << " mm (at the view centroids " << max_centroid << " mm)";
     std::cerr << "; " << method_seconds << " s (load " << load_seconds << ", describe "
               << describe_total << ", match+RANSAC " << match_total << ", ICP pairs "
               << icp_pair_total << ", ICP joint " << icp_joint_total << ")\n";

@@ -342,9 +342,12 @@ addDescriptorOptions (
       "nms-ratio",
       bound (s.saliency.nms_radius_ratio, "R"),
       "keypoint non-maximum suppression radius as a fraction of d_K") (
-      "curvature-radius-factor",
-      bound (s.curvature.radius_factor, "C"),
-      "quadric-fit radius in mean edge lengths") (
+      "keypoint-density",
+      bound (s.saliency.coverage_density, "K"),
+      "fill views whose saliency maxima are sparse up to K keypoints per d_K^2 of "
+      "surface (0 = maxima only)") ("curvature-radius-factor",
+                                    bound (s.curvature.radius_factor, "C"),
+                                    "quadric-fit radius in mean edge lengths") (
       "curvature-radius-ratio",
       bound (s.curvature_radius_ratio, "Q"),
       "quadric-fit radius as a fraction of d_K; > 0 overrides the factor") (
@@ -381,6 +384,13 @@ registrationDescriptorDefaults (features::MCHMMSettings& s)
   s.saliency.threshold = 0.02;
   s.saliency.nms_radius_ratio = 0.2;
   s.saliency.max_keypoints = 200;
+  // Issue #18: smooth views (synthetic turntable sets, a held-out Stanford object) had
+  // too few local maxima (7-77 keypoints); coverage fills each view up to 3
+  // keypoints per d_K^2 of surface away from borders (the bunny's views get 1.2-2.1
+  // from the maxima alone). On 7 synthetic turntable sets (scripts/run_multiview.sh,
+  // no ICP) 3 instead of 0 raised the overlapping pairs registered within 5 degrees
+  // from 152 to 174 of 267, at ~1.4x the description time.
+  s.saliency.coverage_density = 3.0;
   s.hmm.kmeans_restarts = 3;
   s.hmm.max_iterations = 40;
 }

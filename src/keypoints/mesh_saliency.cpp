@@ -584,6 +584,10 @@ validate (const TriangleMesh& mesh, const SaliencySettings& s, std::string* erro
     setError (error, who + "cluster_spacing_ratio must be in [0, 1]");
     return false;
   }
+  if (!std::isfinite (s.coverage_density) || s.coverage_density < 0.0) {
+    setError (error, who + "coverage_density must be finite and >= 0");
+    return false;
+  }
   if (!std::isfinite (s.min_peak_strength) || s.min_peak_strength < 0.0) {
     setError (error, who + "min_peak_strength must be finite and >= 0");
     return false;
@@ -765,6 +769,50 @@ MeshSaliencyDetector::compute (const mesh::TriangleMesh& mesh,
     is_key[c] = 1;
     for (int u : ball)
       suppressed[u] = 1;
+  }
+
+  // Coverage: fill sparse views with the most salient vertices away from every
+  // keypoint, until the target count per d_K^2 of eligible surface.
+  if (s.coverage_density > 0.0) {
+    const auto& areas = mesh.vertexAreas();
+    double area = 0.0;
+    for (int v = 0; v < n; ++v)
+      if (eligible[v])
+        area += areas[v];
+    result.eligible_area = area;
+    const double wanted = std::ceil (s.coverage_density * area / (d_k * d_k));
+    const int target =
+        static_cast<int> (std::min (static_cast<double> (s.max_keypoints), wanted));
+    if (static_cast<int> (result.keypoints.size()) < target) {
+      // Random sequential packing with exclusion radius r reaches about 0.7 / r^2
+      // points per unit area, so r = sqrt(0.5 / density) d_K can reach the target.
+      const double r_fill = std::sqrt (0.5 / s.coverage_density) * d_k;
+      std::vector<char> blocked (n, 0);
+      for (int k : result.keypoints) {
+        collectBall (mesh, k, r_fill, stamps, ball);
+        for (int u : ball)
+          blocked[u] = 1;
+      }
+      std::vector<int> fill;
+      for (int v = 0; v < n; ++v)
+        if (eligible[v] && !blocked[v])
+          fill.push_back (v);
+      std::sort (fill.begin(), fill.end(), [&] (int a, int b) {
+        const double sa = result.saliency[a], sb = result.saliency[b];
+        return sa > sb || (sa == sb && a < b);
+      });
+      for (int c : fill) {
+        if (static_cast<int> (result.keypoints.size()) >= target)
+          break;
+        if (blocked[c])
+          continue;
+        result.keypoints.push_back (c);
+        ++result.num_coverage;
+        collectBall (mesh, c, r_fill, stamps, ball);
+        for (int u : ball)
+          blocked[u] = 1;
+      }
+    }
   }
   return true;
 }

@@ -501,3 +501,61 @@ TEST (MeshSaliency, ToscaCentaurIsWellSpread)
 }
 
 } // namespace
+
+TEST (MeshSaliency, CoverageFillsASparseViewUpToTheTargetDensity)
+{
+  // Two bumps on a 2 x 2 plane: the maxima alone give 2 keypoints. With a coverage
+  // density the view gets ceil(density * eligible area / d_K^2) keypoints, the maxima
+  // first, then points at least r_fill = sqrt(0.5 / density) d_K from every other.
+  const TriangleMesh mesh = bumpyPlane (2);
+  const double d_k = 0.4;
+  SaliencySettings s;
+  s.support_radius = d_k; // border margin 0.2: eligible area 1.6^2 = 2.56
+  MeshSaliencyDetector detector;
+  detector.setSettings (s);
+  SaliencyResult plain;
+  ASSERT_TRUE (detector.compute (mesh, plain));
+  ASSERT_EQ (plain.keypoints.size(), 2u);
+  EXPECT_EQ (plain.num_coverage, 0);
+
+  s.coverage_density = 1.0;
+  detector.setSettings (s);
+  SaliencyResult covered;
+  ASSERT_TRUE (detector.compute (mesh, covered));
+  EXPECT_NEAR (covered.eligible_area, 2.56, 0.1);
+  const int target = static_cast<int> (
+      std::ceil (s.coverage_density * covered.eligible_area / (d_k * d_k)));
+  EXPECT_EQ (static_cast<int> (covered.keypoints.size()), target);
+  EXPECT_EQ (covered.num_coverage, target - 2);
+  // The maxima come first and unchanged.
+  EXPECT_EQ (covered.keypoints[0], plain.keypoints[0]);
+  EXPECT_EQ (covered.keypoints[1], plain.keypoints[1]);
+  const double r_fill = std::sqrt (0.5 / s.coverage_density) * d_k;
+  const double h = mesh.meanEdgeLength();
+  for (std::size_t a = 2; a < covered.keypoints.size(); ++a) {
+    const Eigen::Vector3d& p = mesh.vertex (covered.keypoints[a]);
+    // Outside the border margin.
+    EXPECT_GE (1.0 - std::max (std::abs (p.x()), std::abs (p.y())), 0.5 * d_k - 1e-9);
+    for (std::size_t b = 0; b < a; ++b)
+      EXPECT_GT ((p - mesh.vertex (covered.keypoints[b])).norm(), r_fill - h)
+          << a << " " << b;
+  }
+  // The cap still holds, and the result does not depend on the thread count.
+  s.max_keypoints = 5;
+  detector.setSettings (s);
+  ASSERT_TRUE (detector.compute (mesh, covered));
+  EXPECT_EQ (covered.keypoints.size(), 5u);
+  s.max_keypoints = 75;
+  s.num_threads = 2;
+  detector.setSettings (s);
+  SaliencyResult two;
+  ASSERT_TRUE (detector.compute (mesh, two));
+  s.num_threads = 1;
+  detector.setSettings (s);
+  ASSERT_TRUE (detector.compute (mesh, covered));
+  EXPECT_EQ (two.keypoints, covered.keypoints);
+  // A negative or non-finite density is rejected.
+  s.coverage_density = -1.0;
+  detector.setSettings (s);
+  EXPECT_FALSE (detector.compute (mesh, covered));
+}

@@ -60,6 +60,16 @@ struct SaliencySettings {
   double threshold = 0.15;
   /// M_max: at most this many keypoints, the most salient first (default 75, >= 1).
   int max_keypoints = 75;
+  /// Coverage: when the local maxima give fewer than coverage_density keypoints per
+  /// d_K^2 of eligible surface (outside the border margin; mixed Voronoi areas), the
+  /// most salient eligible vertices farther than sqrt(0.5 / coverage_density) d_K from
+  /// every keypoint are added, in saliency order, until that count (or max_keypoints)
+  /// is reached (default 0 = off, keypoints per d_K^2, finite, >= 0). Why: on smooth
+  /// partial views the saliency map has few local maxima (7-77 keypoints on the views
+  /// of issue #18, too few for a pair to share four), while the number a pair can share
+  /// grows with the visible surface. The added points follow the saliency map, so they
+  /// still land on the same surface features in overlapping views where there are any.
+  double coverage_density = 0.0;
   /// b = border_margin_ratio * d_K (default 0.5, unitless, >= 0). On meshes with
   /// boundary, vertices closer than b to it (edge-path distance, Dijkstra) are never
   /// keypoints and are left out of the map statistics (the maxima that normalise M_i
@@ -92,7 +102,9 @@ struct SaliencyResult {
   /// Per vertex, S / max S in [0, 1] (max over the vertices outside the border margin,
   /// values above clamped to 1). The "sv" observation of the descriptor.
   std::vector<double> saliency;
-  /// Keypoint vertex indices, sorted by saliency descending (ties: lower index first).
+  /// Keypoint vertex indices: the local maxima sorted by saliency descending (ties:
+  /// lower index first), then the coverage points (SaliencySettings::coverage_density)
+  /// in the same order.
   std::vector<int> keypoints;
   /// Itti weights W_i = (1 - mbar_i)^2, one per scale.
   std::vector<double> scale_weights;
@@ -100,8 +112,13 @@ struct SaliencyResult {
   double eps = 0.0, support_radius = 0.0;
   /// max_v sum_i W_i Mh_i(v) / number of scales, in [0, 1] (map contrast).
   double peak_strength = 0.0;
-  /// Local maxima above the threshold before the cap (>= keypoints.size()).
+  /// Local maxima above the threshold before the cap.
   int num_candidates = 0;
+  /// Keypoints added for coverage (the last ones of `keypoints`).
+  int num_coverage = 0;
+  /// Surface area outside the border margin (mesh units^2; computed when
+  /// coverage_density > 0, else 0).
+  double eligible_area = 0.0;
 };
 
 /** \brief Multi-scale mesh saliency keypoints (Castellani et al. 2008 as reconstructed

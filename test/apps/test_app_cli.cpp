@@ -3,13 +3,19 @@
 // may stand anywhere. The apps are run as a user runs them (their paths come from
 // CMake).
 #include <pcl_mchmm/common/data_directory.h>
+#include <pcl_mchmm/io/mesh_io.h>
+#include <pcl_mchmm/mesh/stanford_conf.h>
 #include <pcl_mchmm/recognition/recognition_by_fitting.h>
 #include <pcl_mchmm/recognition/scene_generator.h>
+
+#include <pcl/io/pcd_io.h>
+#include <pcl/kdtree/kdtree_flann.h>
 
 #include <gtest/gtest.h>
 
 #include "app_common.h"
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <cstdlib>
@@ -63,6 +69,7 @@ const std::vector<std::string> kApps = {"mchmm_describe",
                                         "mchmm_eval_tosca",
                                         "mchmm_register",
                                         "mchmm_make_scenes",
+                                        "mchmm_make_multiview",
                                         "mchmm_recognize",
                                         "mchmm_eval_recognition",
                                         "mchmm_match"};
@@ -75,7 +82,8 @@ TEST (AppCommandLine, HelpExitsZeroAndStatesTheThreadsDefault)
     const AppRun r = runApp (app, "--help");
     EXPECT_EQ (r.status, 0) << app << "\n" << r.output;
     EXPECT_NE (r.output.find ("Usage: " + app), std::string::npos) << app;
-    if (app != "mchmm_make_scenes") { // the scene generator is single-threaded
+    if (app != "mchmm_make_scenes" &&
+        app != "mchmm_make_multiview") { // the scene generators are single-threaded
       EXPECT_EQ (helpDefaults (r.output)["threads"], "0") << app;
     }
   }
@@ -416,5 +424,60 @@ TEST (AppCommandLine, GeneratedScenesAndTheRecognizerAgreeByDefault)
   EXPECT_EQ (mismatch.status, 2) << mismatch.output;
   EXPECT_NE (mismatch.output.find ("--model-size"), std::string::npos);
   EXPECT_FALSE (std::filesystem::exists (dir / "r2.json"));
+  std::filesystem::remove_all (dir);
+}
+
+TEST (AppCommandLine, MultiviewSetsCarryTheirExactGroundTruth)
+{
+  // Bad arguments exit 2.
+  EXPECT_EQ (runApp ("mchmm_make_multiview", "--model dino -o x --views 2").status, 2);
+  EXPECT_EQ (
+      runApp ("mchmm_make_multiview", "--model dino -o x --elevations 1,a").status, 2);
+  EXPECT_EQ (runApp ("mchmm_make_multiview", "-o x").status, 2);
+  const std::string model = dataPath ("models/dino.off");
+  if (!fileExists (model))
+    GTEST_SKIP() << "no " << model;
+  const std::string dir = (std::filesystem::temp_directory_path() /
+                           ("mchmm_multiview_test_" + std::to_string (::getpid())))
+                              .string();
+  const AppRun r = runApp ("mchmm_make_multiview",
+                           "--model " + model + " --views 4 --noise 0 -o " + dir);
+  ASSERT_EQ (r.status, 0) << r.output;
+  std::vector<mesh::ScanPose> poses;
+  std::string error;
+  ASSERT_TRUE (mesh::readStanfordConf (dir + "/truth.conf", poses, &error)) << error;
+  ASSERT_EQ (poses.size(), 4u);
+  // Every range point, moved by its view's true pose, lies on the scaled, centred model
+  // (noise 0: within the distance of a surface point to the nearest model vertex).
+  mesh::TriangleMesh dino;
+  ASSERT_TRUE (io::loadTriangleMesh (model, dino, &error)) << error;
+  const double scale = 0.25 / dino.boundingBoxDiagonal(); // metres: --size-mm 250
+  const Eigen::Vector3d centre = scale * dino.boundingBox().center();
+  pcl::PointCloud<pcl::PointXYZ>::Ptr vertices (new pcl::PointCloud<pcl::PointXYZ>);
+  for (const auto& v : dino.vertices())
+    vertices->push_back (pcl::PointXYZ (
+        (scale * v - centre).x(), (scale * v - centre).y(), (scale * v - centre).z()));
+  pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+  tree.setInputCloud (vertices);
+  const double tolerance = scale * dino.meanEdgeLength();
+  for (const auto& pose : poses) {
+    pcl::PointCloud<pcl::PointXYZ> view;
+    ASSERT_EQ (pcl::io::loadPCDFile (dir + "/" + pose.file, view), 0) << pose.file;
+    EXPECT_GT (view.height, 1u); // organized, like a range image
+    int points = 0, near = 0;
+    pcl::Indices nn (1);
+    std::vector<float> d2 (1);
+    for (const auto& p : view) {
+      if (!std::isfinite (p.x))
+        continue;
+      ++points;
+      const Eigen::Vector3d w = pose.scan_to_world * p.getVector3fMap().cast<double>();
+      pcl::PointXYZ q (w.x(), w.y(), w.z());
+      tree.nearestKSearch (q, 1, nn, d2);
+      near += std::sqrt (d2[0]) < tolerance;
+    }
+    EXPECT_GT (points, 2000) << pose.file;
+    EXPECT_GT (near, 0.99 * points) << pose.file;
+  }
   std::filesystem::remove_all (dir);
 }

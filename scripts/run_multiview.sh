@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# Multi-view registration benchmark of issue #18: synthetic turntable scan sets (mchmm_make_multiview: the virtual
+# range scanner of recognition/, exact ground truth) of several models, plus the 10 Stanford bunny scans, each
+# registered by mchmm_register with the same defaults; prints and writes a per-object table (OUT/table.md).
+# Usage: scripts/run_multiview.sh BUILD_DIR OUT_DIR [extra mchmm_register options]
+# Environment: OBJECTS (default "armadillo bull cow dino elephant homer triceratops"), VIEWS (12), BUNNY (1 = also
+# the bunny), ICP (1 = --icp), SETS (folder of the generated sets, default OUT_DIR/sets; existing sets are reused).
+set -euo pipefail
+BUILD=${1:?build dir}
+OUT=${2:?output dir}
+shift 2
+DATA=${PCL_MCHMM_DATA_DIR:-$(dirname "$0")/../../shared/data}
+OBJECTS=${OBJECTS:-"armadillo bull cow dino elephant homer triceratops"}
+VIEWS=${VIEWS:-12}
+SETS=${SETS:-$OUT/sets}
+ICP_FLAG=()
+if [ "${ICP:-1}" = 1 ]; then ICP_FLAG=(--icp); fi
+mkdir -p "$OUT" "$SETS"
+for obj in $OBJECTS; do
+  if [ ! -f "$SETS/$obj/truth.conf" ]; then
+    "$BUILD/apps/mchmm_make_multiview" --model "$obj" --views "$VIEWS" -o "$SETS/$obj" 2>&1 | tail -1
+  fi
+  echo "=== $obj"
+  # shellcheck disable=SC2046
+  /usr/bin/time -f "%e s wall" "$BUILD/apps/mchmm_register" $(cat "$SETS/$obj/views.txt") --conf "$SETS/$obj/truth.conf" \
+    --viewpoint 0,0,0 -o "$OUT/$obj" --threads "${THREADS:-2}" "${ICP_FLAG[@]}" "$@" 2>&1 | grep -E "mchmm:|s wall"
+done
+if [ "${BUNNY:-1}" = 1 ]; then
+  B=$DATA/stanford/bunny
+  V=""
+  for v in bun000 bun045 bun090 bun180 bun270 bun315 chin ear_back top2 top3; do V="$V $B/$v.ply"; done
+  echo "=== bunny"
+  # shellcheck disable=SC2086
+  /usr/bin/time -f "%e s wall" "$BUILD/apps/mchmm_register" $V --conf "$B/bun.conf" -o "$OUT/bunny" --threads "${THREADS:-2}" \
+    --grid-stride 2 "${ICP_FLAG[@]}" "$@" 2>&1 | grep -E "mchmm:|s wall"
+fi
+python3 - "$OUT" $OBJECTS $( [ "${BUNNY:-1}" = 1 ] && echo bunny ) <<'PY'
+import json, os, sys
+out, objects = sys.argv[1], sys.argv[2:]
+rows = ["| object | views reached | overlapping pairs < 5° before ICP | wrong edges kept (in tree) | "
+        "edges dropped by cycles / surface | keypoints per view | max view error (rot °, trans at centroid mm) | s |",
+        "|---|---|---|---|---|---|---|---|"]
+for o in objects:
+    p = os.path.join(out, o, "summary.json")
+    if not os.path.exists(p):
+        rows.append(f"| {o} | (no result) | | | | | | |"); continue
+    s = json.load(open(p)); g = s["global"]
+    kp = [v.get("keypoints", 0) for v in s["per_view"]]
+    rot = g.get("max_rot_err_deg"); tr = g.get("max_centroid_err_mm")
+    err = "—" if rot is None else f"{rot:.2f} / {tr:.2f}"
+    rows.append(f"| {o} | {g['reached_views']}/{s['views']} | {g.get('overlapping_pairs_within_5deg')}/"
+                f"{g.get('overlapping_pairs')} | {g.get('wrong_edges_kept')} ({g.get('wrong_edges_in_tree')}) | "
+                f"{g['edges_contradicted']} / {g['pairs_rejected_by_surface_check']} | {min(kp)}–{max(kp)} | {err} | "
+                f"{s['seconds']:.0f} |")
+table = "\n".join(rows)
+print(table)
+open(os.path.join(out, "table.md"), "w").write(table + "\n")
+PY

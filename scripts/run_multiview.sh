@@ -23,7 +23,8 @@ for obj in $OBJECTS; do
   echo "=== $obj"
   # shellcheck disable=SC2046
   /usr/bin/time -f "%e s wall" "$BUILD/apps/mchmm_register" $(cat "$SETS/$obj/views.txt") --conf "$SETS/$obj/truth.conf" \
-    --viewpoint 0,0,0 -o "$OUT/$obj" --threads "${THREADS:-2}" "${ICP_FLAG[@]}" "$@" 2>&1 | grep -E "mchmm:|s wall"
+    --viewpoint 0,0,0 -o "$OUT/$obj" --threads "${THREADS:-2}" "${ICP_FLAG[@]}" "$@" 2>&1 | grep -E "mchmm:|s wall|error" \
+    || echo "$obj: mchmm_register failed (the table shows no result)"
 done
 if [ "${BUNNY:-1}" = 1 ]; then
   B=$DATA/stanford/bunny
@@ -32,7 +33,7 @@ if [ "${BUNNY:-1}" = 1 ]; then
   echo "=== bunny"
   # shellcheck disable=SC2086
   /usr/bin/time -f "%e s wall" "$BUILD/apps/mchmm_register" $V --conf "$B/bun.conf" -o "$OUT/bunny" --threads "${THREADS:-2}" \
-    --grid-stride 2 "${ICP_FLAG[@]}" "$@" 2>&1 | grep -E "mchmm:|s wall"
+    --grid-stride 2 "${ICP_FLAG[@]}" "$@" 2>&1 | grep -E "mchmm:|s wall|error" || echo "bunny: mchmm_register failed"
 fi
 python3 - "$OUT" $OBJECTS $( [ "${BUNNY:-1}" = 1 ] && echo bunny ) <<'PY'
 import json, os, sys

@@ -453,13 +453,23 @@ TEST (AppCommandLine, MultiviewSetsCarryTheirExactGroundTruth)
   ASSERT_TRUE (io::loadTriangleMesh (model, dino, &error)) << error;
   const double scale = 0.25 / dino.boundingBoxDiagonal(); // metres: --size-mm 250
   const Eigen::Vector3d centre = scale * dino.boundingBox().center();
-  pcl::PointCloud<pcl::PointXYZ>::Ptr vertices (new pcl::PointCloud<pcl::PointXYZ>);
-  for (const auto& v : dino.vertices())
-    vertices->push_back (pcl::PointXYZ (
-        (scale * v - centre).x(), (scale * v - centre).y(), (scale * v - centre).z()));
+  // The scaled surface sampled every <= 0.4 mm (barycentric grid per face).
+  pcl::PointCloud<pcl::PointXYZ>::Ptr surface (new pcl::PointCloud<pcl::PointXYZ>);
+  for (const auto& f : dino.faces()) {
+    const Eigen::Vector3d a = scale * dino.vertex (f[0]) - centre,
+                          b = scale * dino.vertex (f[1]) - centre,
+                          c = scale * dino.vertex (f[2]) - centre;
+    const double longest = std::max ({(b - a).norm(), (c - b).norm(), (a - c).norm()});
+    const int k = std::max (1, static_cast<int> (std::ceil (longest / 0.0004)));
+    for (int i = 0; i <= k; ++i)
+      for (int j = 0; i + j <= k; ++j) {
+        const Eigen::Vector3d p = a + (b - a) * i / k + (c - a) * j / k;
+        surface->push_back (pcl::PointXYZ (p.x(), p.y(), p.z()));
+      }
+  }
   pcl::KdTreeFLANN<pcl::PointXYZ> tree;
-  tree.setInputCloud (vertices);
-  const double tolerance = scale * dino.meanEdgeLength();
+  tree.setInputCloud (surface);
+  const double tolerance = 0.001; // 1 mm; a wrong pose convention is centimetres off
   for (const auto& pose : poses) {
     pcl::PointCloud<pcl::PointXYZ> view;
     ASSERT_EQ (pcl::io::loadPCDFile (dir + "/" + pose.file, view), 0) << pose.file;

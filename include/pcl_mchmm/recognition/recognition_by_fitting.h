@@ -1,10 +1,11 @@
 #pragma once
 
 /** \file recognition_by_fitting.h
- * \brief Cluttered-scene object recognition (GitHub issue #7, method.md §9.3): Mian's
- * "recognition by fitting" loop on MC-HMM correspondences, plus PCL's classic
- * SHOT + GeometricConsistencyGrouping pipeline as the baseline, sharing one ICP and one
- * verification stage so the comparison is fair.
+ * \brief Cluttered-scene object recognition (GitHub issues #7, #17, method.md §9.3):
+ * Mian's "recognition by fitting" loop on MC-HMM correspondences, plus PCL's SHOT + GC,
+ * RoPS + GC and FPFH + SampleConsensusPrerejective pipelines as baselines
+ * (BaselineSettings), sharing one ICP and one verification stage so the comparison is
+ * fair.
  *
  * Units: whatever the meshes use (the generated scenes and the apps use mm). The
  * support radius d_K is one metric length shared by the models and the scene
@@ -224,16 +225,16 @@ struct RecognitionSettings {
   /// shorter HMM training): 3 instances more (197 -> 200 of 221), no false positive, 3
   /// scenes changed and ICP + verification not slower; the 12 seed-2 scenes unchanged.
   registration::RigidRANSACSettings ransac = defaultRansac();
-  /// GC grouping: consensus size (<= 0 means the RANSAC inlier threshold) and threshold
-  /// (default 4).
+  /// GC grouping of MC-HMM correspondences: consensus size (<= 0 means the RANSAC
+  /// inlier threshold) and threshold (default 4); the baselines use BaselineSettings.
   double gc_size = 0.0;
   int gc_threshold = 4;
   /// Hough grouping: bin size (<= 0 means d_K) and threshold (default 4); BOARD frames
   /// on the keypoints with radius d_K.
   double hough_bin = 0.0;
   double hough_threshold = 4.0;
-  /// Hypotheses per model per round (GC / Hough clusters, largest first; sequential
-  /// RANSAC poses for fitting; default 5).
+  /// MC-HMM hypotheses per model per round (GC / Hough clusters, largest first;
+  /// sequential RANSAC poses for fitting; default 5).
   int max_hypotheses_per_model = 5;
   /// The PCL baselines' own pipeline settings.
   BaselineSettings baseline;
@@ -335,8 +336,8 @@ struct RecognitionTimings {
   }
 };
 
-/** \brief Recognition by fitting (Mian et al. 2006) with MC-HMM or SHOT
- * correspondences.
+/** \brief Recognition by fitting (Mian et al. 2006) with MC-HMM correspondences, or
+ * one of the PCL baseline pipelines (setDescriptor, setGrouping).
  *
  * Usage: setSettings; addModel (describes the full mesh, or loadModel from a cache
  * written by saveModel); setScene; recognize. Deterministic for a given input whatever

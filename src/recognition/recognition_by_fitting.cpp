@@ -6,6 +6,7 @@
 #include <pcl_mchmm/mesh/stanford_conf.h>
 #include <pcl_mchmm/point_types.h>
 #include <pcl_mchmm/recognition/recognition_by_fitting.h>
+#include <pcl_mchmm/recognition/scene_generator.h>
 #include <pcl_mchmm/registration/assignment.h>
 #include <pcl_mchmm/surface/mesh_subdivision.h>
 
@@ -188,15 +189,6 @@ sampleSurface (const mesh::TriangleMesh& mesh,
       normals.push_back (FN[f]);
     }
   }
-}
-
-bool
-isRigid (const Eigen::Matrix4d& T)
-{
-  const Eigen::Matrix3d R = T.topLeftCorner<3, 3>();
-  return T.allFinite() &&
-         (R.transpose() * R - Eigen::Matrix3d::Identity()).norm() < 1e-3 &&
-         R.determinant() > 0.0;
 }
 
 } // namespace
@@ -1135,7 +1127,7 @@ RecognitionByFitting::hypothesesFor (int index,
                                order.end(),
                                [&] (int k) {
                                  const Eigen::Matrix4d T = poses[k].cast<double>();
-                                 return T.isIdentity (1e-9) || !isRigid (T);
+                                 return T.isIdentity (1e-9) || !isRigid (T, 1e-3);
                                }),
                order.end());
   if (pcl_baseline && static_cast<int> (order.size()) > max_hypotheses && verifier_) {
@@ -1225,7 +1217,7 @@ alignPrerejective (const std::vector<Eigen::Vector3d>& model_points,
     return false;
   pose = align.getFinalTransformation().template cast<double>();
   inliers = static_cast<int> (align.getInliers().size());
-  return isRigid (pose);
+  return isRigid (pose, 1e-3);
 }
 
 float*

@@ -252,14 +252,15 @@ private:
 } // namespace
 
 bool
-isRigid (const Eigen::Matrix4d& m)
+isRigid (const Eigen::Matrix4d& m, double tolerance)
 {
   if (!m.allFinite())
     return false;
   const Eigen::Matrix3d r = m.topLeftCorner<3, 3>();
-  if (!((r.transpose() * r - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() < 1e-6))
+  if (!((r.transpose() * r - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() <
+        tolerance))
     return false;
-  if (!(std::abs (r.determinant() - 1.0) < 1e-6))
+  if (!(std::abs (r.determinant() - 1.0) < 3.0 * tolerance))
     return false;
   return m.row (3).isApprox (Eigen::RowVector4d (0, 0, 0, 1), 1e-12);
 }

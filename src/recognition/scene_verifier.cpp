@@ -1,3 +1,4 @@
+#include <pcl_mchmm/recognition/scene_generator.h>
 #include <pcl_mchmm/recognition/scene_verifier.h>
 #include <pcl_mchmm/registration/rigid_ransac.h>
 
@@ -57,15 +58,6 @@ kabsch (const std::vector<Eigen::Vector3d>& a,
   T.topLeftCorner<3, 3>() = R;
   T.topRightCorner<3, 1>() = t;
   return true;
-}
-
-bool
-isRigid (const Eigen::Matrix4d& T)
-{
-  const Eigen::Matrix3d R = T.topLeftCorner<3, 3>();
-  return T.allFinite() &&
-         (R.transpose() * R - Eigen::Matrix3d::Identity()).norm() < 1e-3 &&
-         R.determinant() > 0.0;
 }
 
 } // namespace
@@ -268,7 +260,7 @@ SceneVerifier::score (const std::vector<Eigen::Vector3d>& points,
 {
   VerificationResult r;
   const Impl& m = *impl_;
-  if (!m.scene || !isRigid (pose))
+  if (!m.scene || !isRigid (pose, 1e-3))
     return r;
   const double min_cos = std::cos (m.settings.max_incidence_deg * M_PI / 180.0);
   const double normal_cos = std::cos (m.settings.max_normal_angle_deg * M_PI / 180.0);

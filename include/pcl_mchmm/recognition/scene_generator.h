@@ -309,9 +309,11 @@ private:
 };
 
 /** \brief Whether `m` is a finite rigid transform: orthonormal rotation part with
- * determinant +1 (within 1e-6) and a last row of (0, 0, 0, 1). */
+ * determinant +1 (within `tolerance`, default 1e-6, on every entry of R^T R - I, and
+ * 3 x tolerance on the determinant) and a last row of (0, 0, 0, 1). Poses estimated in
+ * float (PCL's grouping and registration) need ~1e-3. */
 bool
-isRigid (const Eigen::Matrix4d& m);
+isRigid (const Eigen::Matrix4d& m, double tolerance = 1e-6);
 
 /** \brief One object for renderScene: a model (in its own units), its scale and its
  * rigid pose. */

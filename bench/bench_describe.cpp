@@ -61,6 +61,7 @@ describeAll (benchmark::State& state, const features::MCHMMSettings& settings_in
   features::MCHMMSettings settings = settings_in;
   settings.num_threads = static_cast<int> (state.range (0));
   features::DescriberTimings t;
+  double iterations = 0.0;
   for (auto _ : state) {
     features::MCHMMDescriber describer (settings);
     describer.setMesh (f.mesh);
@@ -68,7 +69,12 @@ describeAll (benchmark::State& state, const features::MCHMMSettings& settings_in
     describer.describe (f.keypoints, out);
     benchmark::DoNotOptimize (out.data());
     t = describer.timings();
+    iterations = 0.0;
+    for (const auto& d : out)
+      iterations += d.iterations;
+    iterations /= std::max<std::size_t> (1, out.size());
   }
+  state.counters["em_iterations"] = iterations;
   state.counters["keypoints"] = f.keypoints.size();
   state.counters["curvature_s"] = t.curvature;
   state.counters["saliency_s"] = t.saliency;

@@ -152,10 +152,11 @@ BM_RingsOnly (benchmark::State& state)
 }
 BENCHMARK (BM_RingsOnly)->Unit (benchmark::kMillisecond);
 
-/// Patch gathering + 1->4 refinement + vertex->face adjacency, with the extractor's
-/// radius and level rules.
+/// Patch growth alone: fast marching on the mesh from the keypoint's star to 1.05 d_K +
+/// 2 mean edges, then the faces of the accepted vertices (GeodesicRingExtractor's first
+/// step, before any refinement).
 void
-BM_Refinement (benchmark::State& state)
+BM_PatchGrowth (benchmark::State& state)
 {
   const Fixture& fx = fixture();
   if (!fx.error.empty()) {
@@ -163,32 +164,27 @@ BM_Refinement (benchmark::State& state)
     return;
   }
   const geodesic::RingSettings s;
-  const double d_k = s.support_ratio * fx.mesh.boundingBoxDiagonal();
-  const double h_target = s.refinement_target * d_k / s.num_rings;
+  const double radius = 1.05 * s.support_ratio * fx.mesh.boundingBoxDiagonal() +
+                        2.0 * fx.mesh.meanEdgeLength();
   geodesic::PatchBuilder builder (fx.mesh);
+  geodesic::FastMarching fmm;
   geodesic::RefinedPatch patch;
+  std::vector<double> distance;
   std::size_t i = 0;
+  double faces = 0;
+  long long n = 0;
   for (auto _ : state) {
     const int v = fx.keypoints[i++ % fx.keypoints.size()];
-    double l_star = 0.0;
-    for (const int* w = fx.mesh.vertexNeighbors().begin (v);
-         w != fx.mesh.vertexNeighbors().end (v);
-         ++w)
-      l_star = std::max (l_star, (fx.mesh.vertex (*w) - fx.mesh.vertex (v)).norm());
-    l_star = std::max (l_star, fx.mesh.meanEdgeLength());
-    builder.gather (v, d_k + 2.0 * l_star, patch, s.refinement_quantile);
-    if (patch.reference_edge_length > l_star)
-      builder.gather (
-          v, d_k + 2.0 * patch.reference_edge_length, patch, s.refinement_quantile);
-    while (patch.reference_edge_length > h_target &&
-           patch.refinement_levels < s.max_refinement_levels &&
-           4.0 * patch.numFaces() <= s.max_patch_faces)
-      builder.subdivide (patch);
-    patch.buildVertexFaces();
-    benchmark::DoNotOptimize (patch.vf_data.data());
+    fmm.compute (fx.mesh, v, radius, distance);
+    faces += builder.gatherVertices (
+        v, fmm.acceptedVertices(), radius, patch, s.refinement_quantile);
+    benchmark::DoNotOptimize (patch.faces.data());
+    ++n;
   }
+  if (n > 0)
+    state.counters["patch_faces"] = faces / n;
 }
-BENCHMARK (BM_Refinement)->Unit (benchmark::kMillisecond);
+BENCHMARK (BM_PatchGrowth)->Unit (benchmark::kMillisecond);
 
 /// Fast marching alone on the refined patches (built outside the timed region).
 void

@@ -357,9 +357,12 @@ addDescriptorOptions (
       "smoothing-scale",
       bound (s.smoothing_scale, "S"),
       "describe on a Taubin-smoothed copy, smoothing length S ring spacings (0 = "
-      "none)") ("tangent-span",
-                bound (s.observations.tangent_span, "L"),
-                "chord of the ring tangent (slope, rslope, dsi) in ring spacings") (
+      "none)") ("refinement-target",
+                bound (s.rings.refinement_target, "H"),
+                "refine each ring patch until its edges are <= H ring spacings") (
+      "tangent-span",
+      bound (s.observations.tangent_span, "L"),
+      "chord of the ring tangent (slope, rslope, dsi) in ring spacings") (
       "hmm-states", bound (s.hmm.num_states, "N"), "HMM states (signatures need 6)") (
       "hmm-restarts", bound (s.hmm.restarts, "R"), "EM restarts per keypoint") (
       "hmm-iterations", bound (s.hmm.max_iterations, "I"), "EM iterations cap") (

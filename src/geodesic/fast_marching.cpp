@@ -307,6 +307,7 @@ FastMarching::run (const MeshAdapter& m,
   }
   state_.assign (n, kFar);
   heap_.clear();
+  accepted_.clear();
   distance_ = distance.data();
   const std::size_t corners = 3 * static_cast<std::size_t> (m.numFaces());
   if (cache_stamp_.size() < corners) {
@@ -351,10 +352,13 @@ FastMarching::run (const MeshAdapter& m,
     const int v = top.second;
     if ((state_[v] & 3) == kFinal || top.first != distance[v])
       continue; // stale entry (lazy deletion)
-    if (top.first > stop_distance)
+    if (top.first > stop_distance) {
+      distance[v] = kInf; // no longer in the heap, so reset here
       break;
+    }
     state_[v] = static_cast<std::uint8_t> (kFinal | (state_[v] & kFrozen));
     ++stats_.accepted;
+    accepted_.push_back (v);
     const double t_v = distance[v];
     const Eigen::Vector3d& pv = m.vertex (v);
     for (const int* fp = m.vfBegin (v); fp != m.vfEnd (v); ++fp) {
@@ -406,9 +410,11 @@ FastMarching::run (const MeshAdapter& m,
   }
   // Only final values are returned: tentative values beyond the stop are upper bounds,
   // not distances.
-  for (int i = 0; i < n; ++i)
-    if ((state_[i] & 3) != kFinal)
-      distance[i] = kInf;
+  // Trial vertices are exactly those in the heap (a vertex enters it whenever it
+  // becomes or improves as trial), so the reset touches the front, not the mesh.
+  for (const auto& entry : heap_)
+    if ((state_[entry.second] & 3) != kFinal)
+      distance[entry.second] = kInf;
   return true;
 }
 

@@ -96,7 +96,7 @@ RefinedPatch::buildVertexFaces()
 
 PatchBuilder::PatchBuilder (const mesh::TriangleMesh& mesh)
 : mesh_ (&mesh)
-, collector_ (mesh)
+
 , vertex_stamp_ (mesh.numVertices(), 0u)
 , vertex_map_ (mesh.numVertices(), -1)
 , face_stamp_ (mesh.numFaces(), 0u)
@@ -105,7 +105,25 @@ PatchBuilder::PatchBuilder (const mesh::TriangleMesh& mesh)
 {}
 
 int
-PatchBuilder::gather (int seed, double radius, RefinedPatch& patch, double quantile)
+PatchBuilder::gatherVertices (int seed,
+                              const std::vector<int>& vertices,
+                              double radius,
+                              RefinedPatch& patch,
+                              double quantile)
+{
+  ball_.clear();
+  const int nv = mesh_->numVertices();
+  if (seed >= 0 && seed < nv) {
+    ball_.push_back (seed);
+    for (int v : vertices)
+      if (v != seed && v >= 0 && v < nv)
+        ball_.push_back (v);
+  }
+  return build (seed, radius, patch, quantile);
+}
+
+int
+PatchBuilder::build (int seed, double radius, RefinedPatch& patch, double quantile)
 {
   const mesh::TriangleMesh& m = *mesh_;
   patch.vertices.clear();
@@ -127,20 +145,26 @@ PatchBuilder::gather (int seed, double radius, RefinedPatch& patch, double quant
   patch.reference_edge_length = 0.0;
   patch.patch_radius = radius;
   lengths_.clear();
-  if (seed < 0 || seed >= m.numVertices())
+  if (seed < 0 || seed >= m.numVertices() || ball_.empty())
     return 0;
 
-  collector_.collect (seed, radius, ball_);
   if (++epoch_ == 0) {
     std::fill (vertex_stamp_.begin(), vertex_stamp_.end(), 0u);
     std::fill (face_stamp_.begin(), face_stamp_.end(), 0u);
     std::fill (edge_stamp_.begin(), edge_stamp_.end(), 0u);
     epoch_ = 1;
   }
+  // Duplicates (a caller's list) keep their first position.
+  std::size_t unique = 0;
   for (std::size_t i = 0; i < ball_.size(); ++i) {
-    vertex_stamp_[ball_[i]] = epoch_;
-    vertex_map_[ball_[i]] = static_cast<int> (i);
+    const int v = ball_[i];
+    if (vertex_stamp_[v] == epoch_)
+      continue;
+    vertex_stamp_[v] = epoch_;
+    vertex_map_[v] = static_cast<int> (unique);
+    ball_[unique++] = v;
   }
+  ball_.resize (unique);
   patch.vertices.reserve (ball_.size());
   patch.vertex_origin.reserve (ball_.size());
   for (int v : ball_) {

@@ -109,6 +109,35 @@ TEST (FastMarching, RegularPlaneMatchesEuclidean)
   }
 }
 
+TEST (FastMarching, AcceptedVerticesAreTheFiniteOnes)
+{
+  const mesh::TriangleMesh m = mesh::makeGridPlane (1.0, 40, 0.3, 3);
+  const int src = test::closestVertex (m, Eigen::Vector3d::Zero());
+  FastMarching fmm;
+  std::vector<double> d;
+  for (const double stop : {0.0, 0.3, 0.7}) {
+    ASSERT_TRUE (fmm.compute (m, src, stop, d));
+    const std::vector<int>& accepted = fmm.acceptedVertices();
+    ASSERT_FALSE (accepted.empty());
+    EXPECT_EQ (accepted.front(), src);
+    std::vector<char> listed (m.numVertices(), 0);
+    for (std::size_t i = 0; i < accepted.size(); ++i) {
+      const int v = accepted[i];
+      EXPECT_FALSE (listed[v]) << "vertex " << v << " accepted twice";
+      listed[v] = 1;
+      EXPECT_LE (d[v], stop);
+    }
+    // Exactly the finite values are listed: the tentative front was reset to +inf.
+    int finite = 0;
+    for (int v = 0; v < m.numVertices(); ++v) {
+      finite += std::isfinite (d[v]);
+      EXPECT_EQ (static_cast<bool> (listed[v]), std::isfinite (d[v])) << "vertex " << v;
+    }
+    EXPECT_EQ (finite, static_cast<int> (accepted.size()));
+    EXPECT_EQ (fmm.stats().accepted, finite);
+  }
+}
+
 TEST (FastMarching, PointSourceErrorConverges)
 {
   // First order: halving h (at fixed r) must shrink the error markedly.

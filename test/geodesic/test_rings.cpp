@@ -149,6 +149,123 @@ TEST (GeodesicRings, SamplesClockwiseEquallySpacedAndOnTheirFaces)
   }
 }
 
+/// A developable hairpin: sheet A (z = +g/2) runs along x up to the bend at x = b, a
+/// half cylinder of radius g/2 turns it back, and sheet B (z = -g/2) runs under A. A
+/// grid over the unrolled coordinates (s, y): s is the arc length along the centre
+/// line (s = x on A). Being developable, the geodesic distance from (0, 0) on A is
+/// sqrt(s^2 + y^2), while B lies a gap g below A in space.
+struct Hairpin {
+  mesh::TriangleMesh mesh;
+  std::vector<Eigen::Vector2d> unrolled; ///< (s, y) per vertex
+};
+
+Hairpin
+makeHairpin (double b, double gap, double h)
+{
+  const double rho = 0.5 * gap, bend = M_PI * rho;
+  const double s_min = -1.5, s_max = b + bend + 2.0, half_width = 1.5;
+  const int ns = static_cast<int> (std::round ((s_max - s_min) / h));
+  const int ny = static_cast<int> (std::round (2.0 * half_width / h));
+  Hairpin hp;
+  std::vector<Eigen::Vector3d> v;
+  for (int j = 0; j <= ny; ++j)
+    for (int i = 0; i <= ns; ++i) {
+      const double s = s_min + i * h, y = -half_width + j * h;
+      Eigen::Vector3d p;
+      if (s <= b)
+        p = Eigen::Vector3d (s, y, rho);
+      else if (s <= b + bend) {
+        const double phi = (s - b) / rho;
+        p = Eigen::Vector3d (b + rho * std::sin (phi), y, rho * std::cos (phi));
+      }
+      else
+        p = Eigen::Vector3d (b - (s - b - bend), y, -rho);
+      v.push_back (p);
+      hp.unrolled.emplace_back (s, y);
+    }
+  std::vector<Eigen::Vector3i> f;
+  auto id = [ns] (int i, int j) { return j * (ns + 1) + i; };
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < ns; ++i) {
+      const int a = id (i, j), c = id (i + 1, j + 1);
+      if ((i + j) % 2 == 0) { // alternating diagonals, as makeGridPlane
+        f.emplace_back (a, id (i + 1, j), c);
+        f.emplace_back (a, c, id (i, j + 1));
+      }
+      else {
+        f.emplace_back (a, id (i + 1, j), id (i, j + 1));
+        f.emplace_back (id (i + 1, j), c, id (i, j + 1));
+      }
+    }
+  mesh::MeshBuildSettings settings;
+  settings.orient_outward = false; // counter-clockwise in (s, y): +z on sheet A
+  hp.mesh.build (std::move (v), f, settings);
+  return hp;
+}
+
+TEST (GeodesicRings, PatchIsTheGeodesicBallOnAHairpin)
+{
+  // Bend 0.6 d_K from the keypoint, sheet B 0.2 d_K under it: a Euclidean ball of d_K
+  // takes in B (reachable round the bend inside the ball), the geodesic ball does not,
+  // and the outer rings run round the bend onto B.
+  const Hairpin hp = makeHairpin (0.6, 0.2, 0.025);
+  const mesh::TriangleMesh& m = hp.mesh;
+  ASSERT_EQ (m.numVertices(), static_cast<int> (hp.unrolled.size()));
+  RingSettings settings;
+  settings.support_radius = 1.0;
+  GeodesicRingExtractor extractor (m, settings);
+  const int v = test::closestVertex (m, Eigen::Vector3d (0.0, 0.0, 0.1));
+  ASSERT_LT (hp.unrolled[v].norm(), 1e-9);
+  KeypointRings kp;
+  ASSERT_TRUE (extractor.compute (v, Eigen::Vector3d::UnitZ(), kp)) << kp.reason;
+  EXPECT_EQ (kp.valid_rings, 15);
+
+  const RefinedPatch& patch = extractor.lastPatch();
+  // B's vertices right under the keypoint: 0.2-0.4 d_K away in space, >= 1.2 d_K
+  // along the surface.
+  int under = 0;
+  for (int i = 0; i < patch.numVertices(); ++i) {
+    const int o = patch.vertex_origin[i];
+    if (o < 0)
+      continue;
+    EXPECT_LE (hp.unrolled[o].norm(), patch.patch_radius * (1.0 + 1e-9));
+    const Eigen::Vector3d& p = m.vertex (o);
+    under += p.z() < 0.0 && p.x() < 0.3 && std::abs (p.y()) < 0.3;
+  }
+  EXPECT_EQ (under, 0);
+  EXPECT_GT (patch.patch_radius, 1.0);
+
+  // Every sample at its geodesic radius in the unrolled plane (the plane test's
+  // bounds, method.md §4.6), the outer rings on both sheets.
+  double sum = 0.0, worst = 0.0;
+  int count = 0, on_b = 0;
+  for (const GeodesicRing& ring : kp.rings) {
+    EXPECT_TRUE (ring.closed);
+    for (const RingSample& smp : ring.samples) {
+      const Eigen::Vector3i& fv = m.face (smp.face);
+      const Eigen::Vector2d q = smp.barycentric[0] * hp.unrolled[fv[0]] +
+                                smp.barycentric[1] * hp.unrolled[fv[1]] +
+                                smp.barycentric[2] * hp.unrolled[fv[2]];
+      const double e = std::abs (q.norm() - ring.radius) / kp.support_radius;
+      sum += e;
+      worst = std::max (worst, e);
+      ++count;
+      on_b += smp.position.z() < -0.09;
+    }
+  }
+  std::printf ("[ hairpin ] patch %d -> %d faces (%d levels), mean radial error %.4f%% "
+               "of d_K, max %.4f%%, %d samples on sheet B\n",
+               kp.original_patch_faces,
+               kp.patch_faces,
+               kp.refinement_levels,
+               100.0 * sum / count,
+               100.0 * worst,
+               on_b);
+  EXPECT_LT (sum / count, 0.005);
+  EXPECT_LT (worst, 0.015);
+  EXPECT_GT (on_b, 0);
+}
+
 TEST (GeodesicRings, SphereRingRadiiMatchGreatCircleDistance)
 {
   const double R = 1.0;

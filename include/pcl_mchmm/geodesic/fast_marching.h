@@ -112,6 +112,16 @@ public:
     return stats_;
   }
 
+  /** \brief The vertices made final by the last run, in the order they were accepted
+   * (the source first; nearly, not strictly, by distance, since an obtuse unfolding
+   * can finalise a vertex below one accepted before it): the geodesic ball of the stop
+   * distance, without a scan of the whole mesh. */
+  const std::vector<int>&
+  acceptedVertices () const
+  {
+    return accepted_;
+  }
+
   /** \brief The KS98 two-point update of C from A and B (exposed for tests). `a` =
    * |BC|, `b` = |AC|, `cos_c` = cosine of the angle at C. Order-free: swaps A and B
    * when T(A) > T(B). */
@@ -151,6 +161,7 @@ private:
   FastMarchingSettings settings_;
   FastMarchingStats stats_;
   std::vector<std::uint8_t> state_; ///< 0 far, 1 trial, 2 final; bit 4 = frozen source
+  std::vector<int> accepted_;       ///< see acceptedVertices()
   std::vector<std::pair<double, int>> heap_;
   const double* distance_ = nullptr; ///< the output of the current run
   /// Per face corner (3 f + k): virtual edge, computed once per run (geometry only),

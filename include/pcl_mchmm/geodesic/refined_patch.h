@@ -1,6 +1,5 @@
 #pragma once
 
-#include <pcl_mchmm/mesh/neighborhood.h>
 #include <pcl_mchmm/mesh/triangle_mesh.h>
 
 #include <Eigen/Core>
@@ -59,7 +58,9 @@ struct RefinedPatch {
   /// halved by each level: a robust size that a few long sliver edges do not dominate
   /// (mesh units).
   double reference_edge_length = 0.0;
-  double patch_radius = 0.0; ///< Euclidean radius of the gathered ball (mesh units)
+  /// Radius of the gathered ball (mesh units): geodesic, as measured by the march that
+  /// grew it (GeodesicRingExtractor).
+  double patch_radius = 0.0;
 
   int
   numVertices () const
@@ -109,13 +110,19 @@ class PatchBuilder {
 public:
   explicit PatchBuilder (const mesh::TriangleMesh& mesh);
 
-  /** \brief Patch = the faces whose three vertices lie in the breadth-first-connected
-   * Euclidean ball of `radius` about `seed` (mesh::EuclideanBallCollector). The seed
-   * becomes patch vertex 0. Fills topology and provenance; no refinement, no
-   * vertex->face adjacency yet. `quantile` (in [0, 1]) selects
+  /** \brief Patch = the faces whose three vertices are listed (e.g.
+   * FastMarching::acceptedVertices(): a geodesic ball, which unlike a Euclidean one
+   * takes in no other fold). The seed becomes patch vertex 0 whether or not it is
+   * listed; duplicates and out-of-range entries are ignored. Fills topology and
+   * provenance; no refinement, no vertex->face adjacency yet. `radius` is stored as
+   * RefinedPatch::patch_radius; `quantile` (in [0, 1]) selects
    * RefinedPatch::reference_edge_length. \return the number of faces. */
   int
-  gather (int seed, double radius, RefinedPatch& patch, double quantile = 0.9);
+  gatherVertices (int seed,
+                  const std::vector<int>& vertices,
+                  double radius,
+                  RefinedPatch& patch,
+                  double quantile = 0.9);
 
   /** \brief One 1->4 midpoint subdivision of every face (edges halve, faces x4),
    * provenance kept. */
@@ -129,9 +136,12 @@ public:
   }
 
 private:
+  /// The patch of the vertex set in ball_ (seed first).
+  int
+  build (int seed, double radius, RefinedPatch& patch, double quantile);
+
   const mesh::TriangleMesh* mesh_;
-  mesh::EuclideanBallCollector collector_;
-  std::vector<int> ball_; ///< collector output
+  std::vector<int> ball_; ///< the patch's vertex set, seed first
   std::vector<unsigned>
       vertex_stamp_; ///< per original vertex: epoch when in the current ball
   std::vector<int>

@@ -54,11 +54,13 @@ MCHMMSettings::MCHMMSettings()
   curvature_radius_ratio = 0.3;
   smoothing_scale = 6.0;
   hmm.restarts = 1;
-  // One k-means++ run and a gain of 1e-4 nats per observation: the TOSCA ranking stays
-  // within 0.002 of 10 runs at 1e-6 (clean mean P@1 0.717 vs 0.719, P@15 0.977 both,
-  // noise 0.828 both; docs/results.md), for a fraction of the training time (#19).
+  // One k-means++ run and a gain of 1e-3 nats per observation: the TOSCA ranking stays
+  // within 0.005 of 10 runs at 1e-6 (clean mean P@1 / P@15 0.715 / 0.975 against 0.719
+  // / 0.977; noise 0.816 / 0.992 against 0.828; held-out models in docs/results.md),
+  // for a fraction of the training time (#19): 1e-4 took 23 EM iterations per
+  // keypoint on david0.
   hmm.kmeans_restarts = 1;
-  hmm.tolerance = 1e-4;
+  hmm.tolerance = 1e-3;
   observations.rows = {geodesic::Observation::ShapeIndex,
                        geodesic::Observation::Slope,
                        geodesic::Observation::PrincipalAngle,

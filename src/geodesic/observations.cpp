@@ -56,6 +56,7 @@ constexpr ObservationName kObservationNames[] = {
     {Observation::Elevation, "el"},
     {Observation::PrincipalAngleCos, "pcos"},
     {Observation::ShapeIndexCoarse, "si2"},
+    {Observation::RingLengthRatio, "lr"},
 };
 
 /// sin 2 theta (or, with `cosine`, cos 2 theta) between each corner's principal
@@ -373,6 +374,13 @@ computeObservations (const mesh::TriangleMesh& mesh,
           value = interpolate (
               si2, mesh.face (ring.samples[t].face), ring.samples[t].barycentric);
           break;
+        case Observation::RingLengthRatio: {
+          const double turn = ring.closed ? 1.0 : ring.coverage;
+          value = ring.radius > 0.0 && turn > 0.0
+                      ? ring.length / (2.0 * M_PI * ring.radius * turn)
+                      : 1.0;
+          break;
+        }
         case Observation::ShapeIndexSlope:
           value = chord > 1e-12 * spacing
                       ? (si_ring[next] - si_ring[prev]) / chord * spacing

@@ -21,6 +21,8 @@
 
 #include <Eigen/SVD>
 
+#include "cloud_conversion.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -119,15 +121,7 @@ loadHistograms (const std::string& path, Eigen::MatrixXf& histograms)
   return true;
 }
 
-pcl::PointCloud<pcl::PointXYZ>::Ptr
-toCloud (const std::vector<Eigen::Vector3d>& points)
-{
-  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud (new pcl::PointCloud<pcl::PointXYZ>);
-  cloud->resize (points.size());
-  for (std::size_t i = 0; i < points.size(); ++i)
-    (*cloud)[i].getVector3fMap() = points[i].cast<float>();
-  return cloud;
-}
+using detail::toCloud;
 
 pcl::PointCloud<pcl::Normal>::Ptr
 toNormals (const std::vector<Eigen::Vector3d>& normals)

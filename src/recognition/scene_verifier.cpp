@@ -6,6 +6,8 @@
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 
+#include "cloud_conversion.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -29,15 +31,7 @@ apply (const Eigen::Matrix4d& T, const Eigen::Vector3d& p)
   return T.topLeftCorner<3, 3>() * p + T.topRightCorner<3, 1>();
 }
 
-pcl::PointCloud<pcl::PointXYZ>::Ptr
-toCloud (const std::vector<Eigen::Vector3d>& points)
-{
-  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud (new pcl::PointCloud<pcl::PointXYZ>);
-  cloud->resize (points.size());
-  for (std::size_t i = 0; i < points.size(); ++i)
-    (*cloud)[i].getVector3fMap() = points[i].cast<float>();
-  return cloud;
-}
+using detail::toCloud;
 
 /** Rigid motion (proper rotation) from paired points; false when degenerate. */
 bool

@@ -95,7 +95,8 @@ TEST (Observations, RadialRowsOnASphereMatchClosedForm)
 {
   // On a sphere of radius R, a sample at geodesic distance d from the keypoint lies at
   // chord 2 R sin(d / 2R) and height R (cos(d/R) - 1) over the keypoint's tangent
-  // plane: er = 2 R sin(d / 2R) / d_r, el = R (cos(d/R) - 1) / d_r, rho = r / K.
+  // plane: er = 2 R sin(d / 2R) / d_r, el = R (cos(d/R) - 1) / d_r, rho = r / K; the
+  // geodesic circle of radius d is 2 pi R sin(d / R) long: lr = R sin(d / R) / d.
   SphereRings sphere;
   ASSERT_TRUE (sphere.compute());
   const double R = sphere.R;
@@ -103,18 +104,25 @@ TEST (Observations, RadialRowsOnASphereMatchClosedForm)
   VertexFields fields;
   fields.normals = &sphere.normals;
   ObservationSettings os;
-  os.rows = {
-      Observation::EuclideanRatio, Observation::RingRadius, Observation::Elevation};
+  os.rows = {Observation::EuclideanRatio,
+             Observation::RingRadius,
+             Observation::Elevation,
+             Observation::RingLengthRatio};
   std::vector<Eigen::MatrixXd> obs;
   std::string error;
   ASSERT_TRUE (computeObservations (sphere.m, kp, fields, os, obs, &error)) << error;
   // Errors as lengths (row x d_r) over their bound 1e-3 + 1e-2 d_r: the faces of the
   // polyhedral sphere lie up to ~1e-3 inside it, and fast marching adds up to ~1 % of
   // the distance.
-  double worst_er = 0.0, worst_el = 0.0;
+  double worst_er = 0.0, worst_el = 0.0, worst_lr = 0.0;
   for (int r = 0; r < 15; ++r) {
     const double d = kp.rings[r].radius;
+    // lr as a length (x 2 pi d_r) over the same bound.
+    worst_lr = std::max (worst_lr,
+                         std::abs (obs[r](3, 0) * d - R * std::sin (d / R)) /
+                             (1e-3 + 1e-2 * d));
     for (int t = 0; t < 150; ++t) {
+      EXPECT_EQ (obs[r](3, t), obs[r](3, 0)); // one value per ring
       EXPECT_NEAR (obs[r](1, t), (r + 1) / 15.0, 1e-12);
       EXPECT_LE (obs[r](0, t), 1.0 + 1e-3); // a chord is never longer than its arc
       EXPECT_LT (obs[r](2, t), 0.0);        // a cap falls away from its tangent plane
@@ -127,11 +135,13 @@ TEST (Observations, RadialRowsOnASphereMatchClosedForm)
     }
   }
   std::printf ("[ sphere observations ] max |er - closed form| d_r / bound %.2f, |el - "
-               "closed form| d_r / bound %.2f\n",
+               "closed form| d_r / bound %.2f, |lr - closed form| d_r / bound %.2f\n",
                worst_er,
-               worst_el);
+               worst_el,
+               worst_lr);
   EXPECT_LT (worst_er, 1.0);
   EXPECT_LT (worst_el, 1.0);
+  EXPECT_LT (worst_lr, 1.0);
 }
 
 TEST (Observations, InvariantToRigidMotionUpToCyclicShift)
@@ -495,7 +505,8 @@ TEST (Observations, RowNames)
                            "er",
                            "el",
                            "pcos",
-                           "si2"}) {
+                           "si2",
+                           "lr"}) {
     Observation o;
     ASSERT_TRUE (parseObservation (name, o)) << name;
     EXPECT_EQ (toString (o), name);
@@ -506,7 +517,7 @@ TEST (Observations, RowNames)
   std::string spaced = all;
   spaced.erase (std::remove (spaced.begin(), spaced.end(), ' '), spaced.end());
   ASSERT_TRUE (parseObservationList (spaced, every)) << all;
-  EXPECT_EQ (every.size(), 14u);
+  EXPECT_EQ (every.size(), 15u);
   std::string error;
   EXPECT_FALSE (parseObservationList ("si,,nd", rows, &error));
   EXPECT_FALSE (parseObservationList ("si,curl", rows, &error));

@@ -50,14 +50,18 @@ enum class Observation {
                       ///< reflection leaves it unchanged), but it completes pdir: sin
                       ///< 2 theta alone cannot tell theta from 90 deg - theta (0 where
                       ///< the direction is undefined; needs VertexFields::directions)
-  ShapeIndexCoarse    ///< "si2": the shape index of a second quadric fit
+  ShapeIndexCoarse,   ///< "si2": the shape index of a second quadric fit
                       ///< (VertexFields::shape_index_2, MCHMMSettings::
                       ///< second_curvature_radius_ratio), [-1, 1]: the same
                       ///< curvature seen at another scale
+  RingLengthRatio     ///< "lr": ring length / (2 pi d_r x angular coverage), constant
+                      ///< along a ring: 1 on a plane, < 1 where the disc holds positive
+                      ///< Gaussian curvature, > 1 on a saddle (intrinsic, so a pose's
+                      ///< near-isometric bending leaves it, and it integrates)
 };
 
 /** \brief Short name of an observation ("si", "bv", "sv", "nd", "slope", "rslope",
- * "dsi", "rho", "pdir", "er", "el", "pcos", "si2", "0"). */
+ * "dsi", "rho", "pdir", "er", "el", "pcos", "si2", "lr", "0"). */
 std::string
 toString (Observation observation);
 

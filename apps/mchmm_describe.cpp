@@ -220,14 +220,22 @@ describeMesh (const Job& job, const Options& options, features::MCHMMSettings& s
   std::cerr << mesh_path << ": " << tri_mesh->numVertices() << " vertices, "
             << tri_mesh->numFaces() << " faces; " << tri_mesh->diagnostics().summary()
             << "\n";
+  // d_K (unless given) and the detector's scale from --support-box: by default the
+  // principal-axes box, so that a rotated copy of a mesh gets the same d_K and
+  // keypoints. With several meshes the first one's d_K is every mesh's.
+  features::MCHMMSettings mesh_settings = settings;
+  features::resolveSupportRadius (mesh_settings, *tri_mesh);
   if (options.share_support && !(settings.support_radius > 0.0)) {
-    settings.support_radius = settings.support_ratio * tri_mesh->boundingBoxDiagonal();
+    settings.support_radius = mesh_settings.support_radius;
     std::cerr << "      d_K = " << settings.support_radius << " ("
-              << settings.support_ratio
-              << " x this mesh's diagonal) for every mesh of this run\n";
+              << settings.support_ratio << " x this mesh's "
+              << (settings.support_box == mesh::BoundingBoxType::AxisAligned
+                      ? "axis-aligned"
+                      : "principal-axes")
+              << " box diagonal) for every mesh of this run\n";
   }
 
-  auto describer = std::make_shared<features::MCHMMDescriber> (settings);
+  auto describer = std::make_shared<features::MCHMMDescriber> (mesh_settings);
   std::cerr << "[1/3] curvature and saliency...\n";
   if (!describer->setMesh (tri_mesh, &error)) {
     pcl::console::print_error ("error: %s\n", error.c_str());
@@ -263,10 +271,10 @@ describeMesh (const Job& job, const Options& options, features::MCHMMSettings& s
     return 1;
   }
 
-  std::cerr << "[2/3] rings, observations and HMM training (" << settings.num_threads
-            << " thread(s))...\n";
+  std::cerr << "[2/3] rings, observations and HMM training ("
+            << mesh_settings.num_threads << " thread(s))...\n";
   MCHMMEstimation<pcl::PointXYZ> estimation;
-  estimation.setSettings (settings);
+  estimation.setSettings (mesh_settings);
   estimation.setInputCloud (vertices_cloud);
   estimation.setIndices (keypoint_indices);
   estimation.setInputMesh (polygon_mesh);

@@ -906,6 +906,7 @@ resultJson (const EngineRun& run,
               {"normalized", run.engine->normalized()}};
   out["settings"] = {
       {"support_ratio", settings.support_ratio},
+      {"support_box", mesh::toString (settings.support_box)},
       {"support_radius", settings.support_radius},
       {"observations", geodesic::toString (settings.observations.rows)},
       {"tangent_span", settings.observations.tangent_span},
@@ -1085,7 +1086,14 @@ run (int argc, char** argv)
       apps::bound (csls_k, "K"),
       "rank every descriptor's costs after CSLS hubness reduction, 2 c(i,j) - "
       "mean of row i's K smallest - mean of column j's K smallest (0 = off)");
-  apps::addDescriptorOptions (cli, settings);
+  // The paper's protocol: d_K = 5% of the reference pose's axis-aligned bounding-box
+  // diagonal, and the detector's scale from the same box; rounding ties resolved as
+  // when the README's figures were measured.
+  apps::addDescriptorOptions (cli, settings, [] (features::MCHMMSettings& s) {
+    s.support_box = mesh::BoundingBoxType::AxisAligned;
+    s.saliency.diagonal_box = mesh::BoundingBoxType::AxisAligned;
+    s.saliency.break_rounding_ties = false;
+  });
   apps::addScoreOptions (cli, score);
   if (const auto status = cli.parse (argc, argv))
     return *status;
@@ -1163,9 +1171,11 @@ run (int argc, char** argv)
       return 1;
     // One d_K per class, the reference's (method.md §0), for every pose and every
     // descriptor.
-    const double d_k = settings.support_radius > 0.0
-                           ? settings.support_radius
-                           : settings.support_ratio * ref_mesh->boundingBoxDiagonal();
+    const double d_k =
+        settings.support_radius > 0.0
+            ? settings.support_radius
+            : settings.support_ratio *
+                  mesh::boundingBoxDiagonal (*ref_mesh, settings.support_box);
     std::cerr << "[" << cls << "] reference " << poses[0].second << ": "
               << ref_mesh->numVertices() << " vertices, d_K = " << d_k << "\n";
 

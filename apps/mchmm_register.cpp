@@ -586,7 +586,8 @@ run (int argc, char** argv)
     view.dense = voxelize (view.vertices, leaf);
     view.sparse = voxelize (view.vertices, 2.0 * leaf);
   }
-  const double diagonal = views[0].mesh->boundingBoxDiagonal();
+  const double diagonal =
+      mesh::boundingBoxDiagonal (*views[0].mesh, dsettings.support_box);
   if (!(dsettings.support_radius > 0.0))
     dsettings.support_radius = dsettings.support_ratio * diagonal;
   dsettings.saliency.diagonal =

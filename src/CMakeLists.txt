@@ -18,6 +18,7 @@ set(PCL_MCHMM_MESH_SOURCES
   mesh/primitives.cpp
   mesh/neighborhood.cpp
   mesh/smoothing.cpp
+  mesh/bounding_box.cpp
 )
 set(PCL_MCHMM_GEOMETRY_SOURCES
   geometry/curvature.cpp
@@ -37,6 +38,7 @@ set(PCL_MCHMM_HMM_SOURCES
 set(PCL_MCHMM_DESCRIBER_SOURCES
   features/mchmm_describer.cpp
   features/mchmm_signature.cpp
+  features/support_radius.cpp
   hmm/score_matrix.cpp
 )
 set(PCL_MCHMM_KEYPOINTS_SOURCES

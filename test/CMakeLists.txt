@@ -18,7 +18,7 @@ function(pcl_mchmm_add_test name)
     DISCOVERY_TIMEOUT 60)
 endfunction()
 
-pcl_mchmm_add_test(test_mesh SOURCES mesh/test_triangle_mesh.cpp mesh/test_off_io.cpp mesh/test_smoothing.cpp LIBS pcl_mchmm_core)
+pcl_mchmm_add_test(test_mesh SOURCES mesh/test_triangle_mesh.cpp mesh/test_off_io.cpp mesh/test_smoothing.cpp mesh/test_bounding_box.cpp LIBS pcl_mchmm_core)
 pcl_mchmm_add_test(test_io SOURCES io/test_mesh_io.cpp io/test_hostile_input.cpp surface/test_mesh_subdivision.cpp LIBS pcl_mchmm)
 # The hostile-input tests read the fuzz seed and regression corpora.
 if(TARGET test_io)

@@ -327,10 +327,25 @@ addDescriptorOptions (
     if (app_defaults)
       app_defaults (s);
   });
+  // The box is parsed from text after the flags are stored; the detector's size D
+  // follows it, so that d_K and the keypoint scale refer to one box.
+  auto box = std::make_shared<std::string> (mesh::toString (s.support_box));
+  cli.addCheck ([&s, box] (const po::variables_map&) {
+    mesh::BoundingBoxType type;
+    if (!mesh::parseBoundingBoxType (*box, type))
+      return "--support-box: '" + *box + "' is neither aabb nor pca";
+    s.support_box = type;
+    s.saliency.diagonal_box = type;
+    return std::string();
+  });
   po::options_description g ("Descriptor (MC-HMM)", 100, 50);
   g.add_options() ("support-ratio",
                    bound (s.support_ratio, "F"),
                    "support radius d_K as a fraction of the bounding-box diagonal") (
+      "support-box",
+      bound (*box, "aabb|pca"),
+      "the box of that diagonal (and of the keypoint scale): pca = principal axes, the "
+      "same for a rotated mesh; aabb = axis-aligned, the paper's") (
       "support-radius",
       bound (s.support_radius, "R"),
       "absolute support radius d_K in mesh units; > 0 overrides --support-ratio") (
@@ -390,6 +405,13 @@ registrationDescriptorDefaults (features::MCHMMSettings& s)
   s.saliency.threshold = 0.02;
   s.saliency.nms_radius_ratio = 0.2;
   s.saliency.max_keypoints = 200;
+  // d_K is 5% of the first view's axis-aligned box and rounding ties in the detector
+  // are resolved as when docs/registration.md's figures were measured (every view
+  // shares d_K, so it is rigid-invariant within a run; --support-box pca measures it on
+  // the view's principal axes instead).
+  s.support_box = mesh::BoundingBoxType::AxisAligned;
+  s.saliency.diagonal_box = mesh::BoundingBoxType::AxisAligned;
+  s.saliency.break_rounding_ties = false;
   // Issue #18: smooth views (synthetic turntable sets, a held-out Stanford object) had
   // too few local maxima (7-77 keypoints); coverage fills each view up to 3
   // keypoints per d_K^2 of surface away from borders (the bunny's views get 1.2-2.1

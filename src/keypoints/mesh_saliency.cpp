@@ -120,14 +120,37 @@ struct Candidate {
   double outer2; ///< (radius + ramp bound)^2: beyond it the cluster contributes nothing
 };
 
+/// Relative tolerances under which two squared distances, or two saliency values, count
+/// as tied when SaliencySettings::break_rounding_ties is set: ties are then broken by
+/// vertex order instead of by rounding, so that rotated copies of a mesh get the same
+/// keypoints. Rotating a TOSCA mesh moves squared distances by ~1e-15 relative and the
+/// saliency by up to 3e-13 (cat0), hence the margins.
+constexpr double kDistanceTieTolerance = 1e-12;
+constexpr double kTieTolerance = 1e-9;
+
+/** Saliency values in [0, 1] rounded to kTieTolerance (unchanged when `quantize` is
+ * false), for comparisons only. */
+std::vector<double>
+tieQuantized (const std::vector<double>& value, bool quantize)
+{
+  if (!quantize)
+    return value;
+  std::vector<double> out (value.size());
+  for (std::size_t i = 0; i < value.size(); ++i)
+    out[i] = std::round (value[i] / kTieTolerance) * kTieTolerance;
+  return out;
+}
+
 /** Greedy Poisson-disk clusters of spacing h; see the file comment. Serial and
  * deterministic (vertex order). */
 void
 buildClusters (const TriangleMesh& mesh,
                const std::vector<double>& w,
                double h,
+               bool break_ties,
                ClusterLevel& level)
 {
+  const double keep = break_ties ? 1.0 - kDistanceTieTolerance : 1.0;
   const int n = mesh.numVertices();
   const CSRAdjacency& adj = mesh.vertexNeighbors();
   const auto& p = mesh.vertices();
@@ -149,7 +172,11 @@ buildClusters (const TriangleMesh& mesh,
     for (std::size_t q = 0; q < queue.size(); ++q) {
       const int x = queue[q];
       const double d2 = (p[x] - p[s]).squaredNorm();
-      if (d2 < best[x]) {
+      // The earlier sample keeps a vertex unless the new one is clearly nearer: mirror
+      // twins (TOSCA's meshes are symmetric) are equidistant up to rounding, and
+      // letting rounding decide would change the clusters, hence the saliency, when
+      // the mesh is rotated.
+      if (d2 < best[x] * keep) {
         best[x] = d2;
         level.label[x] = id;
       }
@@ -296,7 +323,7 @@ filterOffsets (const TriangleMesh& mesh,
 
   ClusterLevel own;
   if (prebuilt == nullptr)
-    buildClusters (mesh, w, cluster_spacing_ratio * sigma, own);
+    buildClusters (mesh, w, cluster_spacing_ratio * sigma, false, own);
   const ClusterLevel& level = prebuilt != nullptr ? *prebuilt : own;
   const int m = static_cast<int> (level.weight.size());
   // Members of each cluster: the query groups.
@@ -638,7 +665,8 @@ MeshSaliencyDetector::compute (const mesh::TriangleMesh& mesh,
     return false;
   const int n = mesh.numVertices();
   const int threads = clampThreads (s.num_threads);
-  const double diag = s.diagonal > 0.0 ? s.diagonal : mesh.boundingBoxDiagonal();
+  const double diag =
+      s.diagonal > 0.0 ? s.diagonal : mesh::boundingBoxDiagonal (mesh, s.diagonal_box);
   const double eps =
       std::max (s.eps_ratio * diag, s.eps_resolution * mesh.meanEdgeLength());
   const double d_k = s.support_radius > 0.0 ? s.support_radius : s.support_ratio * diag;
@@ -664,7 +692,11 @@ MeshSaliencyDetector::compute (const mesh::TriangleMesh& mesh,
   std::vector<ClusterLevel> levels (s.cluster_spacing_ratio > 0.0 ? num_levels : 0);
 #pragma omp parallel for num_threads(threads) schedule(dynamic, 1)
   for (int l = 0; l < static_cast<int> (levels.size()); ++l)
-    buildClusters (mesh, w, s.cluster_spacing_ratio * multipliers[l] * eps, levels[l]);
+    buildClusters (mesh,
+                   w,
+                   s.cluster_spacing_ratio * multipliers[l] * eps,
+                   s.break_rounding_ties,
+                   levels[l]);
   std::vector<Eigen::Vector3d> offsets;
   for (std::size_t l = 0; l < multipliers.size(); ++l) {
     filterOffsets (mesh,
@@ -741,8 +773,11 @@ MeshSaliencyDetector::compute (const mesh::TriangleMesh& mesh,
   // border filter), so a salient part cut by the margin cannot leave a spurious maximum
   // on its flank just inside it.
   const std::vector<char> everyone (n, 1);
+  // Values within kTieTolerance are ties, broken by vertex index (see tieQuantized).
+  const std::vector<double> ranked =
+      tieQuantized (result.saliency, s.break_rounding_ties);
   std::vector<char> cand =
-      localMaxima (mesh, result.saliency, everyone, r_nms, s.threshold, threads);
+      localMaxima (mesh, ranked, everyone, r_nms, s.threshold, threads);
   for (int v = 0; v < n; ++v)
     cand[v] = cand[v] && eligible[v];
   std::vector<int> order;
@@ -750,7 +785,7 @@ MeshSaliencyDetector::compute (const mesh::TriangleMesh& mesh,
     if (cand[v])
       order.push_back (v);
   std::sort (order.begin(), order.end(), [&] (int a, int b) {
-    const double sa = result.saliency[a], sb = result.saliency[b];
+    const double sa = ranked[a], sb = ranked[b];
     return sa > sb || (sa == sb && a < b);
   });
   result.num_candidates = static_cast<int> (order.size());
@@ -798,7 +833,7 @@ MeshSaliencyDetector::compute (const mesh::TriangleMesh& mesh,
         if (eligible[v] && !blocked[v])
           fill.push_back (v);
       std::sort (fill.begin(), fill.end(), [&] (int a, int b) {
-        const double sa = result.saliency[a], sb = result.saliency[b];
+        const double sa = ranked[a], sb = ranked[b];
         return sa > sb || (sa == sb && a < b);
       });
       for (int c : fill) {

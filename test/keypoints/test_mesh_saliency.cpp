@@ -23,6 +23,7 @@
 // fixed size reference the saliency agrees to 1e-14 and the keypoints are identical.
 
 #include <pcl_mchmm/common/data_directory.h>
+#include <pcl_mchmm/features/mchmm_describer.h>
 #include <pcl_mchmm/keypoints/mesh_saliency.h>
 #include <pcl_mchmm/mesh/neighborhood.h>
 #include <pcl_mchmm/mesh/off_io.h>
@@ -30,10 +31,14 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <iostream>
 #include <limits>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -484,12 +489,14 @@ TEST (MeshSaliency, ToscaCentaurIsWellSpread)
   TriangleMesh mesh;
   ASSERT_TRUE (mesh.build (std::move (soup.vertices), soup.polygons, {}, &error))
       << error;
-  MeshSaliencyDetector detector;
+  // The calibration (bench_keypoints --calibration) was made with the paper's
+  // axis-aligned box: 75 of 120 candidates, min distance 0.52 d_K.
+  SaliencySettings calibration;
+  calibration.diagonal_box = pcl_mchmm::mesh::BoundingBoxType::AxisAligned;
+  MeshSaliencyDetector detector (calibration);
   detector.setNumberOfThreads (2);
   SaliencyResult r;
   ASSERT_TRUE (detector.compute (mesh, r, &error)) << error;
-  // Calibration (bench_keypoints --calibration): 75 of 120 candidates, min distance
-  // 0.52 d_K.
   EXPECT_EQ (r.keypoints.size(), 75u);
   double min_dist = 1e9;
   for (std::size_t a = 0; a < r.keypoints.size(); ++a)
@@ -498,6 +505,75 @@ TEST (MeshSaliency, ToscaCentaurIsWellSpread)
           min_dist,
           (mesh.vertex (r.keypoints[a]) - mesh.vertex (r.keypoints[b])).norm());
   EXPECT_GE (min_dist, 0.5 * r.support_radius);
+}
+
+TEST (MeshSaliency, ToscaCatKeypointsAreInvariantToRotation)
+{
+  // Issue #20: with the axis-aligned box, rotating cat0 changed d_K (11.18 -> 11.45)
+  // and the keypoints (43 -> 41). The default principal-axes box must give the same
+  // d_K and the same keypoint vertices for every rotation.
+  const std::string path = pcl_mchmm::dataPath ("tosca/cat0.off");
+  if (!pcl_mchmm::fileExists (path))
+    GTEST_SKIP() << "TOSCA data not found at " << path << " (set PCL_MCHMM_DATA_DIR)";
+  pcl_mchmm::mesh::PolygonSoup soup;
+  std::string error;
+  ASSERT_TRUE (pcl_mchmm::mesh::readOFF (path, soup, &error)) << error;
+  TriangleMesh mesh;
+  ASSERT_TRUE (mesh.build (soup.vertices, soup.polygons, {}, &error)) << error;
+  MeshSaliencyDetector detector;
+  detector.setNumberOfThreads (2);
+  SaliencyResult reference;
+  ASSERT_TRUE (detector.compute (mesh, reference, &error)) << error;
+  ASSERT_GT (reference.keypoints.size(), 10u);
+  // MCHMMSettings resolve d_K from the same box (MCHMMEstimation and the apps do so).
+  pcl_mchmm::features::MCHMMSettings settings;
+  const double d_k = pcl_mchmm::features::resolveSupportRadius (settings, mesh);
+  EXPECT_NEAR (d_k / reference.support_radius, 1.0, 1e-12);
+  std::cout << "cat0: d_K " << d_k << " (principal axes; axis-aligned "
+            << 0.05 * mesh.boundingBoxDiagonal() << "), " << reference.keypoints.size()
+            << " keypoints\n";
+
+  std::mt19937_64 rng (2011);
+  std::normal_distribution<double> gauss;
+  for (int trial = 0; trial < 3; ++trial) {
+    const Eigen::Matrix3d r =
+        Eigen::Quaterniond (gauss (rng), gauss (rng), gauss (rng), gauss (rng))
+            .normalized()
+            .toRotationMatrix();
+    std::vector<Eigen::Vector3d> v = mesh.vertices();
+    for (auto& p : v)
+      p = r * p + Eigen::Vector3d (5.0, -20.0, 3.0);
+    TriangleMesh rotated;
+    ASSERT_TRUE (rotated.build (std::move (v), mesh.faces(), {}, &error)) << error;
+    SaliencyResult moved;
+    ASSERT_TRUE (detector.compute (rotated, moved, &error)) << error;
+    EXPECT_NEAR (moved.support_radius / reference.support_radius, 1.0, 1e-9)
+        << "rotation " << trial;
+    EXPECT_EQ (moved.keypoints, reference.keypoints) << "rotation " << trial;
+    double max_difference = 0.0;
+    for (int v = 0; v < mesh.numVertices(); ++v)
+      max_difference = std::max (max_difference,
+                                 std::abs (moved.saliency[v] - reference.saliency[v]));
+    EXPECT_LT (max_difference, 1e-9) << "rotation " << trial;
+    pcl_mchmm::features::MCHMMSettings rotated_settings;
+    EXPECT_NEAR (pcl_mchmm::features::resolveSupportRadius (rotated_settings, rotated) /
+                     d_k,
+                 1.0,
+                 1e-9);
+    EXPECT_NEAR (
+        rotated_settings.saliency.diagonal / settings.saliency.diagonal, 1.0, 1e-9);
+    // The paper's axis-aligned box, for the record: it moves with the rotation.
+    SaliencySettings aabb;
+    aabb.diagonal_box = pcl_mchmm::mesh::BoundingBoxType::AxisAligned;
+    MeshSaliencyDetector aabb_detector (aabb);
+    aabb_detector.setNumberOfThreads (2);
+    SaliencyResult aabb_result;
+    ASSERT_TRUE (aabb_detector.compute (rotated, aabb_result, &error)) << error;
+    std::cout << "  rotation " << trial << ": d_K " << moved.support_radius << ", "
+              << moved.keypoints.size() << " keypoints (axis-aligned: d_K "
+              << aabb_result.support_radius << ", " << aabb_result.keypoints.size()
+              << " keypoints)\n";
+  }
 }
 
 } // namespace

@@ -5,6 +5,7 @@
 #include <pcl_mchmm/geometry/curvature.h>
 #include <pcl_mchmm/hmm/circular_hmm.h>
 #include <pcl_mchmm/keypoints/mesh_saliency.h>
+#include <pcl_mchmm/mesh/bounding_box.h>
 #include <pcl_mchmm/mesh/triangle_mesh.h>
 
 #include <cstdint>
@@ -52,11 +53,19 @@ struct MCHMMSettings {
   static bool
   fromPreset (const std::string& name, MCHMMSettings& settings);
 
-  /// d_K in mesh units; <= 0 means support_ratio x bounding-box diagonal (default 0).
+  /// d_K in mesh units; <= 0 means support_ratio x the diagonal of the mesh's
+  /// `support_box`, see resolveSupportRadius() (default 0).
   double support_radius = 0.0;
   /// d_K as a fraction of the bounding-box diagonal when support_radius <= 0 (default
   /// 0.05, the paper's).
   double support_ratio = 0.05;
+  /// The box whose diagonal support_ratio refers to, and the detector's size D
+  /// (default PrincipalAxes: a rotated mesh gets the same d_K and keypoints;
+  /// AxisAligned is the paper's box, which TOSCA's protocol keeps). Applied by
+  /// resolveSupportRadius(), which MCHMMEstimation, MeshSaliencyKeypoint and every app
+  /// call; MCHMMDescriber::setMesh on unresolved settings (support_radius <= 0) takes
+  /// d_K from the axis-aligned box.
+  mesh::BoundingBoxType support_box = mesh::BoundingBoxType::PrincipalAxes;
   geometry::CurvatureSettings curvature;
   /// Quadric-fit radius as a fraction of d_K; when > 0 it overrides
   /// curvature.radius and curvature.radius_factor (default 0.3; 0 = those apply, as in
@@ -235,6 +244,16 @@ smoothForDescription (const mesh::TriangleMesh& mesh,
                       mesh::TriangleMesh& out,
                       int* iterations = nullptr,
                       std::string* error = nullptr);
+
+/** \brief Fixes d_K and the detector's size D of `settings` on `mesh`, from
+ * settings.support_box: support_radius <= 0 becomes support_ratio x the box's diagonal,
+ * saliency.diagonal <= 0 the diagonal itself (lengths given > 0 are kept). With the
+ * default principal-axes box both are invariant to rotations of the mesh, so its
+ * keypoints are the same vertices; MCHMMDescriber::setMesh then uses them as given.
+ * \return d_K, mesh units (0 on an empty mesh).
+ */
+double
+resolveSupportRadius (MCHMMSettings& settings, const mesh::TriangleMesh& mesh);
 
 /** \brief The per-keypoint seed used by MCHMMDescriber (splitmix64 of seed and vertex).
  */

@@ -18,7 +18,9 @@ namespace pcl_mchmm {
  * `(*indices_)[i]`.
  *
  * `setRadiusSearch (r)` sets the support radius d_K (mesh units). When it is not
- * called, d_K is `settings.support_ratio` (5%) of the mesh's bounding-box diagonal.
+ * called, d_K is `settings.support_ratio` (5%) of the diagonal of the mesh's
+ * principal-axes bounding box (`settings.support_box`), which does not change when the
+ * mesh is rotated.
  * `setKSearch` is not used.
  *
  * Keypoints whose neighbourhood is invalid (too few valid rings, e.g. at a scan border)

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <pcl_mchmm/mesh/bounding_box.h>
 #include <pcl_mchmm/mesh/triangle_mesh.h>
 
 #include <pcl/features/feature.h>
@@ -81,12 +82,15 @@ protected:
    * PCL_WARN counts them). */
   std::vector<int>
   keypointVertices (double max_distance) const;
-  /** \brief d_K: the radius search when set, else `ratio` x the mesh's bounding-box
-   * diagonal. */
+  /** \brief d_K: the radius search when set, else `ratio` x the diagonal of the mesh's
+   * principal-axes box (the same d_K for a rotated mesh, as MCHMMEstimation's). */
   double
   supportRadius (double ratio) const
   {
-    return search_radius_ > 0.0 ? search_radius_ : ratio * mesh_->boundingBoxDiagonal();
+    return search_radius_ > 0.0
+               ? search_radius_
+               : ratio * mesh::boundingBoxDiagonal (
+                             *mesh_, mesh::BoundingBoxType::PrincipalAxes);
   }
 
   std::vector<pcl::Vertices> polygons_;

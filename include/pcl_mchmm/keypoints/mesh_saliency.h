@@ -1,5 +1,6 @@
 #pragma once
 
+#include <pcl_mchmm/mesh/bounding_box.h>
 #include <pcl_mchmm/mesh/triangle_mesh.h>
 
 #include <Eigen/Core>
@@ -36,11 +37,23 @@ struct SaliencySettings {
   /// 3, 4}, unitless, each > 0). Calibrated: method.md's {1..6} at eps = 0.003 D gives
   /// about the same counts but needs 9 filters instead of 6.
   std::vector<double> scales = {1, 2, 3, 4};
-  /// Size reference D in mesh units; <= 0 means the mesh's axis-aligned bounding-box
-  /// diagonal (default 0). That diagonal changes when the mesh is rotated, and eps and
-  /// d_K follow it: set this (or support_radius) for keypoints that are exactly
-  /// invariant to rigid motion.
+  /// Size reference D in mesh units; <= 0 means the diagonal of the mesh's
+  /// `diagonal_box` (default 0). eps and, unless support_radius is set, d_K follow it.
   double diagonal = 0.0;
+  /// The box whose diagonal is D when `diagonal` <= 0 (default PrincipalAxes: moves
+  /// with the mesh, so the keypoints of a rotated mesh are the same vertices).
+  /// AxisAligned is the paper's bounding box, which changes when the mesh is rotated;
+  /// the TOSCA protocol keeps it (method.md §0).
+  mesh::BoundingBoxType diagonal_box = mesh::BoundingBoxType::PrincipalAxes;
+  /// Break rounding-level ties by vertex index (default true): squared distances
+  /// within 1e-12 relative (fast-filter clusters) and saliency values within 1e-9
+  /// (candidate order, non-maximum suppression) count as equal. Symmetric meshes are
+  /// full of such ties (TOSCA's mirror twins), and resolving them by rounding gave a
+  /// rotated cat0 other keypoints (1-2 of 49) even with a rotation-invariant D. false
+  /// resolves them by rounding, as the benchmark protocols whose figures the docs
+  /// report were measured (it changes the saliency of 3 of TOSCA's 16 poses, none a
+  /// reference pose).
+  bool break_rounding_ties = true;
   /// eps = max(eps_ratio * D, eps_resolution * mr) (default 0.006, unitless;
   /// calibrated, method.md's 0.003 with {1..6} puts 70 points on david0 and 31 on cat0
   /// at tau 0.3).

@@ -23,13 +23,16 @@ MCHMMEstimation<PointInT, PointOutT>::initCompute()
                settings_.hmm.num_states);
     return false;
   }
-  const double support_radius =
-      this->search_radius_ > 0.0 ? this->search_radius_ : settings_.support_radius;
-  if (describer_ && describer_->getSettings().support_radius == support_radius &&
+  features::MCHMMSettings settings = settings_;
+  if (this->search_radius_ > 0.0)
+    settings.support_radius = this->search_radius_;
+  // d_K (when not given) and the detector's size from settings.support_box, so that a
+  // rotated mesh is described at the same scale.
+  features::resolveSupportRadius (settings, *this->mesh_);
+  if (describer_ &&
+      describer_->getSettings().support_radius == settings.support_radius &&
       describer_->mesh().numVertices() == this->mesh_->numVertices())
     return true; // prepared on this mesh (setDescriber, or a previous compute)
-  features::MCHMMSettings settings = settings_;
-  settings.support_radius = support_radius;
   auto describer = std::make_shared<features::MCHMMDescriber> (settings);
   std::string error;
   if (!describer->setMesh (this->mesh_, &error)) {

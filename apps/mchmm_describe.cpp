@@ -202,16 +202,15 @@ describeMesh (const Job& job, const Options& options, features::MCHMMSettings& s
   apps::Stopwatch total;
   pcl::PolygonMesh::Ptr polygon_mesh (new pcl::PolygonMesh);
   io::MeshSource source;
-  std::string error;
-  if (!io::loadPolygonMesh (mesh_path, *polygon_mesh, &error, &source)) {
+  std::string error, note;
+  // Range scans and unorganized clouds are triangulated (io/mesh_io.h); say so.
+  if (!io::loadPolygonMesh (mesh_path, *polygon_mesh, &error, &source, {}, {}, &note)) {
     pcl::console::print_error ("error: %s\n", error.c_str());
     return 1;
   }
-  mesh::MeshBuildSettings build;
-  if (source == io::MeshSource::RangeScan) {
-    build.orient_outward = false;
-    build.viewpoint = io::RangeScanSettings().viewpoint;
-  }
+  if (!note.empty())
+    std::cerr << mesh_path << ": " << note << "\n";
+  const mesh::MeshBuildSettings build = io::meshBuildSettings (source);
   auto tri_mesh = std::make_shared<mesh::TriangleMesh>();
   if (!io::toTriangleMesh (*polygon_mesh, *tri_mesh, build, &error)) {
     pcl::console::print_error ("error: %s: %s\n", mesh_path.c_str(), error.c_str());

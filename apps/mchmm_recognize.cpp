@@ -2,13 +2,9 @@
 // Prints each recognised model with its pose and score, writes them to JSON and,
 // optionally, a screenshot with the recognised models overlaid on the scene in colours
 // (the paper's Fig. 7). Point clouds without faces (e.g. UWA's chef.pcd / rs1.pcd) are
-// triangulated first (voxel grid + normals + greedy projection).
-#include <pcl_mchmm/io/checked_io.h>
-
-#include <pcl/features/normal_3d_omp.h>
-#include <pcl/filters/voxel_grid.h>
-#include <pcl/io/pcd_io.h>
-#include <pcl/surface/gp3.h>
+// triangulated first by io::triangulatePointCloud (voxel grid + normals + greedy
+// projection), models and scene on one voxel grid.
+#include <pcl_mchmm/io/mesh_io.h>
 
 #include "app_common.h"
 #include "recognition_app_common.h"
@@ -20,87 +16,6 @@
 
 using namespace pcl_mchmm;
 namespace po = boost::program_options;
-
-namespace {
-
-/** Triangulates an unorganized cloud (PCD without faces): voxel grid, normals oriented
- * towards the viewpoint, greedy projection triangulation. */
-std::shared_ptr<mesh::TriangleMesh>
-triangulateCloud (const std::string& path,
-                  double voxel,
-                  const Eigen::Vector3d& viewpoint,
-                  bool orient_outward,
-                  std::string& error)
-{
-  pcl::PointCloud<pcl::PointXYZ>::Ptr raw (new pcl::PointCloud<pcl::PointXYZ>);
-  if (!io::loadPCDFileChecked (path, *raw, &error)) {
-    return nullptr;
-  }
-  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud (new pcl::PointCloud<pcl::PointXYZ>);
-  pcl::VoxelGrid<pcl::PointXYZ> vg;
-  vg.setInputCloud (raw);
-  vg.setLeafSize (voxel, voxel, voxel);
-  vg.filter (*cloud);
-  pcl::NormalEstimationOMP<pcl::PointXYZ, pcl::Normal> ne;
-  ne.setNumberOfThreads (2);
-  ne.setInputCloud (cloud);
-  ne.setRadiusSearch (3.0 * voxel);
-  ne.setViewPoint (viewpoint.x(), viewpoint.y(), viewpoint.z());
-  pcl::PointCloud<pcl::Normal> normals;
-  ne.compute (normals);
-  pcl::PointCloud<pcl::PointNormal>::Ptr pn (new pcl::PointCloud<pcl::PointNormal>);
-  for (std::size_t i = 0; i < cloud->size(); ++i) {
-    if (!std::isfinite (normals[i].normal_x))
-      continue;
-    pcl::PointNormal p;
-    p.getVector3fMap() = (*cloud)[i].getVector3fMap();
-    p.getNormalVector3fMap() = normals[i].getNormalVector3fMap();
-    pn->push_back (p);
-  }
-  pcl::search::KdTree<pcl::PointNormal>::Ptr tree (
-      new pcl::search::KdTree<pcl::PointNormal>);
-  pcl::GreedyProjectionTriangulation<pcl::PointNormal> gp3;
-  gp3.setSearchRadius (4.0 * voxel);
-  gp3.setMu (3.0);
-  gp3.setMaximumNearestNeighbors (100);
-  gp3.setMaximumSurfaceAngle (M_PI / 4);
-  gp3.setMinimumAngle (M_PI / 18);
-  gp3.setMaximumAngle (2 * M_PI / 3);
-  gp3.setNormalConsistency (false);
-  gp3.setInputCloud (pn);
-  gp3.setSearchMethod (tree);
-  pcl::PolygonMesh pm;
-  gp3.reconstruct (pm);
-  mesh::MeshBuildSettings bs;
-  if (!orient_outward) {
-    bs.orient_outward = false;
-    bs.viewpoint = viewpoint;
-  }
-  auto m = std::make_shared<mesh::TriangleMesh>();
-  if (!io::toTriangleMesh (pm, *m, bs, &error))
-    return nullptr;
-  std::cerr << path << ": " << raw->size() << " points -> " << m->numVertices()
-            << " vertices, " << m->numFaces() << " faces (voxel " << voxel << ")\n";
-  return m;
-}
-
-bool
-isUnorganizedCloud (const std::string& path)
-{
-  if (std::filesystem::path (path).extension() != ".pcd")
-    return false;
-  pcl::PCLPointCloud2 header;
-  pcl::PCDReader reader;
-  Eigen::Vector4f o;
-  Eigen::Quaternionf q;
-  int version, type;
-  unsigned int offset;
-  if (reader.readHeader (path, header, o, q, version, type, offset) != 0)
-    return false;
-  return header.height <= 1;
-}
-
-} // namespace
 
 int
 run (int argc, char** argv)
@@ -168,19 +83,35 @@ run (int argc, char** argv)
   apps::Stopwatch clock;
   // Models: point clouds are triangulated (and cached as meshes next to the
   // descriptors).
+  // One voxel grid for models and scene, so that both have the same sampling; a model
+  // cloud is a whole object (faces outward), the scene one scan (faces towards the
+  // scanner).
+  io::PointCloudSettings model_cloud;
+  model_cloud.voxel_size = voxel;
+  io::PointCloudSettings scene_cloud = model_cloud;
+  scene_cloud.viewpoint = settings.verification.viewpoint;
+  scene_cloud.orient_towards_viewpoint = true;
   std::vector<std::string> model_files;
   bool cloud_models = false;
   for (const auto& name : models) {
     const std::string path = apps::resolveModelPath (name);
-    if (!path.empty() && isUnorganizedCloud (path)) {
-      std::string error;
-      auto m = triangulateCloud (path, voxel, Eigen::Vector3d::Zero(), true, error);
-      if (!m) {
-        std::cerr << "error: " << error << "\n";
+    pcl::PolygonMesh pm;
+    io::MeshSource source = io::MeshSource::Surface;
+    std::string error, note;
+    if (!path.empty() &&
+        !io::loadPolygonMesh (path, pm, &error, &source, {}, model_cloud, &note)) {
+      std::cerr << "error: " << error << "\n";
+      return 1;
+    }
+    if (source == io::MeshSource::PointCloud) {
+      std::cerr << path << ": " << note << "\n";
+      mesh::TriangleMesh m;
+      if (!io::toTriangleMesh (
+              pm, m, io::meshBuildSettings (source, {}, model_cloud), &error)) {
+        std::cerr << "error: " << path << ": " << error << "\n";
         return 1;
       }
-      pcl::PolygonMesh pm;
-      io::fromTriangleMesh (*m, pm);
+      io::fromTriangleMesh (m, pm);
       std::filesystem::create_directories (cache);
       const std::string mesh_path =
           cache + "/" + std::filesystem::path (path).stem().string() + ".ply";
@@ -213,12 +144,8 @@ run (int argc, char** argv)
   const double library_seconds = clock.seconds();
 
   std::string error;
-  std::shared_ptr<mesh::TriangleMesh> scene;
-  if (isUnorganizedCloud (scene_path))
-    scene = triangulateCloud (
-        scene_path, voxel, settings.verification.viewpoint, false, error);
-  else
-    scene = apps::loadScene (scene_path, settings.verification.viewpoint, error);
+  const std::shared_ptr<mesh::TriangleMesh> scene =
+      apps::loadScene (scene_path, settings.verification.viewpoint, error, scene_cloud);
   if (!scene) {
     std::cerr << "error: " << error << "\n";
     return 1;

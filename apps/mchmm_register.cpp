@@ -116,15 +116,19 @@ loadView (const std::string& path,
       loaded = true;
     }
   }
-  if (!loaded && !io::loadPolygonMesh (path, polygon_mesh, &error, &source, range)) {
+  // A view given as an unorganized cloud is one scan too: faces towards the scanner.
+  io::PointCloudSettings cloud;
+  cloud.viewpoint = viewpoint;
+  cloud.orient_towards_viewpoint = true;
+  std::string note;
+  if (!loaded &&
+      !io::loadPolygonMesh (path, polygon_mesh, &error, &source, range, cloud, &note)) {
     pcl::console::print_error ("error: %s\n", error.c_str());
     return false;
   }
-  mesh::MeshBuildSettings build;
-  if (source == io::MeshSource::RangeScan) {
-    build.orient_outward = false;
-    build.viewpoint = viewpoint;
-  }
+  if (source == io::MeshSource::PointCloud)
+    std::cerr << path << ": " << note << "\n";
+  const mesh::MeshBuildSettings build = io::meshBuildSettings (source, range, cloud);
   view.mesh = std::make_shared<mesh::TriangleMesh>();
   if (!io::toTriangleMesh (polygon_mesh, *view.mesh, build, &error) ||
       view.mesh->numVertices() < 10) {

@@ -174,15 +174,21 @@ resolveModelPath (const std::string& name)
   return "";
 }
 
-/** Loads a scene mesh; faces are oriented towards `viewpoint` (the scanner). */
+/** Loads a scene mesh; faces are oriented towards `viewpoint` (the scanner). A point
+ * cloud without faces is triangulated with `cloud` (io::triangulatePointCloud). */
 inline std::shared_ptr<mesh::TriangleMesh>
 loadScene (const std::string& path,
            const Eigen::Vector3d& viewpoint,
-           std::string& error)
+           std::string& error,
+           const io::PointCloudSettings& cloud = io::PointCloudSettings())
 {
   pcl::PolygonMesh pm;
-  if (!io::loadPolygonMesh (path, pm, &error))
+  io::MeshSource source;
+  std::string note;
+  if (!io::loadPolygonMesh (path, pm, &error, &source, {}, cloud, &note))
     return nullptr;
+  if (source == io::MeshSource::PointCloud)
+    std::cerr << path << ": " << note << "\n";
   mesh::MeshBuildSettings bs;
   bs.orient_outward = false;
   bs.viewpoint = viewpoint;

@@ -24,11 +24,13 @@ namespace apps {
 bool
 loadMesh (const std::string& path, mesh::TriangleMesh& mesh, bool verbose)
 {
-  std::string error;
-  if (!io::loadTriangleMesh (path, mesh, &error)) {
+  std::string error, note;
+  if (!io::loadTriangleMesh (path, mesh, &error, {}, {}, &note)) {
     pcl::console::print_error ("error: %s\n", error.c_str());
     return false;
   }
+  if (verbose && !note.empty())
+    pcl::console::print_info ("%s: %s\n", path.c_str(), note.c_str());
   if (verbose)
     pcl::console::print_info (
         "%s: %d vertices, %d faces, diagonal %.4g, mean edge %.4g; %s\n",

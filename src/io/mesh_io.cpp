@@ -3,14 +3,21 @@
 #include <pcl_mchmm/io/mesh_io.h>
 #include <pcl_mchmm/mesh/off_io.h>
 
+#include <pcl/console/print.h>
+#include <pcl/features/normal_3d_omp.h>
+#include <pcl/filters/voxel_grid.h>
 #include <pcl/io/obj_io.h>
 #include <pcl/io/ply_io.h>
+#include <pcl/kdtree/kdtree_flann.h>
+#include <pcl/search/kdtree.h>
+#include <pcl/surface/gp3.h>
 #include <pcl/surface/organized_fast_mesh.h>
 #include <pcl/conversions.h>
 
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <sstream>
 
 namespace pcl_mchmm {
 namespace io {
@@ -69,7 +76,166 @@ medianGridSpacing (const pcl::PointCloud<pcl::PointXYZ>& cloud)
   return d[d.size() / 2];
 }
 
+/// Median distance from a point to its nearest other point (0 when all coincide).
+double
+medianNearestNeighbourDistance (const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud)
+{
+  pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+  tree.setInputCloud (cloud);
+  std::vector<float> d;
+  d.reserve (cloud->size());
+  pcl::Indices nn (2);
+  std::vector<float> d2 (2);
+  for (const auto& p : *cloud)
+    if (tree.nearestKSearch (p, 2, nn, d2) == 2 && d2[1] > 0.0f)
+      d.push_back (std::sqrt (d2[1]));
+  if (d.empty())
+    return 0.0;
+  std::nth_element (d.begin(), d.begin() + d.size() / 2, d.end());
+  return d[d.size() / 2];
+}
+
+/// triangulatePointCloud's failure: the message goes to `error`, or to PCL_ERROR.
+bool
+cloudFail (std::string* error, const std::string& message)
+{
+  if (error != nullptr)
+    *error = "triangulatePointCloud: " + message;
+  else
+    PCL_ERROR ("[pcl_mchmm::io::triangulatePointCloud] %s.\n", message.c_str());
+  return false;
+}
+
 } // namespace
+
+bool
+triangulatePointCloud (const pcl::PointCloud<pcl::PointXYZ>& cloud,
+                       pcl::PolygonMesh& mesh,
+                       const PointCloudSettings& settings,
+                       std::string* error,
+                       std::string* summary)
+{
+  mesh = pcl::PolygonMesh();
+  const bool bad_settings =
+      !(settings.voxel_size >= 0.0) || !std::isfinite (settings.voxel_size) ||
+      !(settings.normal_radius_factor > 0.0) ||
+      !(settings.search_radius_factor > 0.0) || !(settings.mu > 0.0) ||
+      settings.max_nearest_neighbors < 3 ||
+      !(settings.min_angle < settings.max_angle) || !settings.viewpoint.allFinite();
+  if (bad_settings)
+    return cloudFail (
+        error,
+        "invalid PointCloudSettings (voxel_size >= 0; radius factors, mu > "
+        "0; max_nearest_neighbors >= 3; min_angle < max_angle; finite "
+        "viewpoint)");
+  auto finite = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+  for (const auto& p : cloud)
+    if (pcl::isFinite (p))
+      finite->push_back (p);
+  std::ostringstream log;
+  log << cloud.size() << " points";
+  if (finite->size() < cloud.size())
+    log << " (" << cloud.size() - finite->size() << " not finite, dropped)";
+  if (finite->size() < 3)
+    return cloudFail (error,
+                      "the cloud has " + std::to_string (finite->size()) +
+                          " finite points; a surface needs at least 3");
+
+  pcl::PointCloud<pcl::PointXYZ>::Ptr points = finite;
+  double spacing = settings.voxel_size;
+  if (settings.voxel_size > 0.0) {
+    points = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+    pcl::VoxelGrid<pcl::PointXYZ> grid;
+    grid.setInputCloud (finite);
+    const float leaf = static_cast<float> (settings.voxel_size);
+    grid.setLeafSize (leaf, leaf, leaf);
+    grid.filter (*points);
+    log << ", voxel grid " << settings.voxel_size << ": " << points->size()
+        << " points";
+  }
+  else {
+    spacing = medianNearestNeighbourDistance (finite);
+    log << ", spacing " << spacing << " (median nearest-neighbour distance)";
+  }
+  if (!(spacing > 0.0) || points->size() < 3)
+    return cloudFail (error,
+                      "the finite points coincide (no spacing) or too few are left "
+                      "after the voxel grid");
+
+  pcl::NormalEstimationOMP<pcl::PointXYZ, pcl::Normal> normal_estimation;
+  normal_estimation.setNumberOfThreads (
+      static_cast<unsigned int> (std::max (0, settings.num_threads)));
+  normal_estimation.setInputCloud (points);
+  normal_estimation.setRadiusSearch (settings.normal_radius_factor * spacing);
+  normal_estimation.setViewPoint (static_cast<float> (settings.viewpoint.x()),
+                                  static_cast<float> (settings.viewpoint.y()),
+                                  static_cast<float> (settings.viewpoint.z()));
+  pcl::PointCloud<pcl::Normal> normals;
+  normal_estimation.compute (normals);
+  auto oriented = pcl::make_shared<pcl::PointCloud<pcl::PointNormal>>();
+  for (std::size_t i = 0; i < points->size() && i < normals.size(); ++i) {
+    // A point with too few neighbours for a plane fit has no normal: greedy
+    // projection cannot place it.
+    if (!std::isfinite (normals[i].normal_x))
+      continue;
+    pcl::PointNormal p;
+    p.getVector3fMap() = (*points)[i].getVector3fMap();
+    p.getNormalVector3fMap() = normals[i].getNormalVector3fMap();
+    p.curvature = normals[i].curvature;
+    oriented->push_back (p);
+  }
+  if (oriented->size() < points->size())
+    log << ", " << points->size() - oriented->size()
+        << " without a normal (too few neighbours) dropped";
+  if (oriented->size() < 3)
+    return cloudFail (error, "fewer than 3 points got a normal");
+
+  auto tree = pcl::make_shared<pcl::search::KdTree<pcl::PointNormal>>();
+  pcl::GreedyProjectionTriangulation<pcl::PointNormal> greedy;
+  greedy.setSearchRadius (settings.search_radius_factor * spacing);
+  greedy.setMu (settings.mu);
+  greedy.setMaximumNearestNeighbors (settings.max_nearest_neighbors);
+  greedy.setMaximumSurfaceAngle (settings.max_surface_angle);
+  greedy.setMinimumAngle (settings.min_angle);
+  greedy.setMaximumAngle (settings.max_angle);
+  // The normals are PCA normals flipped towards the viewpoint, not a consistent
+  // orientation of the surface; TriangleMesh orients the faces afterwards.
+  greedy.setNormalConsistency (false);
+  greedy.setInputCloud (oriented);
+  greedy.setSearchMethod (tree);
+  pcl::PolygonMesh result;
+  greedy.reconstruct (result);
+  if (result.polygons.empty())
+    return cloudFail (error,
+                      "greedy projection made no triangle (search radius " +
+                          std::to_string (settings.search_radius_factor * spacing) +
+                          "; a voxel size or a larger search_radius_factor may help)");
+  log << "; greedy projection triangulation (search radius "
+      << settings.search_radius_factor * spacing << "): " << result.polygons.size()
+      << " triangles over " << oriented->size() << " points";
+  mesh = std::move (result);
+  mesh.header = cloud.header;
+  if (summary != nullptr)
+    *summary = log.str();
+  return true;
+}
+
+mesh::MeshBuildSettings
+meshBuildSettings (MeshSource source,
+                   const RangeScanSettings& range,
+                   const PointCloudSettings& cloud)
+{
+  mesh::MeshBuildSettings build;
+  if (source == MeshSource::RangeScan) {
+    build.orient_outward = false;
+    build.viewpoint = range.viewpoint;
+  }
+  else if (source == MeshSource::PointCloud && cloud.orient_towards_viewpoint) {
+    build.orient_outward = false;
+    build.viewpoint = cloud.viewpoint;
+  }
+  return build;
+}
 
 bool
 triangulateOrganizedCloud (const pcl::PointCloud<pcl::PointXYZ>& organized,
@@ -128,11 +294,15 @@ loadPolygonMesh (const std::string& path,
                  pcl::PolygonMesh& mesh,
                  std::string* error,
                  MeshSource* source,
-                 const RangeScanSettings& settings)
+                 const RangeScanSettings& settings,
+                 const PointCloudSettings& cloud_settings,
+                 std::string* note)
 {
   mesh = pcl::PolygonMesh();
   if (source != nullptr)
     *source = MeshSource::Surface;
+  if (note != nullptr)
+    note->clear();
   // No writer of this process may replace a mesh it reads (-o equal to an input).
   noteInputFile (path);
   const std::string ext = lowerExtension (path);
@@ -195,13 +365,25 @@ loadPolygonMesh (const std::string& path,
     }
     if (source != nullptr)
       *source = MeshSource::RangeScan;
+    if (note != nullptr)
+      *note = "a range scan (organized " + std::to_string (organized.width) + " x " +
+              std::to_string (organized.height) +
+              " cloud) triangulated over its grid (pcl::OrganizedFastMesh): " +
+              std::to_string (mesh.polygons.size()) + " triangles";
     return true;
   }
-  mesh = pcl::PolygonMesh();
-  return fail (
-      error,
-      path + ": an unorganized point cloud without faces; reconstruct a surface first "
-             "(e.g. pcl::GreedyProjectionTriangulation)");
+  pcl::PointCloud<pcl::PointXYZ> cloud;
+  pcl::fromPCLPointCloud2 (mesh.cloud, cloud);
+  std::string why, summary;
+  if (!triangulatePointCloud (cloud, mesh, cloud_settings, &why, &summary)) {
+    mesh = pcl::PolygonMesh();
+    return fail (error, path + ": an unorganized point cloud without faces: " + why);
+  }
+  if (source != nullptr)
+    *source = MeshSource::PointCloud;
+  if (note != nullptr)
+    *note = "an unorganized point cloud without faces, triangulated: " + summary;
+  return true;
 }
 
 bool
@@ -243,17 +425,17 @@ bool
 loadTriangleMesh (const std::string& path,
                   mesh::TriangleMesh& mesh,
                   std::string* error,
-                  const RangeScanSettings& settings)
+                  const RangeScanSettings& settings,
+                  const PointCloudSettings& cloud_settings,
+                  std::string* note)
 {
   pcl::PolygonMesh polygon_mesh;
   MeshSource source;
-  if (!loadPolygonMesh (path, polygon_mesh, error, &source, settings))
+  if (!loadPolygonMesh (
+          path, polygon_mesh, error, &source, settings, cloud_settings, note))
     return false;
-  mesh::MeshBuildSettings build;
-  if (source == MeshSource::RangeScan) {
-    build.orient_outward = false;
-    build.viewpoint = settings.viewpoint;
-  }
+  const mesh::MeshBuildSettings build =
+      meshBuildSettings (source, settings, cloud_settings);
   std::string why;
   if (!toTriangleMesh (polygon_mesh, mesh, build, &why))
     return fail (error, path + ": " + why);

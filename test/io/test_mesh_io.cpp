@@ -11,8 +11,11 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <iostream>
+#include <limits>
 
 using namespace pcl_mchmm;
 
@@ -79,13 +82,15 @@ TEST (MeshIO, ClearErrorsOnBadFiles)
   }
   EXPECT_FALSE (io::loadPolygonMesh (temp ("truncated.ply"), m, &error));
   EXPECT_TRUE (m.polygons.empty());
-  // An unorganized cloud without faces needs a reconstruction first.
+  // An unorganized cloud without faces is triangulated; a line of points has no
+  // surface to give, and the message says what the file was.
   pcl::PointCloud<pcl::PointXYZ> cloud;
   for (int i = 0; i < 10; ++i)
     cloud.emplace_back (i, 0.5f * i, 0.f);
   pcl::io::savePCDFileBinary (temp ("cloud.pcd"), cloud);
-  EXPECT_FALSE (io::loadPolygonMesh (temp ("cloud.pcd"), m, &error));
-  EXPECT_NE (error.find ("unorganized"), std::string::npos);
+  mesh::TriangleMesh line;
+  EXPECT_FALSE (io::loadTriangleMesh (temp ("cloud.pcd"), line, &error));
+  EXPECT_NE (error.find ("cloud.pcd"), std::string::npos) << error;
   mesh::TriangleMesh tm;
   EXPECT_FALSE (
       io::toTriangleMesh (pcl::PolygonMesh(), tm, mesh::MeshBuildSettings(), &error));
@@ -209,4 +214,172 @@ TEST (MeshIO, StanfordBunnyScansMeshAndRegisterWithTheirConf)
   std::nth_element (
       distances.begin(), distances.begin() + distances.size() / 2, distances.end());
   EXPECT_GT (distances[distances.size() / 2], 0.003f);
+}
+
+namespace {
+
+/// n points spread evenly over the sphere |x - center| = radius (Fibonacci lattice).
+pcl::PointCloud<pcl::PointXYZ>
+sphereCloud (int n, double radius, const Eigen::Vector3d& center)
+{
+  pcl::PointCloud<pcl::PointXYZ> cloud;
+  const double golden = M_PI * (3.0 - std::sqrt (5.0));
+  for (int i = 0; i < n; ++i) {
+    const double z = 1.0 - (2.0 * i + 1.0) / n, r = std::sqrt (1.0 - z * z);
+    const Eigen::Vector3d p =
+        center + radius * Eigen::Vector3d (
+                              r * std::cos (golden * i), r * std::sin (golden * i), z);
+    cloud.emplace_back (static_cast<float> (p.x()),
+                        static_cast<float> (p.y()),
+                        static_cast<float> (p.z()));
+  }
+  return cloud;
+}
+
+} // namespace
+
+TEST (PointCloudIO, SphereCloudTriangulatesToTheSphere)
+{
+  // 4,000 points on a sphere of radius 2 (spacing ~0.11): the mesh's vertices are the
+  // points, so they lie on the sphere up to float rounding, and its area is 4 pi r^2 up
+  // to the chords (a convex inscribed mesh has (edge / r)^2 / 12 < 0.1% less) and the
+  // few non-Delaunay folds greedy projection leaves (measured: +0.3%). Tolerance: 2%.
+  const double radius = 2.0;
+  const Eigen::Vector3d center (10.0, -3.0, 1.0);
+  const auto cloud = sphereCloud (4000, radius, center);
+  pcl::PolygonMesh polygon_mesh;
+  std::string error, summary;
+  ASSERT_TRUE (io::triangulatePointCloud (cloud, polygon_mesh, {}, &error, &summary))
+      << error;
+  EXPECT_NE (summary.find ("greedy projection"), std::string::npos) << summary;
+  mesh::TriangleMesh tm;
+  ASSERT_TRUE (io::toTriangleMesh (polygon_mesh, tm, {}, &error)) << error;
+  // No voxel grid: vertex i is point i.
+  ASSERT_EQ (tm.numVertices(), 4000);
+  double worst = 0.0;
+  for (int v = 0; v < tm.numVertices(); ++v) {
+    worst = std::max (worst, std::abs ((tm.vertex (v) - center).norm() - radius));
+    EXPECT_LT ((tm.vertex (v) - cloud[v].getVector3fMap().cast<double>()).norm(),
+               1e-12);
+  }
+  EXPECT_LT (worst, 1e-5);
+  const double sphere_area = 4.0 * M_PI * radius * radius;
+  std::cout << "sphere cloud: " << tm.numFaces() << " triangles, area "
+            << tm.totalArea() << " vs 4 pi r^2 = " << sphere_area << "\n";
+  EXPECT_NEAR (tm.totalArea() / sphere_area, 1.0, 0.02);
+  // A closed surface over every point (Euler: F = 2 V - 4 for a sphere), with the
+  // faces outward once oriented.
+  EXPECT_EQ (tm.diagnostics().isolated_vertices, 0u);
+  EXPECT_EQ (tm.diagnostics().boundary_edges, 0u);
+  EXPECT_EQ (tm.numFaces(), 2 * tm.numVertices() - 4);
+  int outward = 0;
+  for (int f = 0; f < tm.numFaces(); ++f) {
+    const auto& face = tm.face (f);
+    const Eigen::Vector3d c =
+        (tm.vertex (face[0]) + tm.vertex (face[1]) + tm.vertex (face[2])) / 3.0;
+    outward += tm.faceNormals()[f].dot (c - center) > 0.0;
+  }
+  EXPECT_GT (outward, 0.99 * tm.numFaces());
+}
+
+TEST (PointCloudIO, FilesOfAllThreeKindsTakeTheirOwnPath)
+{
+  std::string error, note;
+  io::MeshSource source;
+  pcl::PolygonMesh m;
+  // An unorganized cloud file: greedy projection, with a note saying so.
+  const auto sphere = sphereCloud (2000, 1.0, Eigen::Vector3d::Zero());
+  pcl::io::savePCDFileBinary (temp ("sphere_cloud.pcd"), sphere);
+  ASSERT_TRUE (io::loadPolygonMesh (
+      temp ("sphere_cloud.pcd"), m, &error, &source, {}, {}, &note))
+      << error;
+  EXPECT_EQ (source, io::MeshSource::PointCloud);
+  EXPECT_NE (note.find ("unorganized point cloud"), std::string::npos) << note;
+  EXPECT_GT (m.polygons.size(), 3000u);
+  mesh::TriangleMesh tm;
+  ASSERT_TRUE (io::loadTriangleMesh (temp ("sphere_cloud.pcd"), tm, &error)) << error;
+  EXPECT_NEAR (tm.totalArea() / (4.0 * M_PI), 1.0, 0.02);
+  // The voxel grid thins it (the spacing becomes the leaf).
+  io::PointCloudSettings thinned;
+  thinned.voxel_size = 0.15;
+  ASSERT_TRUE (io::triangulatePointCloud (sphere, m, thinned, &error)) << error;
+  EXPECT_LT (m.cloud.width * m.cloud.height, 1000u);
+
+  // An organized cloud (a 12 x 8 grid of a plane, spacing 0.1) still takes the
+  // range-grid path: 2 triangles per cell.
+  pcl::PointCloud<pcl::PointXYZ> grid (12, 8);
+  for (int r = 0; r < 8; ++r)
+    for (int c = 0; c < 12; ++c)
+      grid.at (c, r) = pcl::PointXYZ (0.1f * c, 0.1f * r, 1.0f);
+  pcl::io::savePCDFileBinary (temp ("organized.pcd"), grid);
+  ASSERT_TRUE (
+      io::loadPolygonMesh (temp ("organized.pcd"), m, &error, &source, {}, {}, &note))
+      << error;
+  EXPECT_EQ (source, io::MeshSource::RangeScan);
+  EXPECT_EQ (m.polygons.size(), 2u * 11u * 7u);
+  EXPECT_NE (note.find ("range scan"), std::string::npos) << note;
+  // A mesh file: no note.
+  ASSERT_TRUE (io::savePolygonMesh (temp ("sphere.ply"), m, &error)) << error;
+  ASSERT_TRUE (
+      io::loadPolygonMesh (temp ("sphere.ply"), m, &error, &source, {}, {}, &note))
+      << error;
+  EXPECT_EQ (source, io::MeshSource::Surface);
+  EXPECT_TRUE (note.empty());
+}
+
+TEST (PointCloudIO, EmptyAndNonFiniteCloudsAreClearErrors)
+{
+  pcl::PolygonMesh m;
+  std::string error;
+  const pcl::PointCloud<pcl::PointXYZ> empty;
+  EXPECT_FALSE (io::triangulatePointCloud (empty, m, {}, &error));
+  EXPECT_NE (error.find ("0 finite points"), std::string::npos) << error;
+  EXPECT_TRUE (m.polygons.empty());
+
+  pcl::PointCloud<pcl::PointXYZ> nan_only;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (int i = 0; i < 50; ++i)
+    nan_only.emplace_back (nan, nan, nan);
+  nan_only.is_dense = false;
+  // Without an error string the reason goes to PCL_ERROR, with the function's name.
+  ::testing::internal::CaptureStderr();
+  EXPECT_FALSE (io::triangulatePointCloud (nan_only, m));
+  const std::string logged = ::testing::internal::GetCapturedStderr();
+  EXPECT_NE (logged.find ("[pcl_mchmm::io::triangulatePointCloud]"), std::string::npos)
+      << logged;
+  EXPECT_NE (logged.find ("0 finite points"), std::string::npos) << logged;
+
+  // The same from a file, with the file named.
+  pcl::io::savePCDFileBinary (temp ("nan_only.pcd"), nan_only);
+  EXPECT_FALSE (io::loadPolygonMesh (temp ("nan_only.pcd"), m, &error));
+  EXPECT_NE (error.find ("nan_only.pcd"), std::string::npos) << error;
+  EXPECT_NE (error.find ("unorganized point cloud"), std::string::npos) << error;
+  EXPECT_NE (error.find ("finite"), std::string::npos) << error;
+
+  // All points at one place: no spacing.
+  pcl::PointCloud<pcl::PointXYZ> same (20, 1, pcl::PointXYZ (1.f, 2.f, 3.f));
+  EXPECT_FALSE (io::triangulatePointCloud (same, m, {}, &error));
+  EXPECT_NE (error.find ("coincide"), std::string::npos) << error;
+  // Bad settings.
+  io::PointCloudSettings bad;
+  bad.voxel_size = -1.0;
+  EXPECT_FALSE (io::triangulatePointCloud (
+      sphereCloud (100, 1.0, Eigen::Vector3d::Zero()), m, bad, &error));
+  EXPECT_NE (error.find ("PointCloudSettings"), std::string::npos) << error;
+}
+
+TEST (PointCloudIO, UwaChefCloudLoads)
+{
+  const std::string path = dataPath ("uwa/chef.pcd");
+  if (!fileExists (path))
+    GTEST_SKIP() << path << " not found (set PCL_MCHMM_DATA_DIR)";
+  mesh::TriangleMesh tm;
+  std::string error, note;
+  ASSERT_TRUE (io::loadTriangleMesh (path, tm, &error, {}, {}, &note)) << error;
+  std::cout << path << ": " << note << "\n";
+  // 5,092 points, all finite: every vertex is a point of the file, most in triangles.
+  EXPECT_LE (tm.numVertices(), 5092);
+  EXPECT_GT (tm.numVertices(), 5000);
+  EXPECT_GT (tm.numFaces(), 8000);
+  EXPECT_LT (tm.diagnostics().isolated_vertices, 0.05 * tm.numVertices());
 }

@@ -56,8 +56,12 @@ endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenMP COMPONENTS CXX)
+# The PCL components the library uses (src/CMakeLists.txt says which are PUBLIC); the apps
+# add visualization on their own. In PCL's dependency order: PCLConfig gives each
+# component's imported target only the dependencies found before it.
 find_package(PCL 1.13 REQUIRED
-             COMPONENTS common io kdtree search features registration recognition sample_consensus segmentation surface)
+             COMPONENTS common kdtree octree search sample_consensus filters io features ml segmentation
+                        surface registration recognition)
 
 add_subdirectory(src)
 

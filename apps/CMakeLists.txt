@@ -4,7 +4,10 @@ find_package(Boost REQUIRED COMPONENTS program_options)
 
 # Shared helpers of the apps (mesh loading, CLI settings, JSON, gnuplot plots).
 add_library(pcl_mchmm_app_common STATIC common/app_common.cpp)
-target_link_libraries(pcl_mchmm_app_common PUBLIC pcl_mchmm nlohmann_json::nlohmann_json Boost::program_options)
+# The apps call PCL's PCD/PLY writers and its voxel grid themselves; the library links
+# those components privately, so they are named here.
+target_link_libraries(pcl_mchmm_app_common PUBLIC pcl_mchmm ${PCL_IO_LIBRARIES} ${PCL_FILTERS_LIBRARIES}
+                      nlohmann_json::nlohmann_json Boost::program_options)
 target_include_directories(pcl_mchmm_app_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
 target_compile_options(pcl_mchmm_app_common PRIVATE -Wall -Wextra)
 

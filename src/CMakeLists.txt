@@ -132,8 +132,26 @@ include(GenerateExportHeader)
 generate_export_header(pcl_mchmm
   BASE_NAME PCL_MCHMM
   EXPORT_FILE_NAME ${PROJECT_BINARY_DIR}/include/pcl_mchmm/pcl_mchmm_exports.h)
-target_include_directories(pcl_mchmm SYSTEM PUBLIC ${PCL_INCLUDE_DIRS})
-target_compile_definitions(pcl_mchmm PUBLIC ${PCL_DEFINITIONS})
-target_link_libraries(pcl_mchmm PUBLIC pcl_mchmm_core ${PCL_LIBRARIES})
+# PCL per component (imported targets: they carry their include directories, definitions
+# and dependencies). PUBLIC: what the installed headers include, so a consumer compiles
+# and links against them: common (point types, PolygonMesh, conversions), features
+# (pcl::Feature, MCHMMEstimation's base, which brings search and kdtree) and
+# registration (CorrespondenceEstimation / CorrespondenceRejector bases). PRIVATE: what
+# only the library's sources use (mesh and cloud I/O, voxel grid, surface
+# reconstruction, correspondence grouping, RANSAC plane removal). visualization is
+# linked by the two apps that draw, never here.
+set(PCL_MCHMM_PCL_PUBLIC_LIBRARIES
+  ${PCL_COMMON_LIBRARIES} ${PCL_SEARCH_LIBRARIES} ${PCL_KDTREE_LIBRARIES}
+  ${PCL_FEATURES_LIBRARIES} ${PCL_REGISTRATION_LIBRARIES})
+set(PCL_MCHMM_PCL_PRIVATE_LIBRARIES
+  ${PCL_IO_LIBRARIES} ${PCL_FILTERS_LIBRARIES} ${PCL_SURFACE_LIBRARIES}
+  ${PCL_RECOGNITION_LIBRARIES} ${PCL_SAMPLE_CONSENSUS_LIBRARIES}
+  ${PCL_SEGMENTATION_LIBRARIES})
+# surface/mesh_subdivision.cpp calls VTK's vtkAdaptiveSubdivisionFilter directly.
+set(PCL_MCHMM_VTK_LIBRARIES VTK::FiltersModeling VTK::CommonExecutionModel VTK::CommonDataModel
+    VTK::CommonCore)
+target_link_libraries(pcl_mchmm
+  PUBLIC pcl_mchmm_core ${PCL_MCHMM_PCL_PUBLIC_LIBRARIES}
+  PRIVATE ${PCL_MCHMM_PCL_PRIVATE_LIBRARIES} ${PCL_MCHMM_VTK_LIBRARIES})
 target_compile_options(pcl_mchmm PRIVATE -Wall -Wextra)
 set_target_properties(pcl_mchmm PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})

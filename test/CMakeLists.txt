@@ -11,6 +11,11 @@ function(pcl_mchmm_add_test name)
   endforeach()
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest_main)
+  # Tests of the PCL glue also call PCL's readers/writers and recognition classes directly,
+  # which the library links privately.
+  if("pcl_mchmm" IN_LIST ARG_LIBS)
+    target_link_libraries(${name} PRIVATE ${PCL_IO_LIBRARIES} ${PCL_FILTERS_LIBRARIES} ${PCL_RECOGNITION_LIBRARIES})
+  endif()
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_options(${name} PRIVATE -Wall -Wextra)
   gtest_discover_tests(${name}

@@ -478,17 +478,28 @@ TEST (MeshSaliency, BadInput)
 // --- TOSCA smoke test
 // ---------------------------------------------------------------------------
 
-TEST (MeshSaliency, ToscaCentaurIsWellSpread)
+/// Loads tosca/NAME.off into `mesh`; false (the caller skips) when the data is absent.
+bool
+loadTosca (const std::string& name, TriangleMesh& mesh)
 {
-  const std::string path = pcl_mchmm::dataPath ("tosca/centaur0.off");
+  const std::string path = pcl_mchmm::dataPath ("tosca/" + name + ".off");
   if (!pcl_mchmm::fileExists (path))
-    GTEST_SKIP() << "TOSCA data not found at " << path << " (set PCL_MCHMM_DATA_DIR)";
+    return false;
   pcl_mchmm::mesh::PolygonSoup soup;
   std::string error;
-  ASSERT_TRUE (pcl_mchmm::mesh::readOFF (path, soup, &error)) << error;
-  TriangleMesh mesh;
-  ASSERT_TRUE (mesh.build (std::move (soup.vertices), soup.polygons, {}, &error))
+  EXPECT_TRUE (pcl_mchmm::mesh::readOFF (path, soup, &error)) << error;
+  EXPECT_TRUE (mesh.build (std::move (soup.vertices), soup.polygons, {}, &error))
       << error;
+  return true;
+}
+
+TEST (MeshSaliency, ToscaCentaurIsWellSpread)
+{
+  TriangleMesh mesh;
+  if (!loadTosca ("centaur0", mesh))
+    GTEST_SKIP() << "TOSCA data not found (set PCL_MCHMM_DATA_DIR)";
+  ASSERT_FALSE (mesh.empty());
+  std::string error;
   // The calibration (bench_keypoints --calibration) was made with the paper's
   // axis-aligned box: 75 of 120 candidates, min distance 0.52 d_K.
   SaliencySettings calibration;
@@ -512,14 +523,11 @@ TEST (MeshSaliency, ToscaCatKeypointsAreInvariantToRotation)
   // Issue #20: with the axis-aligned box, rotating cat0 changed d_K (11.18 -> 11.45)
   // and the keypoints (43 -> 41). The default principal-axes box must give the same
   // d_K and the same keypoint vertices for every rotation.
-  const std::string path = pcl_mchmm::dataPath ("tosca/cat0.off");
-  if (!pcl_mchmm::fileExists (path))
-    GTEST_SKIP() << "TOSCA data not found at " << path << " (set PCL_MCHMM_DATA_DIR)";
-  pcl_mchmm::mesh::PolygonSoup soup;
-  std::string error;
-  ASSERT_TRUE (pcl_mchmm::mesh::readOFF (path, soup, &error)) << error;
   TriangleMesh mesh;
-  ASSERT_TRUE (mesh.build (soup.vertices, soup.polygons, {}, &error)) << error;
+  if (!loadTosca ("cat0", mesh))
+    GTEST_SKIP() << "TOSCA data not found (set PCL_MCHMM_DATA_DIR)";
+  ASSERT_FALSE (mesh.empty());
+  std::string error;
   MeshSaliencyDetector detector;
   detector.setNumberOfThreads (2);
   SaliencyResult reference;

@@ -22,7 +22,7 @@ namespace features {
  * The support radius d_K is shared: when `support_radius` > 0 it overrides the rings'
  * and the detector's own values (a metric length common to models and scenes, method.md
  * §0); otherwise each stage uses `support_ratio` x the mesh's bounding-box diagonal
- * (the paper's 5%).
+ * (the paper's 5%; the box is `support_box`, see resolveSupportRadius()).
  */
 /// Smallest support radius d_K accepted, as a fraction of the mesh's bounding-box
 /// diagonal (MCHMMDescriber::setMesh).

@@ -14,9 +14,10 @@ namespace keypoints {
 
 /** \brief Settings of the multi-scale mesh-saliency detector (method.md §2.3).
  *
- * Lengths derive from two mesh quantities: the bounding-box diagonal D and the mean
- * edge length mr. The defaults are the TOSCA calibration (bench_keypoints
- * --calibration, full resolution reference poses, 2 threads):
+ * Lengths derive from two mesh quantities: the bounding-box diagonal D (of
+ * `diagonal_box`) and the mean edge length mr. The defaults are the TOSCA calibration
+ * (bench_keypoints --calibration, full resolution reference poses, 2 threads, measured
+ * on the axis-aligned box):
  *
  *   model     verts  paper  count  cand  min dist/d_K  tips hit  kp near tip  mirror
  *   cat0      27894     60     43    43         0.535      6/6         0.19    1.00

@@ -56,8 +56,9 @@ public:
   }
 
   /** \brief Support radius d_K in mesh units, which sets the non-maximum-suppression
-   * radius and the border margin (default 0: 5% of the mesh's bounding-box diagonal).
-   * Give two meshes that are to be matched the same d_K. */
+   * radius and the border margin (default 0: 5% of the diagonal of the mesh's
+   * principal-axes box, the same for a rotated mesh). Give two meshes that are to be
+   * matched the same d_K. */
   void
   setRadius (double radius)
   {

@@ -202,16 +202,15 @@ describeMesh (const Job& job, const Options& options, features::MCHMMSettings& s
   apps::Stopwatch total;
   pcl::PolygonMesh::Ptr polygon_mesh (new pcl::PolygonMesh);
   io::MeshSource source;
-  std::string error;
-  if (!io::loadPolygonMesh (mesh_path, *polygon_mesh, &error, &source)) {
+  std::string error, note;
+  // Range scans and unorganized clouds are triangulated (io/mesh_io.h); say so.
+  if (!io::loadPolygonMesh (mesh_path, *polygon_mesh, &error, &source, {}, {}, &note)) {
     pcl::console::print_error ("error: %s\n", error.c_str());
     return 1;
   }
-  mesh::MeshBuildSettings build;
-  if (source == io::MeshSource::RangeScan) {
-    build.orient_outward = false;
-    build.viewpoint = io::RangeScanSettings().viewpoint;
-  }
+  if (!note.empty())
+    std::cerr << mesh_path << ": " << note << "\n";
+  const mesh::MeshBuildSettings build = io::meshBuildSettings (source);
   auto tri_mesh = std::make_shared<mesh::TriangleMesh>();
   if (!io::toTriangleMesh (*polygon_mesh, *tri_mesh, build, &error)) {
     pcl::console::print_error ("error: %s: %s\n", mesh_path.c_str(), error.c_str());
@@ -220,14 +219,22 @@ describeMesh (const Job& job, const Options& options, features::MCHMMSettings& s
   std::cerr << mesh_path << ": " << tri_mesh->numVertices() << " vertices, "
             << tri_mesh->numFaces() << " faces; " << tri_mesh->diagnostics().summary()
             << "\n";
+  // d_K (unless given) and the detector's scale from --support-box: by default the
+  // principal-axes box, so that a rotated copy of a mesh gets the same d_K and
+  // keypoints. With several meshes the first one's d_K is every mesh's.
+  features::MCHMMSettings mesh_settings = settings;
+  features::resolveSupportRadius (mesh_settings, *tri_mesh);
   if (options.share_support && !(settings.support_radius > 0.0)) {
-    settings.support_radius = settings.support_ratio * tri_mesh->boundingBoxDiagonal();
+    settings.support_radius = mesh_settings.support_radius;
     std::cerr << "      d_K = " << settings.support_radius << " ("
-              << settings.support_ratio
-              << " x this mesh's diagonal) for every mesh of this run\n";
+              << settings.support_ratio << " x this mesh's "
+              << (settings.support_box == mesh::BoundingBoxType::AxisAligned
+                      ? "axis-aligned"
+                      : "principal-axes")
+              << " box diagonal) for every mesh of this run\n";
   }
 
-  auto describer = std::make_shared<features::MCHMMDescriber> (settings);
+  auto describer = std::make_shared<features::MCHMMDescriber> (mesh_settings);
   std::cerr << "[1/3] curvature and saliency...\n";
   if (!describer->setMesh (tri_mesh, &error)) {
     pcl::console::print_error ("error: %s\n", error.c_str());
@@ -263,10 +270,10 @@ describeMesh (const Job& job, const Options& options, features::MCHMMSettings& s
     return 1;
   }
 
-  std::cerr << "[2/3] rings, observations and HMM training (" << settings.num_threads
-            << " thread(s))...\n";
+  std::cerr << "[2/3] rings, observations and HMM training ("
+            << mesh_settings.num_threads << " thread(s))...\n";
   MCHMMEstimation<pcl::PointXYZ> estimation;
-  estimation.setSettings (settings);
+  estimation.setSettings (mesh_settings);
   estimation.setInputCloud (vertices_cloud);
   estimation.setIndices (keypoint_indices);
   estimation.setInputMesh (polygon_mesh);

@@ -116,15 +116,19 @@ loadView (const std::string& path,
       loaded = true;
     }
   }
-  if (!loaded && !io::loadPolygonMesh (path, polygon_mesh, &error, &source, range)) {
+  // A view given as an unorganized cloud is one scan too: faces towards the scanner.
+  io::PointCloudSettings cloud;
+  cloud.viewpoint = viewpoint;
+  cloud.orient_towards_viewpoint = true;
+  std::string note;
+  if (!loaded &&
+      !io::loadPolygonMesh (path, polygon_mesh, &error, &source, range, cloud, &note)) {
     pcl::console::print_error ("error: %s\n", error.c_str());
     return false;
   }
-  mesh::MeshBuildSettings build;
-  if (source == io::MeshSource::RangeScan) {
-    build.orient_outward = false;
-    build.viewpoint = viewpoint;
-  }
+  if (source == io::MeshSource::PointCloud)
+    std::cerr << path << ": " << note << "\n";
+  const mesh::MeshBuildSettings build = io::meshBuildSettings (source, range, cloud);
   view.mesh = std::make_shared<mesh::TriangleMesh>();
   if (!io::toTriangleMesh (polygon_mesh, *view.mesh, build, &error) ||
       view.mesh->numVertices() < 10) {
@@ -586,7 +590,8 @@ run (int argc, char** argv)
     view.dense = voxelize (view.vertices, leaf);
     view.sparse = voxelize (view.vertices, 2.0 * leaf);
   }
-  const double diagonal = views[0].mesh->boundingBoxDiagonal();
+  const double diagonal =
+      mesh::boundingBoxDiagonal (*views[0].mesh, dsettings.support_box);
   if (!(dsettings.support_radius > 0.0))
     dsettings.support_radius = dsettings.support_ratio * diagonal;
   dsettings.saliency.diagonal =

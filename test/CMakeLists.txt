@@ -11,6 +11,11 @@ function(pcl_mchmm_add_test name)
   endforeach()
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest_main)
+  # Tests of the PCL glue also call PCL's readers/writers and recognition classes directly,
+  # which the library links privately.
+  if("pcl_mchmm" IN_LIST ARG_LIBS)
+    target_link_libraries(${name} PRIVATE ${PCL_IO_LIBRARIES} ${PCL_FILTERS_LIBRARIES} ${PCL_RECOGNITION_LIBRARIES})
+  endif()
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_options(${name} PRIVATE -Wall -Wextra)
   gtest_discover_tests(${name}
@@ -18,7 +23,7 @@ function(pcl_mchmm_add_test name)
     DISCOVERY_TIMEOUT 60)
 endfunction()
 
-pcl_mchmm_add_test(test_mesh SOURCES mesh/test_triangle_mesh.cpp mesh/test_off_io.cpp mesh/test_smoothing.cpp LIBS pcl_mchmm_core)
+pcl_mchmm_add_test(test_mesh SOURCES mesh/test_triangle_mesh.cpp mesh/test_off_io.cpp mesh/test_smoothing.cpp mesh/test_bounding_box.cpp LIBS pcl_mchmm_core)
 pcl_mchmm_add_test(test_io SOURCES io/test_mesh_io.cpp io/test_hostile_input.cpp surface/test_mesh_subdivision.cpp LIBS pcl_mchmm)
 # The hostile-input tests read the fuzz seed and regression corpora.
 if(TARGET test_io)

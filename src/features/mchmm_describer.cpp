@@ -81,6 +81,9 @@ MCHMMSettings::paper()
   s.hmm.restarts = 1;
   s.hmm.kmeans_restarts = 10;
   s.hmm.tolerance = 1e-6;
+  // The paper's d_K: 5% of the axis-aligned bounding-box diagonal.
+  s.support_box = mesh::BoundingBoxType::AxisAligned;
+  s.saliency.diagonal_box = mesh::BoundingBoxType::AxisAligned;
   return s;
 }
 
@@ -162,7 +165,9 @@ MCHMMDescriber::setMesh (std::shared_ptr<const mesh::TriangleMesh> mesh,
   std::string bad;
   if (!settings_.validate (&bad))
     return fail (error, "MCHMMDescriber::setMesh: " + bad);
-  const double diagonal = mesh->boundingBoxDiagonal();
+  // The same box as resolveSupportRadius (principal axes by default), so that an
+  // unresolved d_K does not depend on how the mesh is turned either.
+  const double diagonal = mesh::boundingBoxDiagonal (*mesh, settings_.support_box);
   support_radius_ = settings_.support_radius > 0.0 ? settings_.support_radius
                                                    : settings_.support_ratio * diagonal;
   // Below a millionth of the mesh no ring holds a sample: every keypoint would come
@@ -172,8 +177,8 @@ MCHMMDescriber::setMesh (std::shared_ptr<const mesh::TriangleMesh> mesh,
     return fail (error,
                  "MCHMMDescriber::setMesh: the support radius " +
                      std::to_string (support_radius_) +
-                     " is not finite or below 1e-6 of the mesh's bounding-box "
-                     "diagonal (degenerate mesh or a wrong unit?)");
+                     " is not finite or below 1e-6 of the mesh's box diagonal "
+                     "(degenerate mesh or a wrong unit?)");
 
   auto start = std::chrono::steady_clock::now();
   std::string why;

@@ -409,6 +409,42 @@ TEST (MCHMMDescriber, SecondShapeIndexOnACylinderMatchesClosedForm)
   EXPECT_FALSE (bad.setMesh (mesh, &error));
 }
 
+TEST (MCHMMDescriber, UnresolvedSupportRadiusIgnoresRotation)
+{
+  // setMesh on settings with support_radius 0 takes d_K from the principal-axes box,
+  // as resolveSupportRadius does; the paper preset keeps the paper's axis-aligned box.
+  const mesh::TriangleMesh m = mesh::makeBumpySphere (1.0, 3, 10, 0.25, 11);
+  const Eigen::Matrix3d r =
+      Eigen::AngleAxisd (0.9, Eigen::Vector3d (1.0, -2.0, 0.5).normalized())
+          .toRotationMatrix();
+  std::vector<Eigen::Vector3d> v = m.vertices();
+  for (auto& p : v)
+    p = r * p;
+  mesh::TriangleMesh turned;
+  std::string error;
+  ASSERT_TRUE (turned.build (std::move (v), m.faces(), {}, &error)) << error;
+  features::MCHMMSettings s;
+  s.compute_saliency = false;
+  s.smoothing_scale = 0.0;
+  const features::MCHMMSettings paper = features::MCHMMSettings::paper();
+  double d[2][2];
+  for (int k = 0; k < 2; ++k) {
+    const mesh::TriangleMesh& mesh = k == 0 ? m : turned;
+    features::MCHMMDescriber a (s), b (paper);
+    ASSERT_TRUE (a.setMesh (std::make_shared<mesh::TriangleMesh> (mesh), &error))
+        << error;
+    ASSERT_TRUE (b.setMesh (std::make_shared<mesh::TriangleMesh> (mesh), &error))
+        << error;
+    d[k][0] = a.supportRadius();
+    d[k][1] = b.supportRadius();
+    features::MCHMMSettings resolved = s;
+    EXPECT_DOUBLE_EQ (features::resolveSupportRadius (resolved, mesh), d[k][0]);
+    EXPECT_DOUBLE_EQ (d[k][1], 0.05 * mesh.boundingBoxDiagonal());
+  }
+  EXPECT_NEAR (d[1][0] / d[0][0], 1.0, 1e-9);
+  EXPECT_GT (std::abs (d[1][1] / d[0][1] - 1.0), 1e-3); // the axis-aligned box turns
+}
+
 TEST (MCHMMSettings, Presets)
 {
   features::MCHMMSettings s;

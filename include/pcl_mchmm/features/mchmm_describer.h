@@ -38,7 +38,7 @@ struct MCHMMSettings {
 
   /// The paper's descriptor, for reproduction: observations [si, bv, sv, nd], the
   /// quadric fit over 4 mean edge lengths, one EM restart from the best of 10 k-means++
-  /// runs, EM tolerance 1e-6.
+  /// runs, EM tolerance 1e-6, d_K from the axis-aligned bounding box.
   static MCHMMSettings
   paper ();
 
@@ -63,8 +63,7 @@ struct MCHMMSettings {
   /// (default PrincipalAxes: a rotated mesh gets the same d_K and keypoints;
   /// AxisAligned is the paper's box, which TOSCA's protocol keeps). Applied by
   /// resolveSupportRadius(), which MCHMMEstimation, MeshSaliencyKeypoint and every app
-  /// call; MCHMMDescriber::setMesh on unresolved settings (support_radius <= 0) takes
-  /// d_K from the axis-aligned box.
+  /// call, and by MCHMMDescriber::setMesh on unresolved settings (support_radius <= 0).
   mesh::BoundingBoxType support_box = mesh::BoundingBoxType::PrincipalAxes;
   geometry::CurvatureSettings curvature;
   /// Quadric-fit radius as a fraction of d_K; when > 0 it overrides

@@ -336,11 +336,11 @@ public:
       out->self_score[0][i] = signature.self_score[0];
       out->self_score[1][i] = signature.self_score[1];
     }
-    // A prepared describer's curvature and saliency were timed when it was prepared
-    // (see main).
+    // Curvature and saliency: the describer's preparation for this mesh, here or, for
+    // the reference, in main (each describer is prepared once and describes once).
     const auto& t = describer->timings();
-    timings_.curvature += ctx.prepared ? t.curvature : t.curvature - before.curvature;
-    timings_.saliency += ctx.prepared ? t.saliency : t.saliency - before.saliency;
+    timings_.curvature += t.curvature;
+    timings_.saliency += t.saliency;
     timings_.rings += t.rings - before.rings;
     timings_.observations += t.observations - before.observations;
     timings_.hmm += t.hmm - before.hmm;

@@ -129,16 +129,8 @@ run (int argc, char** argv)
       "up",
       apps::bound (up_text, "x|y|z"),
       "the model's up axis (the turntable axis)") (
-      "focal", apps::bound (scanner.focal_length_px, "F"), "focal length, pixels") (
-      "width", apps::bound (scanner.width, "W"), "image width, pixels") (
-      "height", apps::bound (scanner.height, "H"), "image height, pixels") (
-      "noise",
-      apps::bound (scanner.noise_sigma, "S"),
-      "Gaussian depth noise along each ray, mm") (
-      "max-incidence",
-      apps::bound (scanner.max_incidence_deg, "A"),
-      "no return beyond this incidence angle, degrees") (
       "seed", apps::bound (seed, "S"), "noise seed (view k uses its own stream)");
+  apps::addScannerOptions (cli, scanner);
   if (const auto status = cli.parse (argc, argv))
     return *status;
   std::vector<double> elevations;

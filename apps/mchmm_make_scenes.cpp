@@ -125,21 +125,12 @@ run (int argc, char** argv)
       "size the recognizer scales its library to; mchmm_eval_recognition refuses "
       "scenes whose range differs from its --model-size)") (
       "models-per-scene", apps::bound (models_per_scene, "A,B"), "models per scene") (
-      "width", apps::bound (settings.width, "W"), "image width, pixels (2..16384)") (
-      "height", apps::bound (settings.height, "H"), "image height, pixels (2..16384)") (
-      "focal", apps::bound (settings.focal_length_px, "F"), "focal length, pixels") (
       "standoff",
       apps::bound (settings.standoff, "D"),
       "camera distance to the scene centre, mm") (
       "elevation",
       apps::bound (settings.elevation_deg, "E"),
       "camera elevation above the table, degrees") (
-      "noise",
-      apps::bound (settings.noise_sigma, "S"),
-      "depth noise sigma along the rays, mm") (
-      "max-incidence",
-      apps::bound (settings.max_incidence_deg, "A"),
-      "no return beyond this incidence angle, degrees") (
       "front-probability",
       apps::bound (settings.front_probability, "P"),
       "placement mix: probability of a model in front of another") (
@@ -149,6 +140,7 @@ run (int argc, char** argv)
       "rotation",
       apps::bound (rotation, "uniform|upright"),
       "orientation sampling (upright uses +y as up)");
+  apps::addScannerOptions (cli, settings);
   cli.addCheck ([&] (const po::variables_map&) -> std::string {
     double x = 0.0, y = 0.0;
     if (count <= 0 || count > 100000)
@@ -162,9 +154,6 @@ run (int argc, char** argv)
       return "--models-per-scene needs MIN,MAX integers";
     settings.min_models = static_cast<int> (x);
     settings.max_models = static_cast<int> (y);
-    for (const int side : {settings.width, settings.height})
-      if (side < 2 || side > 16384)
-        return "--width and --height need an integer in 2..16384";
     if (rotation != "uniform" && rotation != "upright")
       return "--rotation must be uniform or upright";
     settings.rotation_mode = rotation == "uniform"

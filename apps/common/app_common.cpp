@@ -454,6 +454,29 @@ addScoreOptions (CommandLine& cli, hmm::ScoreMatrixSettings& settings)
   });
 }
 
+void
+addScannerOptions (CommandLine& cli, recognition::SceneSettings& scanner)
+{
+  po::options_description g ("Virtual range scanner", 100, 50);
+  g.add_options() (
+      "width", bound (scanner.width, "W"), "image width, pixels (2..16384)") (
+      "height", bound (scanner.height, "H"), "image height, pixels (2..16384)") (
+      "focal", bound (scanner.focal_length_px, "F"), "focal length, pixels") (
+      "noise",
+      bound (scanner.noise_sigma, "S"),
+      "Gaussian depth noise along each ray, mm") (
+      "max-incidence",
+      bound (scanner.max_incidence_deg, "A"),
+      "no return beyond this incidence angle, degrees");
+  cli.addGroup (g);
+  cli.addCheck ([&scanner] (const po::variables_map&) -> std::string {
+    for (const int side : {scanner.width, scanner.height})
+      if (side < 2 || side > 16384)
+        return "--width and --height need an integer in 2..16384";
+    return "";
+  });
+}
+
 bool
 prepareOutputPath (const std::string& path)
 {

@@ -8,6 +8,7 @@
 
 #include <pcl_mchmm/features/mchmm_describer.h>
 #include <pcl_mchmm/hmm/score_matrix.h>
+#include <pcl_mchmm/recognition/scene_generator.h>
 
 #include <boost/program_options.hpp>
 
@@ -175,6 +176,12 @@ registrationDescriptorDefaults (features::MCHMMSettings& settings);
  * --unnormalized, --prefilter K. */
 void
 addScoreOptions (CommandLine& cli, hmm::ScoreMatrixSettings& settings);
+
+/** \brief The virtual range scanner's flags bound to `scanner` (its values are the
+ * defaults --help shows): --width, --height (2..16384, checked), --focal, --noise,
+ * --max-incidence. Shared by mchmm_make_scenes and mchmm_make_multiview. */
+void
+addScannerOptions (CommandLine& cli, recognition::SceneSettings& scanner);
 
 /** \brief Checks, before a long run, that `path` can be written later: creates its
  * folder and tries a scratch file there. Prints an error and returns false when it

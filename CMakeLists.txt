@@ -45,6 +45,12 @@ endif()
 if(PCL_MCHMM_SANITIZE OR PCL_MCHMM_BUILD_FUZZERS)
   add_compile_options(-fsanitize=address,undefined -fsanitize=float-cast-overflow
                       -fno-sanitize-recover=all -fno-omit-frame-pointer -g)
+  # Eigen switches to its own offset-pointer aligned malloc when __SANITIZE_ADDRESS__ is
+  # defined, while Debian's uninstrumented PCL frees Eigen storage with plain free(): the
+  # two copies of the inline allocator then disagree across the library boundary (ASan
+  # "free on address which was not malloc()-ed" inside PCL's SHOT and RANSAC). glibc's
+  # malloc is 16-byte aligned, which is all Eigen asks for here, so keep PCL's choice.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
   add_link_options(-fsanitize=address,undefined)
 endif()
 if(PCL_MCHMM_BUILD_FUZZERS)

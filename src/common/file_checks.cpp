@@ -1,6 +1,7 @@
 #include <pcl_mchmm/common/file_checks.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -421,9 +422,18 @@ checkPCDData (const std::string& bytes, std::string* error, const std::string& n
   std::set<std::string> seen;
   std::string data;
   while (data.empty()) {
+    const std::size_t line_start = pos;
     if (!nextLine (bytes, pos, line))
       return fail (error, name, "the header has no DATA line (or it does not end)");
     const std::vector<std::string> w = splitWords (line);
+    // PCL's header reader skips only lines that are empty to the byte; one holding
+    // nothing but white space (a lone '\r') ends its header there, and it then reads
+    // the body with no fields (a fuzzer's SEGV).
+    if (w.empty() && pos - line_start > 1)
+      return fail (error,
+                   name,
+                   "a header line holds only white space (PCL would end the header "
+                   "there)");
     if (w.empty() || w[0][0] == '#')
       continue;
     std::string key = w[0] == "COLUMNS" ? "FIELDS" : w[0];
@@ -510,8 +520,48 @@ checkPCDData (const std::string& bytes, std::string* error, const std::string& n
   bool fits = true;
   if (data == "binary")
     fits = left >= total;
-  else if (data == "ascii")
+  else if (data == "ascii") {
     fits = points == 0 || left + 1 >= 2 * points * values_per_point;
+    // A line with fewer values than a point: PCL warns ("possibly malformed") and
+    // reads on, so the cloud would hold made-up or shifted points; refuse it as
+    // corrupt. PCL's rules: lines end at '\n', are trimmed of white space, empty ones
+    // are skipped, tokens are split at '\t', '\r' and ' ', and lines after the
+    // announced points are ignored.
+    std::uint64_t line_number = 0, point = 0;
+    for (std::size_t begin = pos; fits && point < points && begin < bytes.size();) {
+      std::size_t end = bytes.find ('\n', begin);
+      if (end == std::string::npos)
+        end = bytes.size();
+      ++line_number;
+      const auto space = [] (char c) {
+        return std::isspace (static_cast<unsigned char> (c)) != 0;
+      };
+      std::size_t first = begin, last = end;
+      while (first < last && space (bytes[first]))
+        ++first;
+      while (last > first && space (bytes[last - 1]))
+        --last;
+      std::uint64_t tokens = 0;
+      bool in_token = false;
+      for (std::size_t i = first; i < last; ++i) {
+        const char c = bytes[i];
+        const bool separator = c == ' ' || c == '\t' || c == '\r';
+        if (!separator && !in_token)
+          ++tokens;
+        in_token = !separator;
+      }
+      begin = end + 1;
+      if (tokens == 0)
+        continue;
+      if (tokens < values_per_point)
+        return fail (error,
+                     name,
+                     "ascii data line " + std::to_string (line_number) + " holds " +
+                         std::to_string (tokens) + " values, a point needs " +
+                         std::to_string (values_per_point));
+      ++point;
+    }
+  }
   else {
     // binary_compressed: two little-endian uint32 sizes, then the LZF block.
     fits = left >= 8;

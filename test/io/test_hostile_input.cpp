@@ -185,7 +185,9 @@ TEST (HostilePCD, EveryRegressionReproducerIsRejectedCleanly)
                            "compressed_sizes_lie.pcd",
                            "type_f_size_2.pcd",
                            "size_without_fields.pcd",
-                           "count_zero.pcd"}) {
+                           "count_zero.pcd",
+                           "header_line_of_white_space_and_short_lines.pcd",
+                           "header_line_of_white_space.pcd"}) {
     const std::string path = fuzzCorpus ("regression", "pcd", name);
     expectMeshRejected (path);
     // The keypoint path (--keypoints) and the caches read PCD through the same check.
@@ -193,6 +195,33 @@ TEST (HostilePCD, EveryRegressionReproducerIsRejectedCleanly)
     std::string error;
     EXPECT_FALSE (io::loadPCDFileChecked (path, keypoints, &error)) << name;
     EXPECT_TRUE (keypoints.empty());
+  }
+}
+
+TEST (HostilePCD, AsciiLinesMustHoldAWholePointAndHeaderLinesMustNotBeBlank)
+{
+  // A header line of white space only ends PCL's header, which then reads the body
+  // with no fields: the fuzzer's SEGV in PCDReader::read (regressions
+  // header_line_of_white_space*.pcd). A data line with fewer values than a point is
+  // corrupt (PCL would warn and read on); PCL trims each line first, so a trailing
+  // vertical tab is no value; empty lines and lines after the last point do not count.
+  const std::string header = "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\n"
+                             "COUNT 1 1 1\nWIDTH 3\nHEIGHT 1\nPOINTS 3\nDATA ascii\n";
+  std::string error;
+  EXPECT_TRUE (checkPCDData (header + "0 0 0\n\n1 0 0\r\n 2 0 0 \nshort\n", &error))
+      << error;
+  // A header line of white space only ends PCL's header (regression
+  // header_line_of_white_space.pcd); an empty one is skipped.
+  EXPECT_TRUE (checkPCDData ("\n" + header + "0 0 0\n1 0 0\n2 0 0\n", &error)) << error;
+  EXPECT_FALSE (checkPCDData ("\r\n" + header + "0 0 0\n1 0 0\n2 0 0\n", &error));
+  EXPECT_FALSE (checkPCDData (" \n" + header + "0 0 0\n1 0 0\n2 0 0\n", &error));
+  // (Values long enough for the size check, which comes first, to pass.)
+  for (const std::string body : {"0.25 0.25 0.25\n1.25 0.25\n2.25 0.25 0.25\n",
+                                 "0.25 0.25 0.25\n1.25 0.25 0.25\n2.25 0.25 \v\n",
+                                 "0.25 0.25 0.25\n\n\n1.25\n2.25 0.25 0.25\n"}) {
+    error.clear();
+    EXPECT_FALSE (checkPCDData (header + body, &error)) << body;
+    EXPECT_NE (error.find ("a point needs 3"), std::string::npos) << error;
   }
 }
 

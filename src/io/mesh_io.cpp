@@ -16,6 +16,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <sstream>
 
@@ -352,6 +353,10 @@ loadPolygonMesh (const std::string& path,
   if (!hasXYZ (mesh.cloud)) {
     mesh = pcl::PolygonMesh();
     return fail (error, path + ": the file has no x, y, z vertex fields");
+  }
+  if (static_cast<std::uint64_t> (mesh.cloud.width) * mesh.cloud.height == 0) {
+    mesh = pcl::PolygonMesh();
+    return fail (error, path + ": the file holds no vertices");
   }
   if (!mesh.polygons.empty())
     return true;

@@ -196,6 +196,14 @@ TEST (HostilePCD, EveryRegressionReproducerIsRejectedCleanly)
     EXPECT_FALSE (io::loadPCDFileChecked (path, keypoints, &error)) << name;
     EXPECT_TRUE (keypoints.empty());
   }
+  // A well-formed file of no points (the fuzzer's UBSan report: PCL's conversion
+  // indexes an empty cloud) is no mesh, and an empty keypoint cloud.
+  const std::string path = fuzzCorpus ("regression", "pcd", "no_points.pcd");
+  expectMeshRejected (path);
+  pcl::PointCloud<pcl::PointXYZ> keypoints;
+  std::string error;
+  EXPECT_TRUE (io::loadPCDFileChecked (path, keypoints, &error)) << error;
+  EXPECT_TRUE (keypoints.empty());
 }
 
 TEST (HostilePCD, AsciiLinesMustHoldAWholePointAndHeaderLinesMustNotBeBlank)

@@ -5,6 +5,7 @@
 #include <pcl/point_cloud.h>
 #include <pcl/PolygonMesh.h>
 
+#include <cstdint>
 #include <functional>
 #include <string>
 
@@ -51,12 +52,16 @@ toTypedCloud (bool loaded,
               std::string* error)
 {
   cloud.clear();
-  return loaded &&
-         fromBlobChecked (
-             blob,
-             path,
-             [&] (const pcl::PCLPointCloud2& b) { pcl::fromPCLPointCloud2 (b, cloud); },
-             error);
+  return loaded && fromBlobChecked (
+                       blob,
+                       path,
+                       [&] (const pcl::PCLPointCloud2& b) {
+                         // PCL's conversion takes &cloud[0] even of an empty cloud
+                         // (undefined behaviour; UBSan on a fuzzed "POINTS 0" file).
+                         if (static_cast<std::uint64_t> (b.width) * b.height > 0)
+                           pcl::fromPCLPointCloud2 (b, cloud);
+                       },
+                       error);
 }
 
 /** \brief Typed PCD load (as pcl::io::loadPCDFile), checked first. */

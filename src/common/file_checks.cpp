@@ -436,6 +436,14 @@ checkPCDData (const std::string& bytes, std::string* error, const std::string& n
                    "there)");
     if (w.empty() || w[0][0] == '#')
       continue;
+    // Header words are printable ASCII: a field name holding NUL or high bytes reached
+    // PCL's conversion as a heap overflow in the fuzzer.
+    for (const char c : line)
+      if ((c < 0x20 || c > 0x7e) && c != '\t' && c != '\r')
+        return fail (error,
+                     name,
+                     "a header line holds a control or non-ASCII byte (" +
+                         std::to_string (static_cast<unsigned char> (c)) + ")");
     std::string key = w[0] == "COLUMNS" ? "FIELDS" : w[0];
     if (!seen.insert (key).second)
       return fail (error, name, key + " appears twice");

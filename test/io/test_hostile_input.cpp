@@ -187,7 +187,8 @@ TEST (HostilePCD, EveryRegressionReproducerIsRejectedCleanly)
                            "size_without_fields.pcd",
                            "count_zero.pcd",
                            "header_line_of_white_space_and_short_lines.pcd",
-                           "header_line_of_white_space.pcd"}) {
+                           "header_line_of_white_space.pcd",
+                           "field_name_with_nul_bytes.pcd"}) {
     const std::string path = fuzzCorpus ("regression", "pcd", name);
     expectMeshRejected (path);
     // The keypoint path (--keypoints) and the caches read PCD through the same check.

@@ -496,6 +496,40 @@ checkPCDData (const std::string& bytes, std::string* error, const std::string& n
     else
       return fail (error, name, "unknown header keyword '" + w[0] + "'");
   }
+  // PCL's header reader does not stop at DATA: it reads on, skipping empty and comment
+  // lines, and takes every following line whose first word begins with a keyword as
+  // header too, until another line. A FIELDS or SIZE line there re-defines the points
+  // PCL then reads (the fuzzer's heap overflow in pcl::fromPCLPointCloud2).
+  for (std::size_t p = pos; p < bytes.size();) {
+    std::size_t end = bytes.find ('\n', p);
+    if (end == std::string::npos)
+      end = bytes.size();
+    const std::string raw = bytes.substr (p, end - p);
+    p = end + 1;
+    if (raw.empty())
+      continue;
+    const std::vector<std::string> w = splitWords (raw);
+    if (w.empty() || w[0][0] != '#') {
+      static const char* const kKeywords[] = {"VERSION",
+                                              "FIELDS",
+                                              "COLUMNS",
+                                              "SIZE",
+                                              "TYPE",
+                                              "COUNT",
+                                              "WIDTH",
+                                              "HEIGHT",
+                                              "VIEWPOINT",
+                                              "POINTS",
+                                              "DATA"};
+      for (const char* k : kKeywords)
+        if (!w.empty() && w[0].compare (0, std::strlen (k), k) == 0)
+          return fail (error,
+                       name,
+                       "a header keyword (" + std::string (k) +
+                           ") follows DATA, which PCL would read as header");
+      break;
+    }
+  }
   if (fields.empty() || sizes.size() != fields.size() ||
       types.size() != fields.size() || !seen.count ("WIDTH") || !seen.count ("POINTS"))
     return fail (error, name, "the header needs FIELDS, SIZE, TYPE, WIDTH and POINTS");

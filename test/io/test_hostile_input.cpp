@@ -188,7 +188,8 @@ TEST (HostilePCD, EveryRegressionReproducerIsRejectedCleanly)
                            "count_zero.pcd",
                            "header_line_of_white_space_and_short_lines.pcd",
                            "header_line_of_white_space.pcd",
-                           "field_name_with_nul_bytes.pcd"}) {
+                           "field_name_with_nul_bytes.pcd",
+                           "keyword_after_data.pcd"}) {
     const std::string path = fuzzCorpus ("regression", "pcd", name);
     expectMeshRejected (path);
     // The keypoint path (--keypoints) and the caches read PCD through the same check.
@@ -224,6 +225,10 @@ TEST (HostilePCD, AsciiLinesMustHoldAWholePointAndHeaderLinesMustNotBeBlank)
   EXPECT_TRUE (checkPCDData ("\n" + header + "0 0 0\n1 0 0\n2 0 0\n", &error)) << error;
   EXPECT_FALSE (checkPCDData ("\r\n" + header + "0 0 0\n1 0 0\n2 0 0\n", &error));
   EXPECT_FALSE (checkPCDData (" \n" + header + "0 0 0\n1 0 0\n2 0 0\n", &error));
+  // PCL reads keyword lines after DATA as header (regression keyword_after_data.pcd).
+  EXPECT_FALSE (
+      checkPCDData (header + "# comment\nFIELDS a b c\n0 0 0\n1 0 0\n2 0 0\n", &error));
+  EXPECT_NE (error.find ("follows DATA"), std::string::npos) << error;
   // (Values long enough for the size check, which comes first, to pass.)
   for (const std::string body : {"0.25 0.25 0.25\n1.25 0.25\n2.25 0.25 0.25\n",
                                  "0.25 0.25 0.25\n1.25 0.25 0.25\n2.25 0.25 \v\n",

@@ -33,20 +33,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-/** A file path as given, or a bare name looked up in the data folder's models/. */
-std::string
-resolveModel (const std::string& name)
-{
-  if (fileExists (name))
-    return name;
-  for (const std::string& candidate : {"models/" + name + ".off",
-                                       "models/" + name + ".ply",
-                                       "models/" + name + ".obj"})
-    if (fileExists (dataPath (candidate)))
-      return dataPath (candidate);
-  return "";
-}
-
 bool
 parseList (const std::string& text, std::vector<double>& out)
 {
@@ -160,7 +146,7 @@ run (int argc, char** argv)
     pcl::console::print_error ("error: %s\n", error.c_str());
     return 2;
   }
-  const std::string path = resolveModel (model_name);
+  const std::string path = apps::resolveModelPath (model_name);
   if (path.empty()) {
     pcl::console::print_error ("error: model '%s' not found\n", model_name.c_str());
     return 1;

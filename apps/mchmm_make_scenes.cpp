@@ -43,25 +43,6 @@ parsePair (const std::string& text, double& a, double& b)
   return end != second && *end == '\0';
 }
 
-/** A file path as given, or a bare name looked up in the data folder. Empty when
- * nothing exists. */
-std::string
-resolveModel (const std::string& name)
-{
-  if (fileExists (name))
-    return name;
-  for (const std::string& candidate : {"models/" + name + ".off",
-                                       "models/" + name + ".ply",
-                                       "models/" + name + ".obj",
-                                       "uwa/" + name + ".ply",
-                                       "uwa/" + name + ".off"}) {
-    const std::string path = dataPath (candidate);
-    if (fileExists (path))
-      return path;
-  }
-  return "";
-}
-
 bool
 loadModel (const std::string& path, mesh::TriangleMesh& mesh, std::string& error)
 {
@@ -176,7 +157,7 @@ run (int argc, char** argv)
   nlohmann::json library = nlohmann::json::array();
   std::vector<std::string> files;
   for (const auto& name : model_args) {
-    const std::string path = resolveModel (name);
+    const std::string path = apps::resolveModelPath (name);
     if (path.empty()) {
       pcl::console::print_error ("error: model '%s' not found (neither a file nor a "
                                  "name in %s/models or /uwa)\n",

@@ -157,23 +157,6 @@ addRecognitionOptions (CommandLine& cli,
   });
 }
 
-/** A file path as given, or a bare name looked up in the data folder. */
-inline std::string
-resolveModelPath (const std::string& name)
-{
-  if (fileExists (name))
-    return name;
-  for (const std::string& c : {"models/" + name + ".off",
-                               "models/" + name + ".ply",
-                               "uwa/" + name + ".ply",
-                               "uwa/" + name + ".pcd"}) {
-    const std::string p = dataPath (c);
-    if (fileExists (p))
-      return p;
-  }
-  return "";
-}
-
 /** Loads a scene mesh; faces are oriented towards `viewpoint` (the scanner). A point
  * cloud without faces is triangulated with `cloud` (io::triangulatePointCloud). */
 inline std::shared_ptr<mesh::TriangleMesh>

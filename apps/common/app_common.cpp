@@ -1,6 +1,7 @@
 #include "app_common.h"
 
 #include <pcl_mchmm/common/atomic_write.h>
+#include <pcl_mchmm/common/data_directory.h>
 #include <pcl_mchmm/common/gnuplot.h>
 #include <pcl_mchmm/io/mesh_io.h>
 
@@ -475,6 +476,24 @@ addScannerOptions (CommandLine& cli, recognition::SceneSettings& scanner)
         return "--width and --height need an integer in 2..16384";
     return "";
   });
+}
+
+std::string
+resolveModelPath (const std::string& name)
+{
+  if (fileExists (name))
+    return name;
+  for (const std::string& candidate : {"models/" + name + ".off",
+                                       "models/" + name + ".ply",
+                                       "models/" + name + ".obj",
+                                       "uwa/" + name + ".ply",
+                                       "uwa/" + name + ".off",
+                                       "uwa/" + name + ".pcd"}) {
+    const std::string path = dataPath (candidate);
+    if (fileExists (path))
+      return path;
+  }
+  return "";
 }
 
 bool

@@ -189,6 +189,12 @@ addScannerOptions (CommandLine& cli, recognition::SceneSettings& scanner);
 bool
 prepareOutputPath (const std::string& path);
 
+/** \brief A model file path as given, or a bare name looked up in the data folder
+ * (models/NAME.off|.ply|.obj, then uwa/NAME.ply|.off|.pcd). Empty when nothing exists.
+ */
+std::string
+resolveModelPath (const std::string& name);
+
 /** \brief A 4x4 pose as a JSON array of 16 numbers, row by row. */
 nlohmann::json
 rowMajor (const Eigen::Matrix4d& m);

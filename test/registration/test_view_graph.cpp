@@ -11,6 +11,8 @@
 
 #include <Eigen/Geometry>
 
+#include "pose_test_utils.h"
+
 #include <cmath>
 #include <random>
 
@@ -21,21 +23,8 @@ namespace {
 
 constexpr double kDeg = M_PI / 180.0;
 
-Eigen::Matrix4d
-rigid (double angle, const Eigen::Vector3d& axis, const Eigen::Vector3d& t)
-{
-  Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
-  m.topLeftCorner<3, 3>() =
-      Eigen::AngleAxisd (angle, axis.normalized()).toRotationMatrix();
-  m.topRightCorner<3, 1>() = t;
-  return m;
-}
-
-double
-rotationError (const Eigen::Matrix4d& a, const Eigen::Matrix4d& b)
-{
-  return mesh::rotationErrorDegrees (a.topLeftCorner<3, 3>(), b.topLeftCorner<3, 3>());
-}
+using test::rigid;
+using test::rotationError;
 
 /// A turntable: view v sees an object of radius ~0.1 (metres) at the origin of the
 /// world from 0.6 away, after the table turned by v * 360 / n degrees; alternate views

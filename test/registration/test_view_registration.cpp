@@ -16,6 +16,8 @@
 
 #include <Eigen/Geometry>
 
+#include "pose_test_utils.h"
+
 #include <cmath>
 #include <limits>
 
@@ -24,21 +26,8 @@ using namespace pcl_mchmm::registration;
 
 namespace {
 
-Eigen::Matrix4d
-rigid (double angle, const Eigen::Vector3d& axis, const Eigen::Vector3d& t)
-{
-  Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
-  m.topLeftCorner<3, 3>() =
-      Eigen::AngleAxisd (angle, axis.normalized()).toRotationMatrix();
-  m.topRightCorner<3, 1>() = t;
-  return m;
-}
-
-double
-rotationError (const Eigen::Matrix4d& a, const Eigen::Matrix4d& b)
-{
-  return mesh::rotationErrorDegrees (a.topLeftCorner<3, 3>(), b.topLeftCorner<3, 3>());
-}
+using test::rigid;
+using test::rotationError;
 
 double
 translationError (const Eigen::Matrix4d& a, const Eigen::Matrix4d& b)

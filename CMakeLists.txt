@@ -43,8 +43,10 @@ if(PCL_MCHMM_USE_CCACHE)
 endif()
 
 if(PCL_MCHMM_SANITIZE OR PCL_MCHMM_BUILD_FUZZERS)
+  # -g1 (line tables) is enough for a report's file:line, at about half the compile time
+  # of -g on these template-heavy sources.
   add_compile_options(-fsanitize=address,undefined -fsanitize=float-cast-overflow
-                      -fno-sanitize-recover=all -fno-omit-frame-pointer -g)
+                      -fno-sanitize-recover=all -fno-omit-frame-pointer -g1)
   # Eigen switches to its own offset-pointer aligned malloc when __SANITIZE_ADDRESS__ is
   # defined, while Debian's uninstrumented PCL frees Eigen storage with plain free(): the
   # two copies of the inline allocator then disagree across the library boundary (ASan

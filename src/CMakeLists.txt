@@ -73,6 +73,15 @@ target_include_directories(pcl_mchmm_core PUBLIC
   $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(pcl_mchmm_core PUBLIC Eigen3::Eigen)
+# Debian's PCL 1.13 is compiled as C++14, where EIGEN_MAKE_ALIGNED_OPERATOR_NEW gives
+# pcl::PointCloud & co. class-specific (aligned) operator new/delete; compiled as C++17,
+# Eigen 3.4 empties the macro, so the inline code both sides emit (shared_ptr deleters
+# among them) disagrees on how a PCL object is freed, and the dynamic linker binds PCL's
+# calls to our copies. ASan reports it as an alloc-dealloc mismatch inside PCL's
+# GeometricConsistencyGrouping. Keeping the C++14 definition makes both sides agree
+# (PCL 1.14's own config exports the same definition, PCL pull request 5793); PUBLIC, so
+# a consumer's inline code agrees too.
+target_compile_definitions(pcl_mchmm_core PUBLIC EIGEN_HAS_CXX17_OVERALIGN=0)
 # nlohmann_json (header-only) reads the scene ground truth; BUILD_INTERFACE keeps it out
 # of the installed package's link interface.
 find_package(nlohmann_json 3 REQUIRED)

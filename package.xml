@@ -14,11 +14,13 @@
   <buildtool_depend>cmake</buildtool_depend>
   <buildtool_depend>pkg-config</buildtool_depend>
 
-  <!-- Library and apps: PCL 1.13 (with its VTK and OpenMP), Eigen, Boost.Program_options, nlohmann-json. -->
+  <!-- Library and apps: PCL 1.13 (with its VTK and OpenMP), Eigen, Boost.Program_options, nlohmann-json,
+       tinyobjloader (OBJ files). -->
   <depend>libpcl-all-dev</depend>
   <depend>eigen</depend>
   <depend>boost</depend>
   <build_depend>nlohmann-json-dev</build_depend>
+  <depend>tinyobjloader</depend>
   <!-- The apps' plots (PNG curves and heat maps) run gnuplot. -->
   <exec_depend>gnuplot</exec_depend>
 

@@ -9,11 +9,13 @@
 add_library(pcl_mchmm_fuzz_targets STATIC
   fuzz_targets.cpp
   ${PROJECT_SOURCE_DIR}/src/io/mesh_io.cpp
-  ${PROJECT_SOURCE_DIR}/src/io/checked_io.cpp)
+  ${PROJECT_SOURCE_DIR}/src/io/checked_io.cpp
+  ${PROJECT_SOURCE_DIR}/src/io/obj_reader.cpp)
 target_include_directories(pcl_mchmm_fuzz_targets SYSTEM PUBLIC ${PCL_INCLUDE_DIRS})
 target_include_directories(pcl_mchmm_fuzz_targets PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(pcl_mchmm_fuzz_targets PUBLIC ${PCL_DEFINITIONS})
-target_link_libraries(pcl_mchmm_fuzz_targets PUBLIC pcl_mchmm_core ${PCL_LIBRARIES})
+target_link_libraries(pcl_mchmm_fuzz_targets PUBLIC pcl_mchmm_core ${PCL_LIBRARIES}
+                      tinyobjloader::tinyobjloader)
 
 if(PCL_MCHMM_BUILD_TESTS)
   add_executable(replay_corpus replay_corpus.cpp)
@@ -25,7 +27,7 @@ if(PCL_MCHMM_BUILD_TESTS)
 endif()
 
 if(PCL_MCHMM_BUILD_FUZZERS)
-  foreach(pair off:fuzzOFF ply:fuzzPLY pcd:fuzzPCD conf:fuzzConf signature:fuzzSignaturePCD
+  foreach(pair off:fuzzOFF ply:fuzzPLY pcd:fuzzPCD obj:fuzzOBJ conf:fuzzConf signature:fuzzSignaturePCD
                scene_json:fuzzSceneJSON)
     string(REPLACE ":" ";" pair "${pair}")
     list(GET pair 0 target)

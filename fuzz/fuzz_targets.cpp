@@ -104,6 +104,14 @@ fuzzPCD (const std::string& bytes)
 }
 
 void
+fuzzOBJ (const std::string& bytes)
+{
+  const std::string path = writeTemporary (bytes, ".obj");
+  loadMeshFile (path);
+  std::remove (path.c_str());
+}
+
+void
 fuzzConf (const std::string& bytes)
 {
   std::vector<mesh::ScanPose> poses;
@@ -169,6 +177,8 @@ targetByName (const std::string& name)
     return fuzzPLY;
   if (name == "pcd")
     return fuzzPCD;
+  if (name == "obj")
+    return fuzzOBJ;
   if (name == "conf")
     return fuzzConf;
   if (name == "signature")

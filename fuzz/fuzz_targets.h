@@ -24,13 +24,16 @@ fuzzPLY (const std::string& bytes); ///< io::loadPolygonMesh (.ply) + typed PLY 
 void
 fuzzPCD (const std::string& bytes); ///< io::loadPolygonMesh (.pcd) + keypoint PCD load
 void
+fuzzOBJ (const std::string& bytes); ///< io::loadPolygonMesh (.obj)
+void
 fuzzConf (const std::string& bytes); ///< mesh::parseStanfordConf
 void
 fuzzSignaturePCD (const std::string& bytes); ///< signature cache: PCD + fromSignature
 void
 fuzzSceneJSON (const std::string& bytes); ///< recognition::parseSceneTruth
 
-/// The target of that name ("off", "ply", "pcd", "conf", "signature", "scene_json");
+/// The target of that name ("off", "ply", "pcd", "obj", "conf", "signature",
+/// "scene_json");
 /// nullptr for another.
 Target
 targetByName (const std::string& name);

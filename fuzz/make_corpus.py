@@ -163,6 +163,37 @@ regression("pcd", "count_zero.pcd",
            pcd_header(["x", "y", "z"], [4, 4, 4], ["F", "F", "F"], [0, 1, 1], 1, 1, "ascii")
            + "0 0\n")
 
+# --- OBJ ------------------------------------------------------------------------------
+# PCL's OBJReader, reached through io::loadPolygonMesh.
+OBJ_TETRA = "".join("v %g %g %g\n" % v for v in TETRA_V) + "".join(
+    "f %d %d %d\n" % tuple(i + 1 for i in f) for f in TETRA_F)
+seed("obj", "tetra.obj", "# tetrahedron\n" + OBJ_TETRA)
+seed("obj", "tetra_normals_texcoords.obj",
+     "".join("v %g %g %g\nvn 0 0 1\nvt 0.5 0.5\n" % v for v in TETRA_V) +
+     "".join("f %d/%d/%d %d/%d/%d %d/%d/%d\n" % sum(((i + 1,) * 3 for i in f), ()) for f in TETRA_F))
+seed("obj", "quad_negative_indices.obj",
+     "o quad\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvn 0 0 1\nf -4//-1 -3//-1 -2//-1 -1//-1\n")
+# Found by fuzz_obj in PCL's OBJReader (a "v" line of one coordinate: it reads the
+# tokens past the end of the line), then what its code shows it trusts: tab-separated
+# vertices (counted by its header pass only when a space follows the "v", written by
+# its read pass all the same), more normals than vertices (written past the cloud),
+# and a material library it would open (/dev/zero: reads forever). tinyobjloader reads
+# OBJ files now; the files that are valid OBJ must load, the others fail cleanly.
+regression("obj", "found_vertex_with_one_coordinate.obj",
+           "# tetrahedron\nv  0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 4\n")
+regression("obj", "valid_tab_separated_vertices.obj", OBJ_TETRA.replace("v ", "v\t"))
+regression("obj", "valid_more_normals_than_vertices.obj",
+           OBJ_TETRA + "vn 0 0 1\n" * 40)
+regression("obj", "valid_material_library_dev_zero.obj", "mtllib /dev/zero\nusemtl a\n" + OBJ_TETRA)
+regression("obj", "face_index_past_vertices.obj", OBJ_TETRA + "f 1 2 9\n")
+regression("obj", "face_index_zero.obj", OBJ_TETRA + "f 0 1 2\n")
+regression("obj", "relative_index_before_first_vertex.obj", OBJ_TETRA + "f -5 -1 -2\n")
+regression("obj", "face_of_two_corners.obj", OBJ_TETRA + "f 1 2\n")
+regression("obj", "vertex_nan.obj", "v nan 0 0\n" + OBJ_TETRA)
+regression("obj", "vertex_beyond_float.obj", "v 1e300 0 0\n" + OBJ_TETRA)
+regression("obj", "no_vertices.obj", "# nothing\nf 1 2 3\n")
+regression("obj", "vertex_not_a_number.obj", "v 0 abc 0\n" + OBJ_TETRA)
+
 # --- Stanford .conf --------------------------------------------------------------------
 seed("conf", "bun.conf",
      "camera 0 0 0 0 0 0 1\n\nbmesh bun000.ply 0 0 0 0 0 0 1\n"

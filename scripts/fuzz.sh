@@ -9,7 +9,7 @@ BUILD_DIR="${PCL_MCHMM_FUZZ_BUILD_DIR:-$ROOT/build-fuzz}"
 SECONDS_PER_TARGET="${1:-60}"
 shift || true
 TARGETS=("$@")
-((${#TARGETS[@]})) || TARGETS=(off ply pcd conf signature scene_json)
+((${#TARGETS[@]})) || TARGETS=(off ply pcd obj conf signature scene_json)
 cmake -S "$ROOT" -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ -DPCL_MCHMM_BUILD_FUZZERS=ON \
   -DPCL_MCHMM_BUILD_TESTS=OFF -DPCL_MCHMM_BUILD_APPS=OFF -DPCL_MCHMM_BUILD_BENCHMARKS=OFF >/dev/null

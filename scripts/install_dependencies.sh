@@ -2,7 +2,7 @@
 # Installs the Debian 12 packages pcl_mchmm needs, only when some are missing (apt-get needs root).
 set -euo pipefail
 PACKAGES=(build-essential cmake pkg-config libpcl-dev libeigen3-dev libboost-dev libboost-program-options-dev libgtest-dev
-          libbenchmark-dev nlohmann-json3-dev
+          libbenchmark-dev nlohmann-json3-dev libtinyobjloader-dev
           ccache gnuplot-nox libxml2-utils xvfb xauth doxygen)
 missing=()
 for p in "${PACKAGES[@]}"; do

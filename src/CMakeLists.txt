@@ -96,7 +96,11 @@ target_compile_options(pcl_mchmm_core PRIVATE -Wall -Wextra)
 set(PCL_MCHMM_IO_SOURCES
   io/mesh_io.cpp
   io/checked_io.cpp
+  io/obj_reader.cpp
 )
+# OBJ files are read by tinyobjloader: PCL's OBJReader is not safe on hostile input
+# (issue #21; checked_io.h says how it fails).
+find_package(tinyobjloader REQUIRED)
 set(PCL_MCHMM_KEYPOINTS_PCL_SOURCES
   keypoints/mesh_saliency_keypoint.cpp
 )
@@ -161,6 +165,7 @@ set(PCL_MCHMM_VTK_LIBRARIES VTK::FiltersModeling VTK::CommonExecutionModel VTK::
     VTK::CommonCore)
 target_link_libraries(pcl_mchmm
   PUBLIC pcl_mchmm_core ${PCL_MCHMM_PCL_PUBLIC_LIBRARIES}
-  PRIVATE ${PCL_MCHMM_PCL_PRIVATE_LIBRARIES} ${PCL_MCHMM_VTK_LIBRARIES})
+  PRIVATE ${PCL_MCHMM_PCL_PRIVATE_LIBRARIES} ${PCL_MCHMM_VTK_LIBRARIES}
+          tinyobjloader::tinyobjloader)
 target_compile_options(pcl_mchmm PRIVATE -Wall -Wextra)
 set_target_properties(pcl_mchmm PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})

@@ -323,22 +323,16 @@ loadPolygonMesh (const std::string& path,
     return true;
   }
 
-  // PLY and PCD go through our own validation first (checked_io.h): PCL's readers
-  // trust their headers.
+  // PLY and PCD go through our own validation first, OBJ through tinyobjloader
+  // (checked_io.h): PCL's readers trust their input.
   bool loaded = false;
   std::string read_error;
   if (ext == ".ply")
     loaded = loadPLYFileChecked (path, mesh, &read_error);
   else if (ext == ".pcd")
     loaded = loadPCDFileChecked (path, mesh.cloud, &read_error);
-  else if (ext == ".obj") {
-    try {
-      loaded = pcl::io::loadOBJFile (path, mesh) >= 0;
-    }
-    catch (const std::exception& e) {
-      read_error = path + ": " + e.what();
-    }
-  }
+  else if (ext == ".obj")
+    loaded = loadOBJFileChecked (path, mesh, &read_error);
   else
     return fail (error,
                  path + ": unknown mesh format '" + ext +

@@ -18,6 +18,8 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cstdint>
+#include <cstdio>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -169,6 +171,80 @@ TEST (HostilePLY, HeaderChecksNameTheProblem)
   text.replace (text.find ("element face 4"), 14, "element face -1");
   EXPECT_FALSE (checkPLYData (text, &error, "t.ply"));
   EXPECT_NE (error.find ("t.ply: bad element line"), std::string::npos) << error;
+}
+
+// --- OBJ
+// ------------------------------------------------------------------------------
+
+TEST (HostileOBJ, EveryRegressionReproducerIsRejectedCleanly)
+{
+  for (const char* name : {"found_vertex_with_one_coordinate.obj",
+                           "face_index_past_vertices.obj",
+                           "face_index_zero.obj",
+                           "relative_index_before_first_vertex.obj",
+                           "face_of_two_corners.obj",
+                           "vertex_nan.obj",
+                           "vertex_beyond_float.obj",
+                           "vertex_not_a_number.obj",
+                           "no_vertices.obj"})
+    expectMeshRejected (fuzzCorpus ("regression", "obj", name));
+}
+
+/// What PCL's OBJReader misread (tab-separated vertices, more normals than vertices, a
+/// material library it would open: /dev/zero) is valid OBJ and loads as the
+/// tetrahedron it holds; so do the seeds (normals and texture coordinates in the
+/// faces, negative indices, a quad).
+TEST (HostileOBJ, ValidFilesLoadWithTheirVerticesAndFaces)
+{
+  struct Expected {
+    const char* kind;
+    const char* name;
+    std::uint32_t vertices;
+    std::size_t faces;
+  };
+  for (const Expected& e :
+       {Expected{"regression", "valid_tab_separated_vertices.obj", 4, 4},
+        Expected{"regression", "valid_more_normals_than_vertices.obj", 4, 4},
+        Expected{"regression", "valid_material_library_dev_zero.obj", 4, 4},
+        Expected{"corpus", "tetra.obj", 4, 4},
+        Expected{"corpus", "tetra_normals_texcoords.obj", 4, 4},
+        Expected{"corpus", "quad_negative_indices.obj", 4, 1}}) {
+    pcl::PolygonMesh mesh;
+    std::string error;
+    ASSERT_TRUE (io::loadPolygonMesh (fuzzCorpus (e.kind, "obj", e.name), mesh, &error))
+        << error;
+    EXPECT_EQ (mesh.cloud.width * mesh.cloud.height, e.vertices) << e.name;
+    ASSERT_EQ (mesh.polygons.size(), e.faces) << e.name;
+  }
+  // The quad's relative indices -4..-1 name vertices 0..3, in order.
+  pcl::PolygonMesh quad;
+  ASSERT_TRUE (io::loadPolygonMesh (
+      fuzzCorpus ("corpus", "obj", "quad_negative_indices.obj"), quad));
+  EXPECT_EQ (quad.polygons[0].vertices, (pcl::Indices{0, 1, 2, 3}));
+}
+
+/// A mesh PCL writes as OBJ reads back with the same vertices and faces.
+TEST (HostileOBJ, FilesWrittenByPCLRoundTrip)
+{
+  const mesh::TriangleMesh sphere = mesh::makeIcosphere (2.0, 2);
+  pcl::PolygonMesh written, read;
+  io::fromTriangleMesh (sphere, written);
+  const std::string path =
+      (std::filesystem::temp_directory_path() / "pcl_mchmm_obj_round_trip.obj")
+          .string();
+  ASSERT_TRUE (io::savePolygonMesh (path, written));
+  std::string error;
+  ASSERT_TRUE (io::loadPolygonMesh (path, read, &error)) << error;
+  std::remove (path.c_str());
+  pcl::PointCloud<pcl::PointXYZ> a, b;
+  pcl::fromPCLPointCloud2 (written.cloud, a);
+  pcl::fromPCLPointCloud2 (read.cloud, b);
+  ASSERT_EQ (a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i)
+    EXPECT_LT ((a[i].getVector3fMap() - b[i].getVector3fMap()).norm(), 1e-3f) << i;
+  ASSERT_EQ (read.polygons.size(), written.polygons.size());
+  for (std::size_t f = 0; f < read.polygons.size(); ++f)
+    EXPECT_EQ (read.polygons[f].vertices, written.polygons[f].vertices) << f;
 }
 
 // --- PCD

@@ -34,6 +34,18 @@ loadPLYFileChecked (const std::string& path,
                     pcl::PolygonMesh& mesh,
                     std::string* error = nullptr);
 
+/** \brief An OBJ mesh (`v` and `f` lines) through tinyobjloader instead of PCL's
+ * OBJReader, which indexes past the tokens of a short `v` or `vn` line, writes more
+ * normals than vertices, counts tab-separated vertices in its header pass but not in
+ * its read pass, and opens any `mtllib` path the file names. Materials, texture
+ * coordinates, normals, lines and points are ignored (the mesh is recomputed from the
+ * faces); every coordinate must be finite and every face index name a vertex.
+ * \return false with a message naming the file; `mesh` is then empty. */
+bool
+loadOBJFileChecked (const std::string& path,
+                    pcl::PolygonMesh& mesh,
+                    std::string* error = nullptr);
+
 /** \brief Converts a checked blob to typed points, catching PCL's exceptions. */
 bool
 fromBlobChecked (const pcl::PCLPointCloud2& blob,

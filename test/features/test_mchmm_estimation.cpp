@@ -10,8 +10,10 @@
 
 #include "geodesic/geodesic_test_utils.h"
 
+#include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <numeric>
 
 using namespace pcl_mchmm;
 
@@ -258,6 +260,73 @@ TEST (MCHMMDescriber, SkippingSaliencyLeavesTheDescriptionsUnchanged)
   EXPECT_NE (error.find ("compute_saliency"), std::string::npos) << error;
 }
 
+/// Issue #20: an unorganized cloud (no polygons) is triangulated by the Feature exactly
+/// as the loaders triangulate a cloud file, so its signatures are those of the mesh
+/// io::triangulatePointCloud makes; a second compute reuses the triangulation.
+TEST (MCHMMEstimation, PointCloudSurfaceIsTriangulatedLikeACloudFile)
+{
+  // The sphere's vertices, shuffled so that no order of the mesh survives.
+  const pcl::PolygonMesh::Ptr sphere = bumpySphere();
+  pcl::PointCloud<pcl::PointXYZ> vertices;
+  pcl::fromPCLPointCloud2 (sphere->cloud, vertices);
+  auto cloud = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+  for (std::size_t i = 0; i < vertices.size(); ++i)
+    cloud->push_back (vertices[(i * 7919) % vertices.size()]);
+  cloud->push_back (pcl::PointXYZ (NAN, NAN, NAN)); // dropped by the triangulation
+  ASSERT_EQ (std::gcd (vertices.size(), std::size_t (7919)), 1u);
+
+  auto triangulated = pcl::make_shared<pcl::PolygonMesh>();
+  ASSERT_TRUE (io::triangulatePointCloud (*cloud, *triangulated));
+  auto keypoints = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+  for (int i = 0; i < 6; ++i)
+    keypoints->push_back (vertices[i * 400]);
+
+  auto describeWith = [&] (bool from_cloud, pcl::PointCloud<MCHMMSignature>& out) {
+    MCHMMEstimation<pcl::PointXYZ> estimation;
+    estimation.setSettings (testSettings());
+    estimation.setInputCloud (keypoints);
+    if (from_cloud)
+      estimation.setSearchSurface (cloud);
+    else
+      estimation.setInputMesh (triangulated);
+    estimation.compute (out);
+    if (from_cloud) { // again, on the triangulation kept from the first compute
+      pcl::PointCloud<MCHMMSignature> again;
+      estimation.compute (again);
+      ASSERT_EQ (again.size(), out.size());
+      EXPECT_EQ (std::memcmp (again.data(), out.data(), out.size() * sizeof (out[0])),
+                 0);
+      EXPECT_EQ (estimation.getSearchSurface()->size(), cloud->size() - 1);
+    }
+  };
+  pcl::PointCloud<MCHMMSignature> from_cloud, from_mesh;
+  describeWith (true, from_cloud);
+  describeWith (false, from_mesh);
+  ASSERT_EQ (from_cloud.size(), keypoints->size());
+  ASSERT_EQ (from_mesh.size(), keypoints->size());
+  int valid = 0;
+  for (std::size_t i = 0; i < from_cloud.size(); ++i) {
+    valid += std::isfinite (from_cloud[i].num_rings) ? 1 : 0;
+    EXPECT_EQ (std::memcmp (&from_cloud[i], &from_mesh[i], sizeof (MCHMMSignature)), 0)
+        << "keypoint " << i;
+  }
+  EXPECT_EQ (valid, 6);
+}
+
+/// A surface that cannot be triangulated (all points on one line) gives an empty
+/// output, not a crash.
+TEST (MCHMMEstimation, UntriangulableCloudGivesEmptyOutput)
+{
+  auto line = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+  for (int i = 0; i < 50; ++i)
+    line->emplace_back (0.01f * i, 0.f, 0.f);
+  MCHMMEstimation<pcl::PointXYZ> estimation;
+  estimation.setInputCloud (line);
+  pcl::PointCloud<MCHMMSignature> out;
+  estimation.compute (out);
+  EXPECT_TRUE (out.empty());
+}
+
 TEST (MCHMMEstimation, BadInputGivesEmptyOutput)
 {
   auto cloud = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
@@ -265,7 +334,7 @@ TEST (MCHMMEstimation, BadInputGivesEmptyOutput)
   MCHMMEstimation<pcl::PointXYZ> estimation;
   estimation.setInputCloud (cloud);
   pcl::PointCloud<MCHMMSignature> out;
-  estimation.compute (out); // no mesh
+  estimation.compute (out); // no mesh, and one point cannot be triangulated
   EXPECT_TRUE (out.empty());
   // Polygons that index past the surface (setSearchSurface forgotten).
   estimation.setPolygons ({pcl::Vertices()});

@@ -27,8 +27,9 @@ namespace pcl_mchmm {
  * get a NaN signature, `output.is_dense = false`, and are counted in the log (PCL
  * convention).
  *
- * The surface must hold finite points only (`pcl_mchmm::io::loadPolygonMesh` compacts
- * range scans).
+ * The surface of a mesh must hold finite points only (`pcl_mchmm::io::loadPolygonMesh`
+ * compacts range scans). A search surface without polygons, or no surface at all (the
+ * input cloud is then the surface), is a point cloud that MeshFeatureBase triangulates.
  */
 template <typename PointInT, typename PointOutT = MCHMMSignature>
 class MCHMMEstimation : public MeshFeatureBase<PointInT, PointOutT> {

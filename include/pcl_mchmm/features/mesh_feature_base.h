@@ -1,5 +1,6 @@
 #pragma once
 
+#include <pcl_mchmm/io/mesh_io.h>
 #include <pcl_mchmm/mesh/bounding_box.h>
 #include <pcl_mchmm/mesh/triangle_mesh.h>
 
@@ -16,7 +17,13 @@ namespace pcl_mchmm {
  * baselines): the mesh input (search surface + polygons, ROPS-style), the support
  * radius (`setRadiusSearch`, default 5% of the bounding-box diagonal), the TriangleMesh
  * built in initCompute (cached while the surface and polygons do not change) and
- * keypoint -> nearest mesh vertex (within d_K). */
+ * keypoint -> nearest mesh vertex (within d_K).
+ *
+ * A search surface given without polygons is a point cloud, triangulated in
+ * initCompute as pcl_mchmm::io::loadPolygonMesh does for a cloud file: an organized
+ * cloud (a range image) over its grid, an unorganized one by greedy projection
+ * (setPointCloudSettings). The surface then becomes the triangulated cloud (non-finite
+ * points dropped, or the voxel grid's points), which getSearchSurface returns. */
 template <typename PointInT, typename PointOutT>
 class MeshFeatureBase : public pcl::Feature<PointInT, PointOutT> {
 public:
@@ -40,6 +47,16 @@ public:
   setPolygons (const std::vector<pcl::Vertices>& polygons)
   {
     polygons_ = polygons;
+    mesh_.reset();
+  }
+  /** \brief How a search surface without polygons (a point cloud) is triangulated
+   * (default: io::PointCloudSettings(); organized clouds use io::RangeScanSettings()).
+   */
+  void
+  setPointCloudSettings (const io::PointCloudSettings& settings)
+  {
+    cloud_settings_ = settings;
+    triangulated_surface_.reset();
     mesh_.reset();
   }
   /** \brief How faces are repaired and oriented when the mesh is built (default:
@@ -93,8 +110,21 @@ protected:
                              *mesh_, mesh::BoundingBoxType::PrincipalAxes);
   }
 
+  /** \brief Replaces a polygon-less search surface by its triangulation (made once per
+   * surface) and sets the faces' orientation in `build_settings`; false (with
+   * PCL_ERROR) when it cannot be triangulated. */
+  bool
+  useTriangulatedSurface (mesh::MeshBuildSettings& build_settings);
+
   std::vector<pcl::Vertices> polygons_;
   mesh::MeshBuildSettings mesh_settings_;
+  io::PointCloudSettings cloud_settings_;
+  /// The last triangulated point cloud: the surface it came from (held, so that its
+  /// address cannot be reused by another cloud), its points and faces.
+  typename pcl::PointCloud<PointInT>::ConstPtr triangulated_from_;
+  typename pcl::PointCloud<PointInT>::ConstPtr triangulated_surface_;
+  std::vector<pcl::Vertices> triangulated_polygons_;
+  bool triangulated_organized_ = false;
   std::shared_ptr<const mesh::TriangleMesh> mesh_;
   const void* mesh_surface_ = nullptr; ///< surface the cached mesh was built from
   std::size_t invalid_count_ = 0;

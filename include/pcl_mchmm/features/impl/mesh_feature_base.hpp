@@ -2,6 +2,7 @@
 
 #include <pcl_mchmm/features/mesh_feature_base.h>
 
+#include <pcl/common/io.h>
 #include <pcl/common/point_tests.h>
 #include <pcl/conversions.h>
 
@@ -35,14 +36,13 @@ MeshFeatureBase<PointInT, PointOutT>::initCompute()
   k_ = search_radius_ > 0.0 ? 0 : 1;
   if (!Base::initCompute())
     return false;
-  if (polygons_.empty()) {
-    PCL_ERROR (
-        "[pcl_mchmm::%s::initCompute] No polygons: call setInputMesh or setPolygons.\n",
-        getClassName().c_str());
+  mesh::MeshBuildSettings build_settings = mesh_settings_;
+  if (polygons_.empty() && !useTriangulatedSurface (build_settings))
     return false;
-  }
+  const std::vector<pcl::Vertices>& polygons =
+      polygons_.empty() ? triangulated_polygons_ : polygons_;
   const std::size_t n = surface_->size();
-  for (const auto& poly : polygons_)
+  for (const auto& poly : polygons)
     for (const auto idx : poly.vertices)
       if (idx < 0 || static_cast<std::size_t> (idx) >= n) {
         PCL_ERROR ("[pcl_mchmm::%s::initCompute] A polygon references vertex %d but "
@@ -59,12 +59,12 @@ MeshFeatureBase<PointInT, PointOutT>::initCompute()
   std::vector<Eigen::Vector3d> vertices (n);
   for (std::size_t i = 0; i < n; ++i)
     vertices[i] = (*surface_)[i].getVector3fMap().template cast<double>();
-  std::vector<std::vector<int>> polygons (polygons_.size());
-  for (std::size_t i = 0; i < polygons_.size(); ++i)
-    polygons[i].assign (polygons_[i].vertices.begin(), polygons_[i].vertices.end());
+  std::vector<std::vector<int>> faces (polygons.size());
+  for (std::size_t i = 0; i < polygons.size(); ++i)
+    faces[i].assign (polygons[i].vertices.begin(), polygons[i].vertices.end());
   auto mesh = std::make_shared<mesh::TriangleMesh>();
   std::string error;
-  if (!mesh->build (std::move (vertices), polygons, mesh_settings_, &error)) {
+  if (!mesh->build (std::move (vertices), faces, build_settings, &error)) {
     PCL_ERROR ("[pcl_mchmm::%s::initCompute] Invalid mesh: %s\n",
                getClassName().c_str(),
                error.c_str());
@@ -72,6 +72,58 @@ MeshFeatureBase<PointInT, PointOutT>::initCompute()
   }
   mesh_ = mesh;
   mesh_surface_ = surface_.get();
+  return true;
+}
+
+template <typename PointInT, typename PointOutT>
+bool
+MeshFeatureBase<PointInT, PointOutT>::useTriangulatedSurface (
+    mesh::MeshBuildSettings& build_settings)
+{
+  const bool organized = surface_->isOrganized();
+  // Triangulate once per surface: a later compute on the same cloud, or on the
+  // triangulated cloud itself (which surface_ then is), reuses the result.
+  if (!triangulated_surface_ ||
+      (surface_ != triangulated_from_ && surface_ != triangulated_surface_)) {
+    pcl::PointCloud<pcl::PointXYZ> xyz;
+    pcl::copyPointCloud (*surface_, xyz);
+    pcl::PolygonMesh triangulated;
+    std::string error;
+    const bool ok =
+        organized
+            ? io::triangulateOrganizedCloud (xyz, triangulated, {}, &error)
+            : io::triangulatePointCloud (xyz, triangulated, cloud_settings_, &error);
+    if (!ok) {
+      PCL_ERROR ("[pcl_mchmm::%s::initCompute] No polygons, and the search surface "
+                 "(%zu points) could not be triangulated: %s\n",
+                 getClassName().c_str(),
+                 surface_->size(),
+                 error.c_str());
+      return false;
+    }
+    // Through PointXYZ: the triangulated cloud holds x, y, z only, and copyPointCloud
+    // fills the fields PointInT shares with it without warning about the others.
+    pcl::fromPCLPointCloud2 (triangulated.cloud, xyz);
+    auto surface = pcl::make_shared<pcl::PointCloud<PointInT>>();
+    pcl::copyPointCloud (xyz, *surface);
+    triangulated_from_ = surface_;
+    triangulated_surface_ = surface;
+    triangulated_polygons_ = std::move (triangulated.polygons);
+    triangulated_organized_ = organized;
+  }
+  // The triangulated points replace the surface for this compute (the polygons index
+  // them), and so the search tree that Feature::initCompute built over the cloud.
+  if (surface_ != triangulated_surface_) {
+    surface_ = triangulated_surface_;
+    tree_->setInputCloud (surface_);
+  }
+  // Faces face the sensor as io::loadTriangleMesh orients a cloud file's.
+  const mesh::MeshBuildSettings oriented = io::meshBuildSettings (
+      triangulated_organized_ ? io::MeshSource::RangeScan : io::MeshSource::PointCloud,
+      io::RangeScanSettings(),
+      cloud_settings_);
+  build_settings.orient_outward = oriented.orient_outward;
+  build_settings.viewpoint = oriented.viewpoint;
   return true;
 }
 

@@ -437,9 +437,22 @@ run (int argc, char** argv)
       job.out_path = (std::filesystem::path (out_path) /
                       (std::filesystem::path (mesh_path).stem().string() + ".pcd"))
                          .string();
+    // The extension is the file name's ("-o run.v2/sig" names
+    // run.v2/sig_keypoints.pcd).
     if (job.keypoints_out.empty())
       job.keypoints_out =
-          job.out_path.substr (0, job.out_path.rfind ('.')) + "_keypoints.pcd";
+          std::filesystem::path (job.out_path)
+              .replace_filename (std::filesystem::path (job.out_path).stem().string() +
+                                 "_keypoints.pcd")
+              .string();
+    if (std::filesystem::weakly_canonical (job.keypoints_out) ==
+        std::filesystem::weakly_canonical (job.out_path)) {
+      pcl::console::print_error (
+          "error: --keypoints-out and -o name the same file (%s); the keypoints would "
+          "replace the signatures\n",
+          job.out_path.c_str());
+      return 2;
+    }
     if (!apps::prepareOutputPath (job.out_path) ||
         !apps::prepareOutputPath (job.keypoints_out))
       return 1;

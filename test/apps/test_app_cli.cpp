@@ -4,6 +4,7 @@
 // CMake).
 #include <pcl_mchmm/common/data_directory.h>
 #include <pcl_mchmm/io/mesh_io.h>
+#include <pcl_mchmm/mesh/primitives.h>
 #include <pcl_mchmm/mesh/stanford_conf.h>
 #include <pcl_mchmm/recognition/recognition_by_fitting.h>
 #include <pcl_mchmm/recognition/scene_generator.h>
@@ -387,6 +388,59 @@ TEST (AppCommandLine, DescribeSeveralMeshesIntoAFolderWithOneSharedDk)
     values.push_back ((*it)[1]);
   ASSERT_EQ (values.size(), 2u) << r.output;
   EXPECT_EQ (values[0], values[1]);
+  std::filesystem::remove_all (dir);
+}
+
+/// Issue #21's output hazards in mchmm_describe: --keypoints-out naming the signature
+/// file is refused before anything is written, and the default keypoint file takes
+/// the extension off the file name, not off a dotted folder.
+TEST (AppCommandLine, DescribeOutputsNeverReplaceEachOtherOrLeaveTheirFolder)
+{
+  const std::string mesh = dataPath ("models/mushroom.off");
+  if (!fileExists (mesh))
+    GTEST_SKIP() << "no " << mesh;
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / "pcl_mchmm_cli_outputs_test";
+  std::filesystem::remove_all (dir);
+  std::filesystem::create_directories (dir / "run.v1.2");
+  const std::string same = (dir / "sig.pcd").string();
+  AppRun r = runApp ("mchmm_describe",
+                     mesh + " --max-keypoints 3 -o " + same + " --keypoints-out " +
+                         (dir / "." / "sig.pcd").string());
+  EXPECT_EQ (r.status, 2) << r.output;
+  EXPECT_NE (r.output.find ("name the same file"), std::string::npos) << r.output;
+  EXPECT_FALSE (std::filesystem::exists (same));
+
+  r = runApp ("mchmm_describe",
+              mesh + " --max-keypoints 3 -o " + (dir / "run.v1.2" / "sig").string());
+  ASSERT_EQ (r.status, 0) << r.output;
+  EXPECT_TRUE (std::filesystem::exists (dir / "run.v1.2" / "sig"));
+  EXPECT_TRUE (std::filesystem::exists (dir / "run.v1.2" / "sig_keypoints.pcd"));
+  EXPECT_FALSE (std::filesystem::exists (dir / "run.v1_keypoints.pcd"));
+  std::filesystem::remove_all (dir);
+}
+
+/// mchmm_register exits non-zero when no pair of views registers (here: two flat
+/// sheets, which have no salient keypoint and no shape to match).
+TEST (AppCommandLine, RegisterFailsWhenNoPairRegisters)
+{
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / "pcl_mchmm_cli_register_fail_test";
+  std::filesystem::remove_all (dir);
+  std::filesystem::create_directories (dir);
+  std::string views;
+  for (int v = 0; v < 2; ++v) {
+    mesh::TriangleMesh plane = mesh::makeGridPlane (1.0, 30, 0.0, 1 + v);
+    pcl::PolygonMesh out;
+    io::fromTriangleMesh (plane, out);
+    const std::string path = (dir / ("sheet" + std::to_string (v) + ".ply")).string();
+    ASSERT_TRUE (io::savePolygonMesh (path, out));
+    views += " " + path;
+  }
+  const AppRun r =
+      runApp ("mchmm_register", views + " --no-cache -o " + (dir / "out").string());
+  EXPECT_NE (r.status, 0) << r.output;
+  EXPECT_NE (r.output.find ("error"), std::string::npos) << r.output;
   std::filesystem::remove_all (dir);
 }
 

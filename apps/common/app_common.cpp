@@ -393,7 +393,10 @@ addDescriptorOptions (
       "variance-floor",
       bound (s.hmm.variance_floor_ratio, "F"),
       "HMM state variances are floored at F x the keypoint's own variance of each "
-      "row") ("seed", bound (s.seed, "S"), "seed of the HMM initialisation");
+      "row") ("variance-floor-absolute",
+              bound (s.hmm.variance_floor_absolute, "V"),
+              "HMM state variances are also floored at V (squared row units)") (
+      "seed", bound (s.seed, "S"), "seed of the HMM initialisation");
   cli.addGroup (g);
 }
 

@@ -100,10 +100,12 @@ endif()
 
 # --- install + exported package config: find_package(pcl_mchmm) / pcl_mchmm::pcl_mchmm -------------------
 include(CMakePackageConfigHelpers)
-# The research harness (the data folder lookup and the benchmark scene generator) is not public API.
+# The research harness (the data folder lookup, the benchmark scene generator and the evaluation
+# protocols) is not public API.
 install(DIRECTORY include/pcl_mchmm DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
         PATTERN "data_directory.h" EXCLUDE
-        PATTERN "scene_generator.h" EXCLUDE)
+        PATTERN "scene_generator.h" EXCLUDE
+        PATTERN "evaluation" EXCLUDE)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/include/pcl_mchmm/pcl_mchmm_exports.h
         DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/pcl_mchmm)
 install(TARGETS pcl_mchmm_core pcl_mchmm EXPORT pcl_mchmmTargets

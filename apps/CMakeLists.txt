@@ -21,7 +21,7 @@ function(pcl_mchmm_add_app name)
 endfunction()
 
 pcl_mchmm_add_app(mchmm_describe SOURCES mchmm_describe.cpp)
-pcl_mchmm_add_app(mchmm_eval_tosca SOURCES mchmm_eval_tosca.cpp)
+pcl_mchmm_add_app(mchmm_eval_tosca SOURCES mchmm_eval_tosca.cpp LIBS pcl_mchmm_evaluation)
 pcl_mchmm_add_app(mchmm_make_scenes SOURCES mchmm_make_scenes.cpp)
 pcl_mchmm_add_app(mchmm_make_multiview SOURCES mchmm_make_multiview.cpp)
 pcl_mchmm_add_app(mchmm_match SOURCES mchmm_match.cpp)

@@ -68,3 +68,7 @@ if(TARGET pcl_mchmm_app_common)
   add_dependencies(test_app_cli mchmm_describe mchmm_eval_tosca mchmm_register mchmm_make_scenes
                    mchmm_recognize mchmm_eval_recognition)
 endif()
+
+# The evaluation harness (benchmark protocols of the apps; not installed).
+pcl_mchmm_add_test(test_evaluation SOURCES evaluation/test_ranking.cpp evaluation/test_tosca_protocol.cpp
+                   LIBS pcl_mchmm pcl_mchmm_evaluation)

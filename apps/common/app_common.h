@@ -6,6 +6,7 @@
  * gnuplot plots, one exception boundary and a stopwatch.
  */
 
+#include <pcl_mchmm/evaluation/stopwatch.h>
 #include <pcl_mchmm/features/mchmm_describer.h>
 #include <pcl_mchmm/hmm/score_matrix.h>
 #include <pcl_mchmm/recognition/scene_generator.h>
@@ -14,7 +15,6 @@
 
 #include <nlohmann/json.hpp>
 
-#include <chrono>
 #include <functional>
 #include <optional>
 #include <sstream>
@@ -230,20 +230,8 @@ plotMatrix (const std::string& png_path,
             const std::string& matrix_rows,
             const std::string& extra_commands = "");
 
-/** \brief Seconds since construction. */
-class Stopwatch {
-public:
-  Stopwatch() : start_ (std::chrono::steady_clock::now()) {}
-  double
-  seconds () const
-  {
-    return std::chrono::duration<double> (std::chrono::steady_clock::now() - start_)
-        .count();
-  }
-
-private:
-  std::chrono::steady_clock::time_point start_;
-};
+/// Seconds since construction (the evaluation harness's clock, header-only).
+using Stopwatch = evaluation::Stopwatch;
 
 } // namespace apps
 } // namespace pcl_mchmm

@@ -32,7 +32,7 @@ foreach(step
     message(FATAL_ERROR "step failed (${result}): ${step}\n${out}\n${err}")
   endif()
 endforeach()
-foreach(harness common/data_directory.h recognition/scene_generator.h)
+foreach(harness common/data_directory.h recognition/scene_generator.h evaluation)
   if(EXISTS "${prefix}/include/pcl_mchmm/${harness}")
     message(FATAL_ERROR "the research-harness header ${harness} was installed")
   endif()

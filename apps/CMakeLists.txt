@@ -28,7 +28,7 @@ pcl_mchmm_add_app(mchmm_match SOURCES mchmm_match.cpp)
 
 # mchmm_register: the only app that renders (--screenshot), so only it links PCL's visualization (VTK
 # rendering). Without it the app builds all the same and --screenshot says why it cannot render.
-pcl_mchmm_add_app(mchmm_register SOURCES mchmm_register.cpp)
+pcl_mchmm_add_app(mchmm_register SOURCES mchmm_register.cpp LIBS pcl_mchmm_evaluation)
 find_package(PCL 1.13 QUIET COMPONENTS visualization)
 if(PCL_VISUALIZATION_FOUND)
   target_link_libraries(mchmm_register PRIVATE ${PCL_VISUALIZATION_LIBRARIES})

@@ -157,13 +157,18 @@ target_compile_options(pcl_mchmm PRIVATE -Wall -Wextra)
 set_target_properties(pcl_mchmm PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
 
 # --- evaluation harness -----------------------------------------------------------------------------------
-# The benchmark protocols behind mchmm_eval_tosca: research harness, not public API. A static library of its own, linked by the apps and the tests; neither it nor
+# The benchmark protocols behind mchmm_eval_tosca and mchmm_register: research harness, not public
+# API. A static library of its own, linked by the apps and the tests; neither it nor
 # its headers (include/pcl_mchmm/evaluation/) are installed or exported.
 set(PCL_MCHMM_EVALUATION_SOURCES
   evaluation/ranking.cpp
   evaluation/descriptor_engines.cpp
   evaluation/tosca_protocol.cpp
+  evaluation/multiview_registration.cpp
 )
 add_library(pcl_mchmm_evaluation STATIC ${PCL_MCHMM_EVALUATION_SOURCES})
-target_link_libraries(pcl_mchmm_evaluation PUBLIC pcl_mchmm nlohmann_json::nlohmann_json)
+# The multi-view run calls PCL's PCD reader, voxel grid and SampleConsensusPrerejective itself; the library
+# links those components privately, so they are named here.
+target_link_libraries(pcl_mchmm_evaluation PUBLIC pcl_mchmm nlohmann_json::nlohmann_json
+                      PRIVATE ${PCL_IO_LIBRARIES} ${PCL_FILTERS_LIBRARIES})
 target_compile_options(pcl_mchmm_evaluation PRIVATE -Wall -Wextra)

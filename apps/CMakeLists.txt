@@ -38,7 +38,7 @@ else()
 endif()
 
 # Recognition (issue #7). mchmm_recognize draws (--screenshot), so it links visualization like mchmm_register.
-pcl_mchmm_add_app(mchmm_eval_recognition SOURCES mchmm_eval_recognition.cpp)
+pcl_mchmm_add_app(mchmm_eval_recognition SOURCES mchmm_eval_recognition.cpp LIBS pcl_mchmm_evaluation)
 pcl_mchmm_add_app(mchmm_recognize SOURCES mchmm_recognize.cpp)
 if(PCL_VISUALIZATION_FOUND)
   target_link_libraries(mchmm_recognize PRIVATE ${PCL_VISUALIZATION_LIBRARIES})

@@ -157,14 +157,15 @@ target_compile_options(pcl_mchmm PRIVATE -Wall -Wextra)
 set_target_properties(pcl_mchmm PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
 
 # --- evaluation harness -----------------------------------------------------------------------------------
-# The benchmark protocols behind mchmm_eval_tosca and mchmm_register: research harness, not public
-# API. A static library of its own, linked by the apps and the tests; neither it nor
+# The benchmark protocols behind mchmm_eval_tosca, mchmm_register and mchmm_eval_recognition: research
+# harness, not public API. A static library of its own, linked by the apps and the tests; neither it nor
 # its headers (include/pcl_mchmm/evaluation/) are installed or exported.
 set(PCL_MCHMM_EVALUATION_SOURCES
   evaluation/ranking.cpp
   evaluation/descriptor_engines.cpp
   evaluation/tosca_protocol.cpp
   evaluation/multiview_registration.cpp
+  evaluation/recognition_benchmark.cpp
 )
 add_library(pcl_mchmm_evaluation STATIC ${PCL_MCHMM_EVALUATION_SOURCES})
 # The multi-view run calls PCL's PCD reader, voxel grid and SampleConsensusPrerejective itself; the library

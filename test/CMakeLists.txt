@@ -71,4 +71,5 @@ endif()
 
 # The evaluation harness (benchmark protocols of the apps; not installed).
 pcl_mchmm_add_test(test_evaluation SOURCES evaluation/test_ranking.cpp evaluation/test_tosca_protocol.cpp
-                   evaluation/test_multiview_registration.cpp LIBS pcl_mchmm pcl_mchmm_evaluation)
+                   evaluation/test_multiview_registration.cpp evaluation/test_recognition_benchmark.cpp
+                   LIBS pcl_mchmm pcl_mchmm_evaluation)

@@ -346,6 +346,52 @@ struct FloatDescribed : Described {
   std::vector<int> orientations; ///< EMD only
 };
 
+/// Describes `ctx` with a GSI or EMD describer made from `settings` at the mesh's
+/// support radius; `keep` moves each description into the FloatDescribed.
+template <typename Describer, typename Description, typename Settings, typename Keep>
+std::unique_ptr<Described>
+describeFloats (Settings settings,
+                const MeshContext& ctx,
+                const std::vector<int>& vertices,
+                std::string* error,
+                Keep keep)
+{
+  settings.support_radius = ctx.support_radius;
+  Describer describer (settings);
+  std::string why;
+  if (!describer.setMesh (ctx.mesh, &why))
+    return fail (ctx, why, error);
+  std::vector<Description> descriptions;
+  describer.describe (vertices, descriptions);
+  auto out = std::make_unique<FloatDescribed>();
+  for (auto& d : descriptions)
+    keep (d, *out);
+  return out;
+}
+
+/// Cost matrix ref x test of a similarity (higher = better): -similarity (i, j) for
+/// valid pairs with a finite similarity, +inf otherwise; rows in parallel.
+template <typename Similarity>
+Eigen::MatrixXd
+negatedSimilarity (const Described& ref,
+                   const Described& test,
+                   int threads,
+                   Similarity similarity)
+{
+  const int rows = static_cast<int> (ref.valid.size());
+  const std::size_t cols = test.valid.size();
+  Eigen::MatrixXd c (rows, cols);
+#pragma omp parallel for num_threads(std::max(1, threads)) schedule(dynamic, 4)
+  for (int i = 0; i < rows; ++i)
+    for (std::size_t j = 0; j < cols; ++j) {
+      const double sim = ref.valid[i] && test.valid[j]
+                             ? similarity (i, j)
+                             : -std::numeric_limits<double>::infinity();
+      c (i, j) = std::isfinite (sim) ? -sim : std::numeric_limits<double>::infinity();
+    }
+  return c;
+}
+
 class GSIEngine : public DescriptorEngine {
 public:
   GSIEngine (const features::GeodesicSpinImageSettings& settings) : settings_ (settings)
@@ -365,40 +411,31 @@ public:
             const std::vector<int>& vertices,
             std::string* error) override
   {
-    features::GeodesicSpinImageSettings s = settings_;
-    s.support_radius = ctx.support_radius;
-    features::GeodesicSpinImageDescriber describer (s);
-    std::string why;
-    if (!describer.setMesh (ctx.mesh, &why))
-      return fail (ctx, why, error);
-    std::vector<features::GeodesicSpinImage> images;
-    describer.describe (vertices, images);
-    auto out = std::make_unique<FloatDescribed>();
-    for (auto& g : images) {
-      out->valid.push_back (g.valid);
-      out->data.push_back (std::move (g.histogram));
-    }
-    return out;
+    return describeFloats<features::GeodesicSpinImageDescriber,
+                          features::GeodesicSpinImage> (
+        settings_,
+        ctx,
+        vertices,
+        error,
+        [] (features::GeodesicSpinImage& g, FloatDescribed& out) {
+          out.valid.push_back (g.valid);
+          out.data.push_back (std::move (g.histogram));
+        });
   }
   std::map<std::string, Eigen::MatrixXd>
   costs (const Described& ref_base, const Described& test_base) override
   {
     const auto& ref = static_cast<const FloatDescribed&> (ref_base);
     const auto& test = static_cast<const FloatDescribed&> (test_base);
-    Eigen::MatrixXd c (ref.data.size(), test.data.size());
-    for (std::size_t i = 0; i < ref.data.size(); ++i)
-      for (std::size_t j = 0; j < test.data.size(); ++j) {
-        const double sim =
-            ref.valid[i] && test.valid[j]
-                ? features::spinImageSimilarity (ref.data[i].data(),
-                                                 test.data[j].data(),
-                                                 GSI_BINS,
-                                                 settings_.lambda,
-                                                 settings_.use_correlation_only)
-                : -std::numeric_limits<double>::infinity();
-        c (i, j) = std::isfinite (sim) ? -sim : std::numeric_limits<double>::infinity();
-      }
-    return {{primary(), c}};
+    // Serially, as the protocol always ranked spin images (each entry is independent,
+    // so the thread count does not change a figure).
+    return {{primary(), negatedSimilarity (ref, test, 1, [&] (int i, std::size_t j) {
+               return features::spinImageSimilarity (ref.data[i].data(),
+                                                     test.data[j].data(),
+                                                     GSI_BINS,
+                                                     settings_.lambda,
+                                                     settings_.use_correlation_only);
+             })}};
   }
   nlohmann::json
   settingsJson () const override
@@ -437,43 +474,32 @@ public:
             const std::vector<int>& vertices,
             std::string* error) override
   {
-    features::ExponentialMapSettings s = settings_;
-    s.support_radius = ctx.support_radius;
-    features::ExponentialMapDescriber describer (s);
-    std::string why;
-    if (!describer.setMesh (ctx.mesh, &why))
-      return fail (ctx, why, error);
-    std::vector<features::ExponentialMapDescription> descriptions;
-    describer.describe (vertices, descriptions);
-    auto out = std::make_unique<FloatDescribed>();
-    for (auto& e : descriptions) {
-      out->valid.push_back (e.valid);
-      out->orientations.push_back (e.orientations);
-      out->data.push_back (std::move (e.grid));
-    }
-    return out;
+    return describeFloats<features::ExponentialMapDescriber,
+                          features::ExponentialMapDescription> (
+        settings_,
+        ctx,
+        vertices,
+        error,
+        [] (features::ExponentialMapDescription& e, FloatDescribed& out) {
+          out.valid.push_back (e.valid);
+          out.orientations.push_back (e.orientations);
+          out.data.push_back (std::move (e.grid));
+        });
   }
   std::map<std::string, Eigen::MatrixXd>
   costs (const Described& ref_base, const Described& test_base) override
   {
     const auto& ref = static_cast<const FloatDescribed&> (ref_base);
     const auto& test = static_cast<const FloatDescribed&> (test_base);
-    Eigen::MatrixXd c (ref.data.size(), test.data.size());
-#pragma omp parallel for num_threads(std::max(1, settings_.num_threads))               \
-    schedule(dynamic, 4)
-    for (int i = 0; i < static_cast<int> (ref.data.size()); ++i)
-      for (std::size_t j = 0; j < test.data.size(); ++j) {
-        const double ncc =
-            ref.valid[i] && test.valid[j]
-                ? features::exponentialMapSimilarity (ref.data[i].data(),
-                                                      ref.orientations[i],
-                                                      test.data[j].data(),
-                                                      test.orientations[j],
-                                                      settings_.min_overlap)
-                : -std::numeric_limits<double>::infinity();
-        c (i, j) = std::isfinite (ncc) ? -ncc : std::numeric_limits<double>::infinity();
-      }
-    return {{primary(), c}};
+    return {{primary(),
+             negatedSimilarity (
+                 ref, test, settings_.num_threads, [&] (int i, std::size_t j) {
+                   return features::exponentialMapSimilarity (ref.data[i].data(),
+                                                              ref.orientations[i],
+                                                              test.data[j].data(),
+                                                              test.orientations[j],
+                                                              settings_.min_overlap);
+                 })}};
   }
   nlohmann::json
   settingsJson () const override

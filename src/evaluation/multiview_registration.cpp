@@ -326,6 +326,8 @@ loadMultiview (const std::vector<std::string>& paths,
   std::ostream& out = log ? *log : discard;
   data = MultiviewData();
   data.settings = settings;
+  // Short names for the settings and the shared data the stages below read and fill
+  // (the names mchmm_register's flags have).
   MultiviewSettings& s = data.settings;
   features::MCHMMSettings& dsettings = s.descriptor;
   registration::CycleConsistencySettings& cycles = s.cycles;
@@ -446,6 +448,8 @@ registerMultiview (const std::string& method,
   run.method = method;
   if (!isMultiviewMethod (method))
     return fail (error, "unknown method " + method);
+  // Short names for the settings and the shared data the stages below read (the names
+  // mchmm_register's flags have).
   const MultiviewSettings& s = data.settings;
   const features::MCHMMSettings& dsettings = s.descriptor;
   const int threads = dsettings.num_threads;
@@ -760,6 +764,7 @@ MultiviewReport
 evaluateMultiview (const MultiviewData& data, const MultiviewRun& run)
 {
   MultiviewReport report;
+  // Short names for what the figures below read.
   const MultiviewSettings& s = data.settings;
   const std::string& method = run.method;
   const auto& views = data.views;

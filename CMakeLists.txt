@@ -63,6 +63,9 @@ if(PCL_MCHMM_BUILD_FUZZERS)
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+# OBJ files are read by tinyobjloader: PCL's OBJReader is not safe on hostile input
+# (issue #21; io/checked_io.h says how it fails).
+find_package(tinyobjloader REQUIRED)
 find_package(OpenMP COMPONENTS CXX)
 # The PCL components the library uses (src/CMakeLists.txt says which are PUBLIC); the apps
 # add visualization on their own. In PCL's dependency order: PCLConfig gives each

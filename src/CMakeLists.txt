@@ -98,9 +98,6 @@ set(PCL_MCHMM_IO_SOURCES
   io/checked_io.cpp
   io/obj_reader.cpp
 )
-# OBJ files are read by tinyobjloader: PCL's OBJReader is not safe on hostile input
-# (issue #21; checked_io.h says how it fails).
-find_package(tinyobjloader REQUIRED)
 set(PCL_MCHMM_KEYPOINTS_PCL_SOURCES
   keypoints/mesh_saliency_keypoint.cpp
 )

@@ -188,7 +188,7 @@ regression("obj", "valid_material_library_dev_zero.obj", "mtllib /dev/zero\nusem
 regression("obj", "face_index_past_vertices.obj", OBJ_TETRA + "f 1 2 9\n")
 regression("obj", "face_index_zero.obj", OBJ_TETRA + "f 0 1 2\n")
 regression("obj", "relative_index_before_first_vertex.obj", OBJ_TETRA + "f -5 -1 -2\n")
-regression("obj", "face_of_two_corners.obj", OBJ_TETRA + "f 1 2\n")
+regression("obj", "valid_face_of_two_corners_is_dropped.obj", OBJ_TETRA + "f 1 2\n")
 regression("obj", "vertex_nan.obj", "v nan 0 0\n" + OBJ_TETRA)
 regression("obj", "vertex_beyond_float.obj", "v 1e300 0 0\n" + OBJ_TETRA)
 regression("obj", "no_vertices.obj", "# nothing\nf 1 2 3\n")

@@ -462,9 +462,14 @@ TEST (Baselines, PCLFeatureLayersMatchTheCoreAndRoundTripThroughPCD)
                0);
   std::remove (path.c_str());
 
-  // Bad input: no polygons -> empty output, no crash.
+  // Bad input: no polygons and a surface that cannot be triangulated (points on one
+  // line) -> empty output, no crash. (A polygon-less cloud that can be triangulated is
+  // described: MeshFeatureBase meshes it.)
+  auto line = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+  for (int i = 0; i < 20; ++i)
+    line->emplace_back (0.1f * i, 0.f, 0.f);
   GeodesicSpinImageEstimation<pcl::PointXYZ> bad;
-  bad.setInputCloud (cloud);
+  bad.setInputCloud (line);
   bad.setRadiusSearch (radius);
   pcl::PointCloud<GeodesicSpinImageSignature> none;
   bad.compute (none);

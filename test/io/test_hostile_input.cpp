@@ -18,9 +18,9 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
-#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -182,7 +182,6 @@ TEST (HostileOBJ, EveryRegressionReproducerIsRejectedCleanly)
                            "face_index_past_vertices.obj",
                            "face_index_zero.obj",
                            "relative_index_before_first_vertex.obj",
-                           "face_of_two_corners.obj",
                            "vertex_nan.obj",
                            "vertex_beyond_float.obj",
                            "vertex_not_a_number.obj",
@@ -192,8 +191,8 @@ TEST (HostileOBJ, EveryRegressionReproducerIsRejectedCleanly)
 
 /// What PCL's OBJReader misread (tab-separated vertices, more normals than vertices, a
 /// material library it would open: /dev/zero) is valid OBJ and loads as the
-/// tetrahedron it holds; so do the seeds (normals and texture coordinates in the
-/// faces, negative indices, a quad).
+/// tetrahedron it holds (a "face" of two corners is dropped); so do the seeds (normals
+/// and texture coordinates in the faces, negative indices, a quad).
 TEST (HostileOBJ, ValidFilesLoadWithTheirVerticesAndFaces)
 {
   struct Expected {

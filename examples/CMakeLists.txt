@@ -1,6 +1,6 @@
 # Small programs a user can start from; each is run by CTest on the shared data.
 # The same file also builds them against an installed pcl_mchmm (test/consumer does so).
-foreach(example describe_and_match register_scans)
+foreach(example describe_and_match register_scans recognize_in_scene)
   add_executable(${example} ${example}.cpp)
   target_link_libraries(${example} PRIVATE pcl_mchmm)
   target_compile_options(${example} PRIVATE -Wall -Wextra)
@@ -13,7 +13,10 @@ if(BUILD_TESTING AND PCL_MCHMM_BUILD_TESTS)
   add_test(NAME example_register_scans
            COMMAND register_scans ${data}/stanford/bunny/bun000.ply ${data}/stanford/bunny/bun045.ply
                    ${data}/stanford/bunny/bun.conf)
-  set_tests_properties(example_describe_and_match example_register_scans PROPERTIES TIMEOUT 600)
+  add_test(NAME example_recognize_in_scene
+           COMMAND recognize_in_scene ${data}/uwa/chef.pcd ${data}/uwa/rs1.pcd)
+  set_tests_properties(example_describe_and_match example_register_scans example_recognize_in_scene
+                       PROPERTIES TIMEOUT 600)
   # The README's C++ blocks are excerpts of these examples, so they compile as long as the examples do.
   add_test(NAME readme_code_is_an_example_excerpt
            COMMAND ${CMAKE_COMMAND} -DREADME=${PROJECT_SOURCE_DIR}/README.md

@@ -8,7 +8,7 @@ target_link_libraries(consumer PRIVATE pcl_mchmm::pcl_mchmm)
 
 # The examples, built as a user builds them: against the installed package only.
 if(PCL_MCHMM_EXAMPLES_DIR)
-  foreach(example describe_and_match register_scans)
+  foreach(example describe_and_match register_scans recognize_in_scene)
     add_executable(${example} ${PCL_MCHMM_EXAMPLES_DIR}/${example}.cpp)
     target_link_libraries(${example} PRIVATE pcl_mchmm::pcl_mchmm)
   endforeach()

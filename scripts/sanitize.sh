@@ -14,7 +14,8 @@ start=$(date +%s)
 cmake -S "$ROOT" -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE="-O1 -DNDEBUG" \
   -DPCL_MCHMM_SANITIZE=ON -DPCL_MCHMM_BUILD_APPS=ON -DPCL_MCHMM_BUILD_BENCHMARKS=OFF "$@"
 # SANITIZE_TARGETS: build only these targets (default: everything); SANITIZE_TESTS: a
-# CTest -R regex (default: every test).
+# CTest -R regex (default: every test); SANITIZE_EXCLUDE: a CTest -E regex of tests to
+# leave out besides install_and_consume (default: none).
 # shellcheck disable=SC2086
 cmake --build "$BUILD_DIR" -j"$(nproc)" ${SANITIZE_TARGETS:+--target $SANITIZE_TARGETS}
 built=$(date +%s)
@@ -25,7 +26,8 @@ export LSAN_OPTIONS="${LSAN_OPTIONS:-suppressions=$ROOT/scripts/lsan.supp:print_
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
 cd "$BUILD_DIR"
 status=0
-ctest --output-on-failure -j"$(nproc)" --timeout 1200 -E '^install_and_consume$' \
+ctest --output-on-failure -j"$(nproc)" --timeout 1200 \
+  -E "^install_and_consume\$${SANITIZE_EXCLUDE:+|$SANITIZE_EXCLUDE}" \
   ${SANITIZE_TESTS:+-R "$SANITIZE_TESTS"} || status=$?
 echo "[pcl_mchmm] sanitizer build $((built - start)) s, tests $(($(date +%s) - built)) s" >&2
 exit $status

@@ -76,10 +76,10 @@ enum class MeshSource {
 
 /** \brief Loads a triangle mesh as a `pcl::PolygonMesh`.
  *
- * `.off` (own reader), `.ply` and `.obj` (PCL's readers), and `.pcd`. A PLY or PCD
- * holding an *organized* cloud without faces (a Stanford range scan with its
- * `range_grid`, or a depth camera frame) is triangulated over its grid with
- * `pcl::OrganizedFastMesh`, skipping depth jumps; empty cells are dropped, so the
+ * `.off` (own reader), `.ply` (PCL's reader, checked first), `.obj` (tinyobjloader) and
+ * `.pcd`. A PLY or PCD holding an *organized* cloud without faces (a Stanford range
+ * scan with its `range_grid`, or a depth camera frame) is triangulated over its grid
+ * with `pcl::OrganizedFastMesh`, skipping depth jumps; empty cells are dropped, so the
  * returned cloud holds finite points only. An *unorganized* cloud without faces (UWA's
  * chef.pcd) is triangulated by triangulatePointCloud with `cloud_settings`. `source`
  * (optional) says which of the three it was, and `note` (optional) receives what was

@@ -364,6 +364,19 @@ loadMultiview (const std::vector<std::string>& paths,
   dsettings.saliency.diagonal =
       data.diagonal; // one detector scale for every view (rigid invariance)
   const double d_k = data.d_k = dsettings.support_radius;
+  // The voxel and the ICP gates (8 mm down to 1 mm) are millimetres through unit_mm. A
+  // mesh in other units with the default unit_mm gets gates thousands of d_K wide, with
+  // which ICP moves a correct pose anywhere and reports success, or gates of a
+  // thousandth of d_K that hold no pair (issue #21): refuse what cannot be meant.
+  const double coarsest_gate = 8.0 / unit_mm;
+  if (!(leaf <= d_k && coarsest_gate <= 10.0 * d_k && coarsest_gate >= 1e-3 * d_k)) {
+    std::ostringstream why;
+    why << "with --unit-mm " << unit_mm << " the ICP gates (8 mm = " << coarsest_gate
+        << " data units) are " << coarsest_gate / d_k << " d_K and the voxel "
+        << leaf / d_k << " d_K (d_K = " << d_k
+        << "); give --unit-mm as the millimetres per data unit";
+    return fail (error, why.str());
+  }
   // Cycle check: a view's centroid is the anchor whose displacement around a cycle is
   // measured (the origin of a scanner frame can lie far from the data, where a small
   // rotation error would look like a large translation).

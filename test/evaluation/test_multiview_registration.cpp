@@ -60,6 +60,21 @@ protected:
   MultiviewSettings settings_;
 };
 
+/// Issue #21: absolute gates at the wrong scale. Data said to be in nanometres (voxel
+/// and gates a billion units wide) or in kilometres (gates of 2e-4 d_K) is refused
+/// with a message naming --unit-mm, not registered with meaningless ICP.
+TEST_F (SyntheticViews, UnitsThatMakeTheIcpGatesMeaninglessAreRefused)
+{
+  for (const double unit_mm : {1e-6, 1e6}) {
+    MultiviewSettings settings = settings_;
+    settings.unit_mm = unit_mm;
+    MultiviewData data;
+    std::string error;
+    EXPECT_FALSE (loadMultiview (paths_, settings, data, &error)) << unit_mm;
+    EXPECT_NE (error.find ("--unit-mm"), std::string::npos) << error;
+  }
+}
+
 TEST_F (SyntheticViews, FPFHRecoversTheTruePoses)
 {
   MultiviewData data;

@@ -32,6 +32,21 @@ namespace evaluation {
 
 namespace {
 
+/// ICP gates in millimetres (converted to data units through unit_mm): the pair stage
+/// coarse to fine, then the joint stage.
+const std::vector<double> kPairGatesMm = {8.0, 4.0, 2.0, 1.0};
+const std::vector<double> kJointGatesMm = {2.0, 1.0};
+
+/// Millimetre gates in data units.
+std::vector<double>
+gatesInDataUnits (const std::vector<double>& gates_mm, double unit_mm)
+{
+  std::vector<double> gates;
+  for (const double g : gates_mm)
+    gates.push_back (g / unit_mm);
+  return gates;
+}
+
 namespace fs = std::filesystem;
 using Cloud = RegistrationView::Cloud;
 
@@ -354,28 +369,29 @@ loadMultiview (const std::vector<std::string>& paths,
     if (!loadView (paths[v], stride, viewpoint, views[v], error, out))
       return false;
   const double leaf = voxel_mm / unit_mm;
-  for (auto& view : views) {
-    view.dense = voxelize (view.vertices, leaf);
-    view.sparse = voxelize (view.vertices, 2.0 * leaf);
-  }
   data.diagonal = mesh::boundingBoxDiagonal (*views[0].mesh, dsettings.support_box);
   if (!(dsettings.support_radius > 0.0))
     dsettings.support_radius = dsettings.support_ratio * data.diagonal;
   dsettings.saliency.diagonal =
       data.diagonal; // one detector scale for every view (rigid invariance)
   const double d_k = data.d_k = dsettings.support_radius;
-  // The voxel and the ICP gates (8 mm down to 1 mm) are millimetres through unit_mm. A
+  // The voxel and the ICP gates (kPairGatesMm) are millimetres through unit_mm. A
   // mesh in other units with the default unit_mm gets gates thousands of d_K wide, with
   // which ICP moves a correct pose anywhere and reports success, or gates of a
-  // thousandth of d_K that hold no pair (issue #21): refuse what cannot be meant.
-  const double coarsest_gate = 8.0 / unit_mm;
+  // thousandth of d_K that hold no pair (issue #21): refuse what cannot be meant,
+  // before voxelizing at that scale.
+  const double coarsest_gate = kPairGatesMm.front() / unit_mm;
   if (!(leaf <= d_k && coarsest_gate <= 10.0 * d_k && coarsest_gate >= 1e-3 * d_k)) {
     std::ostringstream why;
-    why << "with --unit-mm " << unit_mm << " the ICP gates (8 mm = " << coarsest_gate
-        << " data units) are " << coarsest_gate / d_k << " d_K and the voxel "
-        << leaf / d_k << " d_K (d_K = " << d_k
+    why << "with --unit-mm " << unit_mm << " the ICP gates (" << kPairGatesMm.front()
+        << " mm = " << coarsest_gate << " data units) are " << coarsest_gate / d_k
+        << " d_K and the voxel " << leaf / d_k << " d_K (d_K = " << d_k
         << "); give --unit-mm as the millimetres per data unit";
     return fail (error, why.str());
+  }
+  for (auto& view : views) {
+    view.dense = voxelize (view.vertices, leaf);
+    view.sparse = voxelize (view.vertices, 2.0 * leaf);
   }
   // Cycle check: a view's centroid is the anchor whose displacement around a cycle is
   // measured (the origin of a scanner frame can lie far from the data, where a small
@@ -713,7 +729,7 @@ registerMultiview (const std::string& method,
   std::vector<Eigen::Matrix4d> poses = graph.poses;
   if (use_icp) {
     registration::ICPRefinementSettings icp;
-    icp.gates = {8.0 / unit_mm, 4.0 / unit_mm, 2.0 / unit_mm, 1.0 / unit_mm};
+    icp.gates = gatesInDataUnits (kPairGatesMm, unit_mm);
     Stopwatch pw;
 #pragma omp parallel for schedule(dynamic) num_threads(threads)
     for (int p = 0; p < static_cast<int> (records.size()); ++p) {
@@ -747,7 +763,7 @@ registerMultiview (const std::string& method,
     chain (true, graph);
     poses = graph.poses;
     registration::ICPRefinementSettings joint = icp;
-    joint.gates = {2.0 / unit_mm, 1.0 / unit_mm};
+    joint.gates = gatesInDataUnits (kJointGatesMm, unit_mm);
     std::vector<Cloud::ConstPtr> sources, targets;
     for (const auto& view : views) {
       sources.push_back (view.sparse);

@@ -24,7 +24,10 @@ protected:
   void
   SetUp () override
   {
-    dir_ = ::testing::TempDir() + "multiview_registration_test";
+    // One folder per test: ctest runs the tests of this fixture in parallel
+    // processes, and a shared folder is removed under a running test.
+    dir_ = ::testing::TempDir() + "multiview_registration_" +
+           ::testing::UnitTest::GetInstance()->current_test_info()->name();
     std::filesystem::create_directories (dir_);
     const mesh::TriangleMesh surface = mesh::makeBumpySphere (0.1, 4, 10, 0.25, 5);
     std::vector<mesh::ScanPose> truth;

@@ -100,7 +100,10 @@ protected:
   void
   SetUp () override
   {
-    dir_ = ::testing::TempDir() + "tosca_protocol_test";
+    // One folder per test: ctest runs the tests of this fixture in parallel
+    // processes, and a shared folder is removed under a running test.
+    dir_ = ::testing::TempDir() + "tosca_protocol_" +
+           ::testing::UnitTest::GetInstance()->current_test_info()->name();
     std::filesystem::create_directories (dir_);
     const mesh::TriangleMesh blob = mesh::makeBumpySphere (1.0, 3, 8, 0.25, 3);
     write (blob, dir_ + "/blob0.off");

@@ -59,7 +59,7 @@ colouredPoint (const Eigen::Vector3d& p, double value)
 /// The paper's Fig. 2 for one keypoint: neighbourhood by shape index, ring samples by
 /// Viterbi state, the state path of every ring and the state means.
 bool
-writeInspection (const features::MCHMMDescriber& describer,
+writeInspection (features::MCHMMDescriber& describer,
                  int vertex,
                  const MCHMMSignature& signature,
                  const std::string& prefix)
@@ -79,11 +79,24 @@ writeInspection (const features::MCHMMDescriber& describer,
   std::vector<int> remap (m.numVertices(), -1);
   pcl::PointCloud<pcl::PointXYZRGB> patch_cloud;
   pcl::PolygonMesh patch;
+  auto inside = [&] (const Eigen::Vector3i& tri) {
+    return (m.vertex (tri[0]) - centre).norm() <= radius &&
+           (m.vertex (tri[1]) - centre).norm() <= radius &&
+           (m.vertex (tri[2]) - centre).norm() <= radius;
+  };
+  // The shape index is computed on demand; this map needs it on the whole ball.
+  std::vector<int> ball;
+  for (int v = 0; v < m.numVertices(); ++v)
+    if ((m.vertex (v) - centre).norm() <= radius)
+      ball.push_back (v);
+  std::string why;
+  if (!describer.computeCurvatureAt (ball, &why)) {
+    pcl::console::print_error ("error: %s\n", why.c_str());
+    return false;
+  }
   for (int f = 0; f < m.numFaces(); ++f) {
     const Eigen::Vector3i& tri = m.face (f);
-    if ((m.vertex (tri[0]) - centre).norm() > radius ||
-        (m.vertex (tri[1]) - centre).norm() > radius ||
-        (m.vertex (tri[2]) - centre).norm() > radius)
+    if (!inside (tri))
       continue;
     pcl::Vertices poly;
     for (int k = 0; k < 3; ++k) {

@@ -199,21 +199,26 @@ MCHMMDescriber::setMesh (std::shared_ptr<const mesh::TriangleMesh> mesh,
       return fail (error, "MCHMMDescriber::setMesh: " + why);
     surface = std::move (smoothed);
   }
-  geometry::CurvatureSettings curvature_settings = settings_.curvature;
-  curvature_settings.num_threads = settings_.num_threads;
+  curvature_settings_ = settings_.curvature;
+  curvature_settings_.num_threads = settings_.num_threads;
   if (settings_.curvature_radius_ratio > 0.0)
-    curvature_settings.radius = settings_.curvature_radius_ratio * support_radius_;
+    curvature_settings_.radius = settings_.curvature_radius_ratio * support_radius_;
   else if (!(settings_.curvature_radius_ratio >= 0.0))
     return fail (error, "MCHMMDescriber::setMesh: curvature_radius_ratio must be >= 0");
-  if (!geometry::computeCurvature (*surface, curvature_settings, curvature_, &why))
-    return fail (error, "MCHMMDescriber::setMesh: curvature: " + why);
+  curvature_settings_2_ = curvature_settings_;
+  curvature_settings_2_.radius =
+      settings_.second_curvature_radius_ratio * support_radius_;
+  // No vertex yet: this checks the settings and sizes the fields, which describe()
+  // fills where its rings need them.
+  curvature_ = geometry::CurvatureField();
   curvature_2_ = geometry::CurvatureField();
-  if (settings_.observations.usesCoarseShapeIndex()) {
-    curvature_settings.radius =
-        settings_.second_curvature_radius_ratio * support_radius_;
-    if (!geometry::computeCurvature (*surface, curvature_settings, curvature_2_, &why))
-      return fail (error, "MCHMMDescriber::setMesh: second curvature: " + why);
-  }
+  if (!geometry::computeCurvatureAt (
+          *surface, curvature_settings_, {}, curvature_, &why))
+    return fail (error, "MCHMMDescriber::setMesh: curvature: " + why);
+  if (settings_.observations.usesCoarseShapeIndex() &&
+      !geometry::computeCurvatureAt (
+          *surface, curvature_settings_2_, {}, curvature_2_, &why))
+    return fail (error, "MCHMMDescriber::setMesh: second curvature: " + why);
   timings_.curvature += seconds (start);
 
   saliency_ = keypoints::SaliencyResult();
@@ -244,18 +249,37 @@ MCHMMDescriber::setMesh (std::shared_ptr<const mesh::TriangleMesh> mesh,
 }
 
 bool
-MCHMMDescriber::rings (int vertex, geodesic::KeypointRings& out) const
+MCHMMDescriber::computeCurvatureAt (const std::vector<int>& vertices,
+                                    std::string* error)
 {
   if (!mesh_)
+    return fail (error, "MCHMMDescriber::computeCurvatureAt: no mesh is set");
+  const auto start = std::chrono::steady_clock::now();
+  std::string why;
+  const bool ok = geometry::computeCurvatureAt (
+                      *mesh_, curvature_settings_, vertices, curvature_, &why) &&
+                  (!settings_.observations.usesCoarseShapeIndex() ||
+                   geometry::computeCurvatureAt (
+                       *mesh_, curvature_settings_2_, vertices, curvature_2_, &why));
+  timings_.curvature += seconds (start);
+  return ok || fail (error, "MCHMMDescriber::computeCurvatureAt: " + why);
+}
+
+bool
+MCHMMDescriber::rings (int vertex, geodesic::KeypointRings& out)
+{
+  out = geodesic::KeypointRings();
+  if (!mesh_)
+    return false;
+  if (vertex < 0 || vertex >= mesh_->numVertices()) {
+    out.reason = "vertex out of range";
+    return false;
+  }
+  if (!computeCurvatureAt ({vertex}, &out.reason))
     return false;
   geodesic::RingSettings ring_settings = settings_.rings;
   ring_settings.support_radius = support_radius_;
   geodesic::GeodesicRingExtractor extractor (*mesh_, ring_settings);
-  if (vertex < 0 || vertex >= mesh_->numVertices()) {
-    out = geodesic::KeypointRings();
-    out.reason = "vertex out of range";
-    return false;
-  }
   return extractor.compute (vertex, curvature_.normals[vertex], out);
 }
 
@@ -265,6 +289,19 @@ MCHMMDescriber::describe (const std::vector<int>& vertices,
 {
   out.assign (vertices.size(), KeypointDescription());
   if (!mesh_)
+    return false;
+  const int nv = mesh_->numVertices();
+  const int n = static_cast<int> (vertices.size());
+  std::vector<int> in_range;
+  for (int i = 0; i < n; ++i) {
+    out[i].vertex = vertices[i];
+    if (vertices[i] < 0 || vertices[i] >= nv)
+      out[i].reason = "vertex index out of range";
+    else
+      in_range.push_back (vertices[i]);
+  }
+  // The keypoint normals orient the rings: the curvature at the keypoints first.
+  if (!computeCurvatureAt (in_range))
     return false;
   geodesic::RingSettings ring_settings = settings_.rings;
   ring_settings.support_radius = support_radius_;
@@ -277,59 +314,94 @@ MCHMMDescriber::describe (const std::vector<int>& vertices,
   fields.saliency =
       settings_.observations.usesSaliency() ? &saliency_by_mean_ : nullptr;
 
-  const int n = static_cast<int> (vertices.size());
   const int threads = std::max (1, settings_.num_threads);
   std::vector<DescriberTimings> per_thread (threads);
+  // Keypoints go in chunks: the rings of a chunk, then the curvature at the corners of
+  // the faces they cross (all the observations read), then observations and HMMs. A
+  // chunk bounds the rings held at once (~150 kB per keypoint at K = 15, T = 150).
+  constexpr int kChunk = 256;
+  std::vector<geodesic::KeypointRings> chunk_rings;
+  std::vector<std::uint8_t> needed (nv, 0);
+  for (int begin = 0; begin < n; begin += kChunk) {
+    const int end = std::min (n, begin + kChunk);
+    chunk_rings.assign (end - begin, geodesic::KeypointRings());
 #pragma omp parallel num_threads(threads)
-  {
-    int tid = 0;
+    {
+      int tid = 0;
 #ifdef _OPENMP
-    tid = omp_get_thread_num();
+      tid = omp_get_thread_num();
 #endif
-    geodesic::GeodesicRingExtractor extractor (*mesh_, ring_settings);
-    geodesic::KeypointRings rings;
-    DescriberTimings& t = per_thread[tid];
-    // Dynamic scheduling balances uneven patches; every keypoint's result depends only
-    // on its own seed and data, so the schedule does not change the output.
+      geodesic::GeodesicRingExtractor extractor (*mesh_, ring_settings);
+      // Dynamic scheduling balances uneven patches; every keypoint's result depends
+      // only on its own seed and data, so the schedule does not change the output.
 #pragma omp for schedule(dynamic, 1)
-    for (int i = 0; i < n; ++i) {
-      KeypointDescription& d = out[i];
-      d.vertex = vertices[i];
-      if (d.vertex < 0 || d.vertex >= mesh_->numVertices()) {
-        d.reason = "vertex index out of range";
-        continue;
+      for (int i = begin; i < end; ++i) {
+        KeypointDescription& d = out[i];
+        if (!d.reason.empty())
+          continue;
+        geodesic::KeypointRings& rings = chunk_rings[i - begin];
+        const auto start = std::chrono::steady_clock::now();
+        if (!extractor.compute (d.vertex, curvature_.normals[d.vertex], rings) ||
+            !rings.valid)
+          d.reason = rings.reason.empty() ? "too few valid rings" : rings.reason;
+        per_thread[tid].rings += seconds (start);
       }
-      auto start = std::chrono::steady_clock::now();
-      if (!extractor.compute (d.vertex, curvature_.normals[d.vertex], rings) ||
-          !rings.valid) {
-        d.reason = rings.reason.empty() ? "too few valid rings" : rings.reason;
-        t.rings += seconds (start);
-        continue;
-      }
-      t.rings += seconds (start);
-      start = std::chrono::steady_clock::now();
-      std::string why;
-      if (!geodesic::computeObservations (
-              *mesh_, rings, fields, settings_.observations, d.observations, &why)) {
-        d.reason = "observations: " + why;
+    }
+    std::vector<int> corners;
+    for (int i = begin; i < end; ++i)
+      if (out[i].reason.empty())
+        for (const auto& ring : chunk_rings[i - begin].rings)
+          for (const auto& sample : ring.samples)
+            if (sample.face >= 0 && sample.face < mesh_->numFaces())
+              for (int k = 0; k < 3; ++k) {
+                const int v = mesh_->face (sample.face)[k];
+                if (!needed[v]) {
+                  needed[v] = 1;
+                  corners.push_back (v);
+                }
+              }
+    if (!computeCurvatureAt (corners))
+      return false;
+#pragma omp parallel num_threads(threads)
+    {
+      int tid = 0;
+#ifdef _OPENMP
+      tid = omp_get_thread_num();
+#endif
+      DescriberTimings& t = per_thread[tid];
+#pragma omp for schedule(dynamic, 1)
+      for (int i = begin; i < end; ++i) {
+        KeypointDescription& d = out[i];
+        if (!d.reason.empty())
+          continue;
+        auto start = std::chrono::steady_clock::now();
+        std::string why;
+        if (!geodesic::computeObservations (*mesh_,
+                                            chunk_rings[i - begin],
+                                            fields,
+                                            settings_.observations,
+                                            d.observations,
+                                            &why)) {
+          d.reason = "observations: " + why;
+          t.observations += seconds (start);
+          continue;
+        }
         t.observations += seconds (start);
-        continue;
+        start = std::chrono::steady_clock::now();
+        hmm::HMMTrainingSettings hmm_settings = settings_.hmm;
+        hmm_settings.seed = keypointSeed (settings_.seed, d.vertex);
+        hmm::FitReport report;
+        if (!hmm::fitCircularHMM (d.observations, hmm_settings, d.model, &report)) {
+          d.reason = "HMM training: " + report.message;
+          d.observations.clear();
+        }
+        else {
+          d.valid = true;
+          d.log_likelihood = report.log_likelihood;
+          d.iterations = report.iterations;
+        }
+        t.hmm += seconds (start);
       }
-      t.observations += seconds (start);
-      start = std::chrono::steady_clock::now();
-      hmm::HMMTrainingSettings hmm_settings = settings_.hmm;
-      hmm_settings.seed = keypointSeed (settings_.seed, d.vertex);
-      hmm::FitReport report;
-      if (!hmm::fitCircularHMM (d.observations, hmm_settings, d.model, &report)) {
-        d.reason = "HMM training: " + report.message;
-        d.observations.clear();
-      }
-      else {
-        d.valid = true;
-        d.log_likelihood = report.log_likelihood;
-        d.iterations = report.iterations;
-      }
-      t.hmm += seconds (start);
     }
   }
   // Stage times are summed over threads (CPU seconds per stage).

@@ -596,16 +596,19 @@ shapeIndex (double k1, double k2)
   return (2.0 / M_PI) * std::atan2 (k1 + k2, k1 - k2);
 }
 
+namespace {
+
+/// The checks and the fit radius shared by computeCurvature and computeCurvatureAt.
 bool
-computeCurvature (const mesh::TriangleMesh& mesh,
-                  const CurvatureSettings& settings,
-                  CurvatureField& out,
-                  std::string* error)
+resolveRadius (const mesh::TriangleMesh& mesh,
+               const CurvatureSettings& settings,
+               double& mr,
+               double& radius,
+               std::string* error)
 {
-  out = CurvatureField();
   if (mesh.empty() || mesh.numVertices() == 0)
     return fail (error, "empty mesh");
-  const double mr = mesh.meanEdgeLength();
+  mr = mesh.meanEdgeLength();
   if (!(mr > 0.0) || !std::isfinite (mr))
     return fail (error, "mesh has no edge of positive length");
   if (!std::isfinite (settings.radius) || settings.radius < 0.0)
@@ -614,34 +617,70 @@ computeCurvature (const mesh::TriangleMesh& mesh,
     return fail (error, "radius_factor must be finite and >= 0");
   if (!std::isfinite (settings.planar_guard) || settings.planar_guard < 0.0)
     return fail (error, "planar_guard must be finite and >= 0");
-  double radius = 0.0;
+  radius = 0.0;
   if (settings.method == CurvatureMethod::Quadric) {
     radius = settings.radius > 0.0 ? settings.radius : settings.radius_factor * mr;
     if (!(radius > 0.0))
       return fail (error, "the quadric fit needs radius > 0 or radius_factor > 0");
   }
+  return true;
+}
 
+/// A field of `mesh` with nothing computed yet: every vertex as a failed one (zero
+/// curvature, the mesh normal), valid = computed = 0.
+void
+resetField (const mesh::TriangleMesh& mesh, double radius, CurvatureField& out)
+{
+  const int nv = mesh.numVertices();
+  out = CurvatureField();
+  out.k1.assign (nv, 0.0);
+  out.k2.assign (nv, 0.0);
+  out.normals = mesh.vertexNormals();
+  out.directions.assign (nv, Eigen::Vector3d::Zero());
+  out.shape_index.assign (nv, 0.0);
+  out.valid.assign (nv, 0);
+  out.computed.assign (nv, 0);
+  out.radius = radius;
+}
+
+/// Estimates the vertices with wanted[v] != 0 and stores them in `out` (sized by
+/// resetField). Each vertex's result depends on the vertex only, so neither the subset
+/// nor the thread count changes it.
+void
+estimateInto (const mesh::TriangleMesh& mesh,
+              const CurvatureSettings& settings,
+              double mr,
+              double radius,
+              const std::vector<std::uint8_t>& wanted,
+              CurvatureField& out)
+{
   const int nv = mesh.numVertices();
   const int threads = std::max (settings.num_threads, 1);
   std::vector<VertexEstimate> est (nv);
 
   if (settings.method == CurvatureMethod::Quadric) {
-    const std::vector<int> order = spatialOrder (mesh);
+    // Seeds in Morton order (cache locality of the ball walks), the unwanted left out.
+    std::vector<int> order;
+    order.reserve (nv);
+    for (int v : spatialOrder (mesh))
+      if (wanted[v])
+        order.push_back (v);
+    const int n = static_cast<int> (order.size());
 #ifdef _OPENMP
 #pragma omp parallel num_threads(threads)
 #endif
     {
-      // One estimator (ball collector + scratch) per thread; each vertex's result
-      // depends on the vertex only, so the schedule cannot change the output.
+      // One estimator (ball collector + scratch) per thread.
       QuadricEstimator estimator (mesh, settings, radius);
 #ifdef _OPENMP
 #pragma omp for schedule(dynamic, 256)
 #endif
-      for (int k = 0; k < nv; ++k)
+      for (int k = 0; k < n; ++k)
         est[order[k]] = estimator.estimate (order[k]);
     }
   }
   else {
+    // The 1-ring methods are cheap: every face's terms, then the wanted vertices.
     const int nf = mesh.numFaces();
     std::vector<FaceCorners> corners (nf);
     parallelFor (nf, threads, [&] (int f) { corners[f] = faceCorners (mesh, f); });
@@ -650,29 +689,25 @@ computeCurvature (const mesh::TriangleMesh& mesh,
       parallelFor (nf, threads, [&] (int f) { tensors[f] = faceTensor (mesh, f); });
       // Gather per vertex (not scatter per face) so the summation order is fixed.
       parallelFor (nv, threads, [&] (int v) {
-        est[v] = rusinkiewiczVertex (mesh, tensors, corners, v);
+        if (wanted[v])
+          est[v] = rusinkiewiczVertex (mesh, tensors, corners, v);
       });
     }
     else
-      parallelFor (
-          nv, threads, [&] (int v) { est[v] = meyerVertex (mesh, corners, v); });
+      parallelFor (nv, threads, [&] (int v) {
+        if (wanted[v])
+          est[v] = meyerVertex (mesh, corners, v);
+      });
   }
 
-  out.k1.resize (nv);
-  out.k2.resize (nv);
-  out.normals.resize (nv);
-  out.directions.assign (nv, Eigen::Vector3d::Zero());
-  out.shape_index.resize (nv);
-  out.valid.resize (nv);
-  out.radius = radius;
   const double kappa_min = settings.planar_guard / mr;
   for (int v = 0; v < nv; ++v) {
+    if (!wanted[v])
+      continue;
+    out.computed[v] = 1;
     const VertexEstimate& e = est[v];
     if (!e.ok) {
-      out.k1[v] = out.k2[v] = out.shape_index[v] = 0.0;
-      out.normals[v] = mesh.vertexNormals()[v];
-      out.valid[v] = 0;
-      ++out.failed_vertices;
+      ++out.failed_vertices; // stays as resetField left it
       continue;
     }
     out.k1[v] = e.k1;
@@ -684,6 +719,55 @@ computeCurvature (const mesh::TriangleMesh& mesh,
     if (!planar)
       out.directions[v] = e.direction;
   }
+}
+
+} // namespace
+
+bool
+computeCurvature (const mesh::TriangleMesh& mesh,
+                  const CurvatureSettings& settings,
+                  CurvatureField& out,
+                  std::string* error)
+{
+  out = CurvatureField();
+  double mr = 0.0, radius = 0.0;
+  if (!resolveRadius (mesh, settings, mr, radius, error))
+    return false;
+  resetField (mesh, radius, out);
+  estimateInto (mesh,
+                settings,
+                mr,
+                radius,
+                std::vector<std::uint8_t> (mesh.numVertices(), 1),
+                out);
+  return true;
+}
+
+bool
+computeCurvatureAt (const mesh::TriangleMesh& mesh,
+                    const CurvatureSettings& settings,
+                    const std::vector<int>& vertices,
+                    CurvatureField& out,
+                    std::string* error)
+{
+  double mr = 0.0, radius = 0.0;
+  if (!resolveRadius (mesh, settings, mr, radius, error))
+    return false;
+  const int nv = mesh.numVertices();
+  for (int v : vertices)
+    if (v < 0 || v >= nv)
+      return fail (error, "vertex " + std::to_string (v) + " is not in the mesh");
+  if (out.computed.size() != static_cast<std::size_t> (nv) || out.radius != radius)
+    resetField (mesh, radius, out);
+  std::vector<std::uint8_t> wanted (nv, 0);
+  bool any = false;
+  for (int v : vertices)
+    if (!out.computed[v]) {
+      wanted[v] = 1;
+      any = true;
+    }
+  if (any)
+    estimateInto (mesh, settings, mr, radius, wanted, out);
   return true;
 }
 

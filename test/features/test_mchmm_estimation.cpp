@@ -10,6 +10,7 @@
 
 #include "geodesic/geodesic_test_utils.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -260,6 +261,47 @@ TEST (MCHMMDescriber, SkippingSaliencyLeavesTheDescriptionsUnchanged)
   EXPECT_NE (error.find ("compute_saliency"), std::string::npos) << error;
 }
 
+/// Issue #19: the curvature is computed only where the rings need it. The descriptions
+/// must be bit-identical to those from a describer whose curvature was computed on the
+/// whole mesh first, and a few keypoints must leave most of the mesh uncomputed.
+TEST (MCHMMDescriber, OnDemandCurvatureLeavesTheDescriptionsUnchanged)
+{
+  auto mesh = std::make_shared<mesh::TriangleMesh> (
+      mesh::makeBumpySphere (1.0, 5, 10, 0.25, 11));
+  features::MCHMMSettings s; // the default: 0.3 d_K quadric fits on the smoothed copy
+  s.support_ratio = 0.1;
+  const std::vector<int> vertices = {10, 2000, 7000};
+  std::vector<std::vector<features::KeypointDescription>> out (2);
+  for (int k = 0; k < 2; ++k) {
+    features::MCHMMDescriber describer (s);
+    std::string error;
+    ASSERT_TRUE (describer.setMesh (mesh, &error)) << error;
+    if (k == 1) {
+      std::vector<int> every (mesh->numVertices());
+      std::iota (every.begin(), every.end(), 0);
+      ASSERT_TRUE (describer.computeCurvatureAt (every, &error)) << error;
+    }
+    ASSERT_TRUE (describer.describe (vertices, out[k]));
+    const auto& computed = describer.curvature().computed;
+    const long done = std::count (computed.begin(), computed.end(), 1);
+    if (k == 0) {
+      EXPECT_LT (done, mesh->numVertices() / 4) << "of " << mesh->numVertices();
+      EXPECT_GT (done, 100);
+    }
+    else
+      EXPECT_EQ (done, mesh->numVertices());
+  }
+  for (std::size_t i = 0; i < vertices.size(); ++i) {
+    ASSERT_TRUE (out[0][i].valid && out[1][i].valid) << out[0][i].reason;
+    EXPECT_EQ (out[0][i].model.transition(), out[1][i].model.transition());
+    EXPECT_EQ (out[0][i].model.means(), out[1][i].model.means());
+    EXPECT_EQ (out[0][i].model.variances(), out[1][i].model.variances());
+    ASSERT_EQ (out[0][i].observations.size(), out[1][i].observations.size());
+    for (std::size_t r = 0; r < out[0][i].observations.size(); ++r)
+      EXPECT_EQ (out[0][i].observations[r], out[1][i].observations[r]);
+  }
+}
+
 /// Issue #20: an unorganized cloud (no polygons) is triangulated by the Feature exactly
 /// as the loaders triangulate a cloud file, so its signatures are those of the mesh
 /// io::triangulatePointCloud makes; a second compute reuses the triangulation.
@@ -446,6 +488,9 @@ TEST (MCHMMDescriber, SecondShapeIndexOnACylinderMatchesClosedForm)
   features::MCHMMDescriber describer (s);
   std::string error;
   ASSERT_TRUE (describer.setMesh (mesh, &error)) << error;
+  std::vector<int> every (mesh->numVertices());
+  std::iota (every.begin(), every.end(), 0);
+  ASSERT_TRUE (describer.computeCurvatureAt (every, &error)) << error;
   const auto& si = describer.curvature().shape_index;
   const auto& si2 = describer.secondCurvature().shape_index;
   ASSERT_EQ (si2.size(), static_cast<std::size_t> (mesh->numVertices()));
@@ -625,7 +670,7 @@ TEST (MCHMMDescriber, SmoothedCopyKeepsKeypointsAndDenoisesTheRings)
   // Where the rings lie: the true geodesic distance of each sample from the keypoint
   // (great-circle angle on the unit sphere) against the ring's d_r. Fast marching on
   // the rough copy measures zig-zag paths, so its rings sit too close to the keypoint.
-  auto ringBias = [&] (const features::MCHMMDescriber& describer) {
+  auto ringBias = [&] (features::MCHMMDescriber& describer) {
     geodesic::KeypointRings rings;
     EXPECT_TRUE (describer.rings (0, rings));
     const Eigen::Vector3d key = clean.vertex (0).normalized();

@@ -522,6 +522,55 @@ TEST (Curvature, ThreadCountInvariance)
   }
 }
 
+/// Issue #19: the describer computes the curvature only at the vertices its rings
+/// cross. A subset must give exactly the whole-mesh values there, mark what it
+/// computed, cost nothing for vertices already done, and refuse an index out of range
+/// without touching the field.
+TEST (Curvature, SubsetIsBitIdenticalToTheWholeMesh)
+{
+  const TriangleMesh noisy = pcl_mchmm::mesh::addVertexNoise (torus().mesh, 0.02, 3);
+  for (CurvatureMethod m : {CurvatureMethod::Quadric, CurvatureMethod::Rusinkiewicz}) {
+    SCOPED_TRACE (methodName (m));
+    const CurvatureField whole = run (noisy, m, 2);
+    CurvatureSettings settings;
+    settings.method = m;
+    settings.num_threads = 2;
+    CurvatureField part;
+    std::vector<int> first, second;
+    for (int v = 0; v < noisy.numVertices(); v += 7)
+      first.push_back (v);
+    for (int v = 0; v < noisy.numVertices(); v += 5)
+      second.push_back (v);
+    ASSERT_TRUE (computeCurvatureAt (noisy, settings, first, part));
+    ASSERT_TRUE (computeCurvatureAt (noisy, settings, second, part));
+    int computed = 0;
+    for (int v = 0; v < noisy.numVertices(); ++v) {
+      const bool wanted = v % 7 == 0 || v % 5 == 0;
+      ASSERT_EQ (part.computed[v], wanted ? 1 : 0) << v;
+      computed += wanted;
+      if (!wanted) {
+        EXPECT_EQ (part.shape_index[v], 0.0);
+        EXPECT_EQ (part.valid[v], 0);
+        continue;
+      }
+      ASSERT_EQ (part.k1[v], whole.k1[v]) << v;
+      ASSERT_EQ (part.k2[v], whole.k2[v]) << v;
+      ASSERT_EQ (part.shape_index[v], whole.shape_index[v]) << v;
+      ASSERT_TRUE (part.normals[v] == whole.normals[v]) << v;
+      ASSERT_TRUE (part.directions[v] == whole.directions[v]) << v;
+      ASSERT_EQ (part.valid[v], whole.valid[v]) << v;
+    }
+    EXPECT_LT (computed, noisy.numVertices() / 2);
+    EXPECT_EQ (whole.computed, std::vector<std::uint8_t> (noisy.numVertices(), 1));
+    std::string error;
+    const CurvatureField before = part;
+    EXPECT_FALSE (
+        computeCurvatureAt (noisy, settings, {noisy.numVertices()}, part, &error));
+    EXPECT_NE (error.find ("not in the mesh"), std::string::npos) << error;
+    EXPECT_EQ (part.computed, before.computed);
+  }
+}
+
 TEST (Curvature, RigidMotionInvariance)
 {
   const TriangleMesh noisy = pcl_mchmm::mesh::addVertexNoise (torus().mesh, 0.02, 5);

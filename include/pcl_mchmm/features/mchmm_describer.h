@@ -131,9 +131,11 @@ struct DescriberTimings {
   }
 };
 
-/** \brief The MC-HMM pipeline on a triangle mesh, free of PCL types: curvature and
- * saliency once per mesh, then per keypoint geodesic rings -> observations -> a
- * circular HMM trained by the modified Baum-Welch.
+/** \brief The MC-HMM pipeline on a triangle mesh, free of PCL types: saliency once
+ * per mesh, then per keypoint geodesic rings -> observations -> a circular HMM trained
+ * by the modified Baum-Welch. The curvature (quadric fits at 0.3 d_K, the costliest
+ * per-vertex stage) is computed on demand, only at the vertices the rings cross
+ * (issue #19); the values do not depend on which vertices were asked for.
  *
  * `MCHMMEstimation` (the pcl::Feature) is a thin layer over this class.
  */
@@ -158,9 +160,9 @@ public:
     return settings_;
   }
 
-  /** \brief Prepares a mesh: the smoothed copy (if any), curvature (shape index,
-   * refined normals) and the saliency map and keypoints. \return false with a message
-   * on an empty mesh or a failing stage. */
+  /** \brief Prepares a mesh: the smoothed copy (if any) and the saliency map and
+   * keypoints; the curvature settings are checked here, its values computed on demand.
+   * \return false with a message on an empty mesh or a failing stage. */
   bool
   setMesh (std::shared_ptr<const mesh::TriangleMesh> mesh,
            std::string* error = nullptr);
@@ -184,18 +186,27 @@ public:
   {
     return smoothing_iterations_;
   }
+  /// Curvature of the surface (shape index, refined normals, principal directions),
+  /// sized for every vertex but computed only where `computed` is 1: the vertices
+  /// describe() and rings() needed, and those given to computeCurvatureAt().
   const geometry::CurvatureField&
   curvature () const
   {
     return curvature_;
   }
   /// The second quadric fit (second_curvature_radius_ratio), empty unless a row uses
-  /// si2.
+  /// si2; computed where curvature() is.
   const geometry::CurvatureField&
   secondCurvature () const
   {
     return curvature_2_;
   }
+  /** \brief Computes curvature() (and secondCurvature()) at these vertices of the
+   * surface too, for callers that read them elsewhere than at ring samples (a whole
+   * map: pass every vertex). \return false with `error` on an index out of range or
+   * when no mesh is set. */
+  bool
+  computeCurvatureAt (const std::vector<int>& vertices, std::string* error = nullptr);
   /** \brief Saliency map and detected keypoints of the current mesh. */
   const keypoints::SaliencyResult&
   saliency () const
@@ -209,9 +220,10 @@ public:
   bool
   describe (const std::vector<int>& vertices, std::vector<KeypointDescription>& out);
 
-  /** \brief Rings of one vertex (for inspection tools). */
+  /** \brief Rings of one vertex (for inspection tools; computes the curvature at the
+   * vertex for its normal, so not const). */
   bool
-  rings (int vertex, geodesic::KeypointRings& out) const;
+  rings (int vertex, geodesic::KeypointRings& out);
 
   const DescriberTimings&
   timings () const
@@ -222,6 +234,7 @@ public:
 private:
   MCHMMSettings settings_;
   std::shared_ptr<const mesh::TriangleMesh> mesh_;
+  geometry::CurvatureSettings curvature_settings_, curvature_settings_2_;
   geometry::CurvatureField curvature_;
   geometry::CurvatureField curvature_2_;
   keypoints::SaliencyResult saliency_;

@@ -96,7 +96,11 @@ struct CurvatureField {
   /// fit, Meyer on the boundary); failed vertices get k1 = k2 = SI = 0 and the mesh
   /// normal.
   std::vector<std::uint8_t> valid;
-  /// Number of vertices with valid == 0.
+  /// 1 where the estimate was attempted: everywhere after computeCurvature, at the
+  /// requested vertices after computeCurvatureAt (elsewhere the field holds zeros and
+  /// the mesh normal).
+  std::vector<std::uint8_t> computed;
+  /// Number of computed vertices whose estimate failed.
   int failed_vertices = 0;
   /// The fit radius actually requested (r_c before enlargement; 0 for the 1-ring
   /// methods).
@@ -120,6 +124,22 @@ computeCurvature (const mesh::TriangleMesh& mesh,
                   const CurvatureSettings& settings,
                   CurvatureField& out,
                   std::string* error = nullptr);
+
+/** \brief computeCurvature at `vertices` only, for callers that need a few regions
+ * of a large mesh (the describer needs the corners of the faces its rings cross). An
+ * `out` that is empty, or was computed at another fit radius, is first reset to
+ * "nothing computed"; vertices already computed are skipped, so growing the set costs
+ * only the new vertices. Each vertex's values are those computeCurvature gives
+ * (bit-identical: a vertex's estimate depends on that vertex alone). `out` must come
+ * from this mesh and settings.
+ * \return false with `error` as computeCurvature, or on a vertex index out of range
+ * (`out` is then left as it was). */
+bool
+computeCurvatureAt (const mesh::TriangleMesh& mesh,
+                    const CurvatureSettings& settings,
+                    const std::vector<int>& vertices,
+                    CurvatureField& out,
+                    std::string* error = nullptr);
 
 } // namespace geometry
 } // namespace pcl_mchmm

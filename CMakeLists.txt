@@ -74,6 +74,18 @@ find_package(PCL 1.13 REQUIRED
              COMPONENTS common kdtree octree search sample_consensus filters io features ml segmentation
                         surface registration recognition)
 
+# Open3D (libopen3d-dev) is a comparison only: the multi-view benchmark's "open3d" baseline
+# (issue #18). The library never links it; without it that baseline reports that it is missing.
+option(PCL_MCHMM_WITH_OPEN3D "Build the Open3D baseline of the multi-view benchmark when Open3D is found" ON)
+if(PCL_MCHMM_WITH_OPEN3D)
+  find_package(Open3D QUIET)
+  if(Open3D_FOUND)
+    message(STATUS "Open3D ${Open3D_VERSION}: the multi-view benchmark has its open3d baseline")
+  else()
+    message(STATUS "Open3D not found: the multi-view benchmark has no open3d baseline")
+  endif()
+endif()
+
 add_subdirectory(src)
 
 if(PCL_MCHMM_BUILD_APPS)

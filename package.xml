@@ -27,6 +27,8 @@
   <test_depend>gtest</test_depend>
   <test_depend>libxml2-utils</test_depend>
   <test_depend>xvfb</test_depend>
+  <!-- Optional: the multi-view benchmark's Open3D baseline (Debian libopen3d-dev). -->
+  <test_depend>open3d</test_depend>
   <!-- Optional: the benchmarks are built when Google Benchmark is found. -->
   <test_depend>benchmark</test_depend>
 

@@ -129,8 +129,17 @@ run (int argc, char** argv)
       "comma-separated: mchmm, fpfh, shot; FPFH and SHOT run on the same keypoints, "
       "assignment, RANSAC and graph") (
       "baseline",
-      apps::optional (baseline, "prerejective"),
-      "also run PCL's SampleConsensusPrerejective with FPFH (dense, voxelized)") (
+      apps::optional (baseline, "LIST"),
+      "also run baselines, comma-separated: prerejective (PCL's "
+      "SampleConsensusPrerejective with dense FPFH), open3d (Open3D's FPFH + RANSAC + "
+      "ICP + pose graph; builds with Open3D only)") (
+      "open3d-voxel",
+      apps::bound (settings.open3d.voxel_ratio, "F"),
+      "open3d baseline: voxel as a fraction of d_K (normals 2, FPFH 5, RANSAC and ICP "
+      "1.5 voxels)") (
+      "open3d-prune-tree",
+      po::bool_switch (&settings.open3d.all_edges_uncertain),
+      "open3d baseline: the pose graph may also prune the spanning-tree edges") (
       "icp",
       po::bool_switch (&settings.icp),
       "refine every registered pair and then all views jointly by ICP") (
@@ -277,13 +286,18 @@ run (int argc, char** argv)
         methods.push_back (m);
       }
   }
-  if (!baseline.empty()) {
-    if (baseline != "prerejective") {
-      pcl::console::print_error ("error: unknown --baseline '%s' (prerejective)\n",
-                                 baseline.c_str());
-      return 2;
-    }
-    methods.push_back ("prerejective");
+  {
+    std::stringstream ss (baseline);
+    std::string m;
+    while (std::getline (ss, m, ','))
+      if (!m.empty()) {
+        if (m != "prerejective" && m != "open3d") {
+          pcl::console::print_error (
+              "error: unknown --baseline '%s' (prerejective, open3d)\n", m.c_str());
+          return 2;
+        }
+        methods.push_back (m);
+      }
   }
   if (methods.empty()) {
     pcl::console::print_error ("error: nothing to run\n");

@@ -3,7 +3,7 @@
 set -euo pipefail
 PACKAGES=(build-essential cmake pkg-config libpcl-dev libeigen3-dev libboost-dev libboost-program-options-dev libgtest-dev
           libbenchmark-dev nlohmann-json3-dev libtinyobjloader-dev
-          ccache gnuplot-nox libxml2-utils xvfb xauth doxygen)
+          ccache gnuplot-nox libxml2-utils xvfb xauth doxygen libopen3d-dev)
 missing=()
 for p in "${PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

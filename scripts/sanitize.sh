@@ -12,7 +12,8 @@ BUILD_DIR="${PCL_MCHMM_ASAN_BUILD_DIR:-$ROOT/build-asan}"
 export PCL_MCHMM_DATA_DIR="${PCL_MCHMM_DATA_DIR:-$ROOT/../shared/data}"
 start=$(date +%s)
 cmake -S "$ROOT" -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE="-O1 -DNDEBUG" \
-  -DPCL_MCHMM_SANITIZE=ON -DPCL_MCHMM_BUILD_APPS=ON -DPCL_MCHMM_BUILD_BENCHMARKS=OFF "$@"
+  -DPCL_MCHMM_SANITIZE=ON -DPCL_MCHMM_BUILD_APPS=ON -DPCL_MCHMM_BUILD_BENCHMARKS=OFF \
+  -DPCL_MCHMM_WITH_OPEN3D=OFF "$@" # Open3D is a comparison only, not our code to instrument
 # SANITIZE_TARGETS: build only these targets (default: everything); SANITIZE_TESTS: a
 # CTest -R regex (default: every test); SANITIZE_EXCLUDE: a CTest -E regex of tests to
 # leave out besides install_and_consume (default: none).

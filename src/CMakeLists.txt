@@ -184,3 +184,10 @@ add_library(pcl_mchmm_evaluation STATIC ${PCL_MCHMM_EVALUATION_SOURCES})
 target_link_libraries(pcl_mchmm_evaluation PUBLIC pcl_mchmm nlohmann_json::nlohmann_json
                       PRIVATE ${PCL_IO_LIBRARIES} ${PCL_FILTERS_LIBRARIES})
 target_compile_options(pcl_mchmm_evaluation PRIVATE -Wall -Wextra)
+if(Open3D_FOUND)
+  # One translation unit sees Open3D. The define is PUBLIC so that the tests know the
+  # open3d baseline is there.
+  target_sources(pcl_mchmm_evaluation PRIVATE evaluation/open3d_multiway.cpp)
+  target_compile_definitions(pcl_mchmm_evaluation PUBLIC PCL_MCHMM_HAVE_OPEN3D)
+  target_link_libraries(pcl_mchmm_evaluation PRIVATE Open3D::Open3D)
+endif()

@@ -18,6 +18,8 @@
 #include <pcl/kdtree/kdtree_flann.h>
 #include <pcl/registration/sample_consensus_prerejective.h>
 
+#include "open3d_multiway.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
@@ -327,7 +329,7 @@ bool
 isMultiviewMethod (const std::string& method)
 {
   return method == "mchmm" || method == "fpfh" || method == "shot" ||
-         method == "prerejective";
+         method == "prerejective" || method == "open3d";
 }
 
 bool
@@ -477,6 +479,18 @@ registerMultiview (const std::string& method,
   run.method = method;
   if (!isMultiviewMethod (method))
     return fail (error, "unknown method " + method);
+  if (method == "open3d") {
+#ifdef PCL_MCHMM_HAVE_OPEN3D
+    Stopwatch watch;
+    const bool ok = registerMultiviewOpen3D (data, run, error, log);
+    run.seconds = watch.seconds() + data.load_seconds;
+    return ok;
+#else
+    return fail (error,
+                 "open3d: this build has no Open3D (install libopen3d-dev and "
+                 "reconfigure)");
+#endif
+  }
   // Short names for the settings and the shared data the stages below read (the names
   // mchmm_register's flags have).
   const MultiviewSettings& s = data.settings;
@@ -829,7 +843,6 @@ evaluateMultiview (const MultiviewData& data, const MultiviewRun& run)
   // (a usable edge not dropped by the surface or cycle checks) or chained (tree).
   int overlapping_pairs = 0, overlapping_ok = 0, wrong_kept = 0, wrong_in_tree = 0,
       edges_kept = 0, edges_contradicted = 0, pairs_rejected_by_surface = 0;
-  const bool refined_graph = use_icp;
   for (std::size_t p = 0; p < records.size(); ++p) {
     const auto& rec = records[p];
     Errors before, after, global;
@@ -853,7 +866,8 @@ evaluateMultiview (const MultiviewData& data, const MultiviewRun& run)
         ++overlapping_pairs;
         overlapping_ok += rec.converged && before.rot < 5.0;
       }
-      const Errors used = refined_graph && rec.refined ? after : before;
+      // The graph takes the refined pose wherever there is one (--icp, open3d).
+      const Errors used = rec.refined ? after : before;
       if (kept && used.rot > 10.0) {
         ++wrong_kept;
         wrong_in_tree += in_tree[p];
@@ -1002,6 +1016,16 @@ evaluateMultiview (const MultiviewData& data, const MultiviewRun& run)
                             {"global", global},
                             {"breakdown", breakdown},
                             {"seconds", method_seconds}};
+  if (method == "open3d") {
+    const Open3DMultiwaySettings& o = s.open3d;
+    summary["open3d"] = {{"voxel", o.voxel_ratio * d_k},
+                         {"ransac_iterations", o.ransac_iterations},
+                         {"ransac_confidence", o.ransac_confidence},
+                         {"min_fitness", o.min_fitness},
+                         {"edge_prune_threshold", o.edge_prune_threshold},
+                         {"all_edges_uncertain", o.all_edges_uncertain},
+                         {"seed", o.seed}};
+  }
   report.summary = std::move (summary);
   report.global = report.summary["global"];
   report.breakdown = report.summary["breakdown"];

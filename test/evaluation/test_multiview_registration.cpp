@@ -131,6 +131,41 @@ TEST_F (SyntheticViews, FPFHRecoversTheTruePoses)
   EXPECT_EQ (report.pairs_csv.rfind ("pair,target,source,gt_overlap", 0), 0u);
 }
 
+/// Issue #18: Open3D's pipeline as a baseline in the same harness. It must find the
+/// true poses on the easy case, fill the records and graph that evaluateMultiview
+/// reads, and refuse settings it cannot run with.
+TEST_F (SyntheticViews, Open3DBaselineRecoversTheTruePoses)
+{
+  MultiviewData data;
+  std::string error;
+  ASSERT_TRUE (loadMultiview (paths_, settings_, data, &error)) << error;
+  MultiviewRun run;
+#ifdef PCL_MCHMM_HAVE_OPEN3D
+  ASSERT_TRUE (registerMultiview ("open3d", data, run, &error)) << error;
+  ASSERT_EQ (run.records.size(), 3u);
+  for (const auto& rec : run.records) {
+    EXPECT_TRUE (rec.converged) << rec.message;
+    EXPECT_TRUE (rec.refined) << rec.message;
+  }
+  const MultiviewReport report = evaluateMultiview (data, run);
+  EXPECT_EQ (report.reached, 3);
+  EXPECT_EQ (report.overlapping_ok, 3); // RANSAC poses within 5 degrees
+  EXPECT_EQ (report.wrong_kept, 0);
+  EXPECT_EQ (report.edges_kept, 3); // no true edge pruned by the pose graph
+  ASSERT_TRUE (report.has_view_errors);
+  EXPECT_LT (report.max_rot, 0.5);      // degrees
+  EXPECT_LT (report.max_centroid, 2.0); // mm, at d_K = 40 mm
+  EXPECT_EQ (report.summary["method"], "open3d");
+
+  data.settings.open3d.voxel_ratio = 0.0;
+  EXPECT_FALSE (registerMultiview ("open3d", data, run, &error));
+  EXPECT_NE (error.find ("voxel_ratio"), std::string::npos) << error;
+#else
+  EXPECT_FALSE (registerMultiview ("open3d", data, run, &error));
+  EXPECT_NE (error.find ("no Open3D"), std::string::npos) << error;
+#endif
+}
+
 TEST_F (SyntheticViews, FailuresSayWhy)
 {
   MultiviewData data;

@@ -42,6 +42,29 @@
 namespace pcl_mchmm {
 namespace evaluation {
 
+/** \brief The Open3D baseline ("open3d", built when Open3D is found): Open3D 0.16's
+ * FPFH + RANSAC + point-to-plane ICP + pose-graph pipeline, as its tutorials and
+ * reconstruction system run it, with every radius in voxels (normals 2, FPFH 5,
+ * RANSAC and ICP correspondences 1.5). */
+struct Open3DMultiwaySettings {
+  /// Voxel of the down-sampled clouds, as a fraction of d_K (default 0.125: chosen on
+  /// the bunny, bull and armadillo sets over 0.125 / 0.25 / 0.5; at 0.25 a chance pose
+  /// entered the bunny's tree, at 0.5 half the bunny's pairs failed).
+  double voxel_ratio = 0.125;
+  /// RANSAC iterations and confidence (default 100000 / 0.999, the tutorials').
+  int ransac_iterations = 100000;
+  double ransac_confidence = 0.999;
+  /// A pair enters the pose graph when its ICP fitness (the fraction of the source
+  /// within 1.5 voxels of the target) reaches this (default 0.1).
+  double min_fitness = 0.1;
+  /// Line-process weight below which a loop closure is pruned (default 0.25).
+  double edge_prune_threshold = 0.25;
+  /// Let the line process prune the spanning-tree edges too (default false: they are
+  /// the odometry edges, certain, as in Open3D's multiway tutorial).
+  bool all_edges_uncertain = false;
+  int seed = 0; ///< Open3D's global RANSAC seed (default 0)
+};
+
 /** \brief Settings of a multi-view run (mchmm_register's flags; lengths in the data
  * unit unless stated). */
 struct MultiviewSettings {
@@ -90,6 +113,7 @@ struct MultiviewSettings {
   features::MCHMMSettings descriptor;
   /// MC-HMM matching (its num_threads is replaced by 1: pairs run in parallel).
   hmm::ScoreMatrixSettings score;
+  Open3DMultiwaySettings open3d; ///< the "open3d" method only
 };
 
 /** \brief One loaded view. */
@@ -185,8 +209,9 @@ struct MultiviewReport {
   double max_rot = 0.0, max_trans = 0.0, max_centroid = 0.0;
 };
 
-/** \brief The methods mchmm_register knows: mchmm, fpfh, shot (keypoint descriptors)
- * and prerejective (the dense baseline). */
+/** \brief The methods mchmm_register knows: mchmm, fpfh, shot (keypoint descriptors),
+ * prerejective (PCL's dense baseline) and open3d (Open3D's pipeline; registerMultiview
+ * fails on it in a build without Open3D). */
 bool
 isMultiviewMethod (const std::string& method);
 

@@ -711,6 +711,12 @@ registerMultiview (const std::string& method,
 
   // --- view graph
   // -------------------------------------------------------------------------------
+  // The reference is the first view unless chaining from another view reaches more
+  // views (issue #18: held-out sets whose first view registered with nothing, or only
+  // through edges the cycle check dropped, left every view unreached). The refined
+  // graph starts from the raw graph's reference; graph operations cost nothing next to
+  // the pairs, so every other start is tried only when views are left out.
+  int reference = 0;
   auto chain = [&] (bool refined, registration::VerifiedViewGraphSolution& solution) {
     std::vector<registration::ViewGraphEdge> edges;
     for (const auto& rec : records) {
@@ -721,17 +727,34 @@ registerMultiview (const std::string& method,
       e.target_from_source = refined && rec.refined ? rec.t_icp : rec.t;
       edges.push_back (e);
     }
-    std::string why;
-    bool ok;
-    if (graph_mode == "mst") {
-      ok = registration::chainMaximumSpanningTree (n, edges, 0, solution, &why);
-      solution.status.assign (edges.size(), registration::EdgeStatus::Unverified);
+    auto solve = [&] (int from, registration::VerifiedViewGraphSolution& out) {
+      std::string why;
+      bool ok;
+      if (graph_mode == "mst") {
+        ok = registration::chainMaximumSpanningTree (n, edges, from, out, &why);
+        out.status.assign (edges.size(), registration::EdgeStatus::Unverified);
+      }
+      else
+        ok = registration::chainVerifiedSpanningTree (
+            n, edges, from, cycles, out, view_centers, &why);
+      if (!ok)
+        PCL_ERROR ("[pcl_mchmm::evaluation::registerMultiview] %s\n", why.c_str());
+      return ok ? static_cast<int> (
+                      std::count (out.reached.begin(), out.reached.end(), true))
+                : 0;
+    };
+    int best = solve (reference, solution);
+    for (int from = 0; from < n && best < n; ++from) {
+      if (from == reference)
+        continue;
+      registration::VerifiedViewGraphSolution trial;
+      const int reached = solve (from, trial);
+      if (reached > best) {
+        best = reached;
+        reference = from;
+        solution = std::move (trial);
+      }
     }
-    else
-      ok = registration::chainVerifiedSpanningTree (
-          n, edges, 0, cycles, solution, view_centers, &why);
-    if (!ok)
-      PCL_ERROR ("[pcl_mchmm::evaluation::registerMultiview] %s\n", why.c_str());
   };
   registration::VerifiedViewGraphSolution graph;
   chain (false, graph);
@@ -774,8 +797,15 @@ registerMultiview (const std::string& method,
     }
     icp_pair_total = pw.seconds();
     Stopwatch jw;
+    const int raw_reference = reference;
     chain (true, graph);
     poses = graph.poses;
+    // Report the raw poses in the final reference's frame when it changed.
+    if (reference != raw_reference) {
+      const Eigen::Matrix4d to_final = inverseRigid (poses_before[reference]);
+      for (auto& p : poses_before)
+        p = to_final * p;
+    }
     registration::ICPRefinementSettings joint = icp;
     joint.gates = gatesInDataUnits (kJointGatesMm, unit_mm);
     std::vector<Cloud::ConstPtr> sources, targets;
@@ -785,7 +815,7 @@ registerMultiview (const std::string& method,
     }
     std::string why;
     registration::refineJointICP (
-        sources, targets, graph.reached, 0, joint, poses, &why);
+        sources, targets, graph.reached, graph.reference, joint, poses, &why);
     icp_joint_total = jw.seconds();
   }
   run.seconds = method_watch.seconds() + data.load_seconds;
@@ -917,17 +947,17 @@ evaluateMultiview (const MultiviewData& data, const MultiviewRun& run)
                                : nlohmann::json (nullptr)},
          {"message", rec.message}});
   }
-  // Per view, in the ground truth's frame anchored at the first view.
+  // Per view, in the ground truth's frame anchored at the reference view.
+  const Eigen::Matrix4d anchor =
+      have_gt ? views[graph.reference].gt : Eigen::Matrix4d::Identity();
   nlohmann::json jviews = nlohmann::json::array();
   std::vector<double> rot_errs;
   double max_rot = 0.0, max_trans = 0.0, max_centroid = 0.0;
   int reached = 0;
   std::vector<mesh::ScanPose> conf_out;
   for (int v = 0; v < n; ++v) {
-    const Eigen::Matrix4d world =
-        (have_gt ? views[0].gt : Eigen::Matrix4d::Identity()) * poses[v];
-    const Eigen::Matrix4d world_before =
-        (have_gt ? views[0].gt : Eigen::Matrix4d::Identity()) * poses_before[v];
+    const Eigen::Matrix4d world = anchor * poses[v];
+    const Eigen::Matrix4d world_before = anchor * poses_before[v];
     nlohmann::json jv = {
         {"view", views[v].name},
         {"reached", static_cast<bool> (graph.reached[v])},
@@ -962,6 +992,7 @@ evaluateMultiview (const MultiviewData& data, const MultiviewRun& run)
     jviews.push_back (jv);
   }
   nlohmann::json global = {
+      {"reference_view", views[graph.reference].name},
       {"reached_views", reached},
       {"edges_kept", edges_kept},
       {"edges_contradicted", edges_contradicted},
@@ -1032,8 +1063,7 @@ evaluateMultiview (const MultiviewData& data, const MultiviewRun& run)
   report.pairs_csv = csv.str();
   report.conf = std::move (conf_out);
   for (int v = 0; v < n; ++v)
-    report.world_poses.push_back (
-        (have_gt ? views[0].gt : Eigen::Matrix4d::Identity()) * poses[v]);
+    report.world_poses.push_back (anchor * poses[v]);
   report.reached = reached;
   report.overlapping_pairs = overlapping_pairs;
   report.overlapping_ok = overlapping_ok;

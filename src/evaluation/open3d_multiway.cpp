@@ -148,15 +148,17 @@ registerMultiviewOpen3D (MultiviewData& data,
     edges[p].target_from_source = rec.t_icp;
   }
   Stopwatch graph_watch;
+  // The reference as in MC-HMM's graph: the first view unless it is cut off.
+  const int reference = registration::chooseReferenceView (n, edges, 0);
   registration::ViewGraphSolution tree;
-  if (!registration::chainMaximumSpanningTree (n, edges, 0, tree, error))
+  if (!registration::chainMaximumSpanningTree (n, edges, reference, tree, error))
     return false;
   std::vector<bool> in_tree (edges.size(), false);
   for (int e : tree.tree_edges)
     in_tree[e] = true;
   o3d_reg::PoseGraph graph;
   for (int v = 0; v < n; ++v)
-    graph.nodes_.emplace_back (tree.poses[v]); // world_from_view, view 0 the world
+    graph.nodes_.emplace_back (tree.poses[v]); // world_from_view: the reference's frame
   std::vector<int> graph_edge_of_pair;
   for (std::size_t p = 0; p < edges.size(); ++p) {
     if (!(edges[p].weight > 0.0) || !tree.reached[edges[p].source] ||
@@ -170,18 +172,19 @@ registerMultiviewOpen3D (MultiviewData& data,
                                o.all_edges_uncertain || !in_tree[p]);
   }
   const std::size_t edges_before = graph.edges_.size();
-  o3d_reg::GlobalOptimization (graph,
-                               o3d_reg::GlobalOptimizationLevenbergMarquardt(),
-                               o3d_reg::GlobalOptimizationConvergenceCriteria(),
-                               o3d_reg::GlobalOptimizationOption (
-                                   ransac_distance, o.edge_prune_threshold, 1.0, 0));
+  o3d_reg::GlobalOptimization (
+      graph,
+      o3d_reg::GlobalOptimizationLevenbergMarquardt(),
+      o3d_reg::GlobalOptimizationConvergenceCriteria(),
+      o3d_reg::GlobalOptimizationOption (
+          ransac_distance, o.edge_prune_threshold, 1.0, reference));
   // GlobalOptimization removes the pruned edges and keeps the order of the others.
   std::map<std::pair<int, int>, int> kept;
   for (const auto& e : graph.edges_)
     ++kept[{e.source_node_id_, e.target_node_id_}];
 
   auto& g = run.graph;
-  g.reference = 0;
+  g.reference = reference;
   g.reached = tree.reached;
   g.parent = tree.parent;
   g.parent_edge = tree.parent_edge;

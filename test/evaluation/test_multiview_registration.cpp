@@ -166,6 +166,31 @@ TEST_F (SyntheticViews, Open3DBaselineRecoversTheTruePoses)
 #endif
 }
 
+/// Issue #18: a first view that registers with nothing (here a flat patch in place of
+/// view0) must not leave the others unreached: the graph starts from another view, the
+/// report says which, and the errors are measured in that view's frame.
+TEST_F (SyntheticViews, AFirstViewThatMatchesNothingDoesNotCutOffTheOthers)
+{
+  mesh::PolygonSoup plane;
+  const mesh::TriangleMesh flat = mesh::makeGridPlane (0.1, 40, 0.0, 1);
+  for (const auto& p : flat.vertices())
+    plane.vertices.push_back (p);
+  for (const auto& f : flat.faces())
+    plane.polygons.push_back ({f[0], f[1], f[2]});
+  std::string error;
+  ASSERT_TRUE (mesh::writeOFF (paths_[0], plane, &error)) << error;
+  MultiviewData data;
+  ASSERT_TRUE (loadMultiview (paths_, settings_, data, &error)) << error;
+  MultiviewRun run;
+  ASSERT_TRUE (registerMultiview ("fpfh", data, run, &error)) << error;
+  const MultiviewReport report = evaluateMultiview (data, run);
+  EXPECT_EQ (report.reached, 2);
+  EXPECT_FALSE (run.graph.reached[0]);
+  EXPECT_EQ (report.global["reference_view"], "view1.off");
+  ASSERT_TRUE (report.has_view_errors);
+  EXPECT_LT (report.max_rot, 0.5); // degrees
+}
+
 TEST_F (SyntheticViews, FailuresSayWhy)
 {
   MultiviewData data;

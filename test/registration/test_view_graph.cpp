@@ -115,6 +115,46 @@ settingsForTable ()
 
 } // namespace
 
+/// Issue #18: a first view that registered with nothing must not leave every other view
+/// unreached. The reference stays the preferred view whenever it belongs to a largest
+/// group, and otherwise is the best-supported view of that group.
+TEST (ViewGraph, ReferenceIsTheFirstViewUnlessItIsCutOff)
+{
+  auto edge = [] (int s, int t, double w) {
+    registration::ViewGraphEdge e;
+    e.source = s;
+    e.target = t;
+    e.weight = w;
+    return e;
+  };
+  // Views 1-2-3 joined, 0 alone: 2 carries the most support (5 + 7).
+  std::vector<registration::ViewGraphEdge> edges = {
+      edge (1, 2, 5.0), edge (2, 3, 7.0), edge (0, 3, 0.0)};
+  EXPECT_EQ (registration::chooseReferenceView (4, edges, 0), 2);
+  // Once 0 joins the group it is the reference again, whatever its support.
+  edges[2].weight = 1.0;
+  EXPECT_EQ (registration::chooseReferenceView (4, edges, 0), 0);
+  // Two groups of equal size: the preferred view's group wins.
+  EXPECT_EQ (
+      registration::chooseReferenceView (4, {edge (0, 1, 1.0), edge (2, 3, 9.0)}, 0),
+      0);
+  // No usable edge at all: every group has one view, so the preferred view stays.
+  EXPECT_EQ (registration::chooseReferenceView (3, {}, 0), 0);
+  // A non-finite weight, a self loop and an endpoint out of range count for nothing.
+  EXPECT_EQ (
+      registration::chooseReferenceView (
+          3, {edge (1, 2, std::nan ("")), edge (1, 1, 4.0), edge (2, 7, 4.0)}, 0),
+      0);
+  EXPECT_EQ (registration::chooseReferenceView (0, {}, 0), -1);
+
+  // Chained from that reference, the cut-off first view is the one unreached.
+  edges[2].weight = 0.0;
+  registration::ViewGraphSolution solution;
+  ASSERT_TRUE (registration::chainMaximumSpanningTree (
+      4, edges, registration::chooseReferenceView (4, edges, 0), solution));
+  EXPECT_EQ (solution.reached, (std::vector<bool>{false, true, true, true}));
+}
+
 TEST (ViewGraphCycles, LoopErrorOfTheIdentityAndOfAKnownMotion)
 {
   double rot, disp;

@@ -52,6 +52,17 @@ struct ViewGraphSolution {
   int reference = 0;
 };
 
+/** \brief The view to chain the others from: `preferred` (e.g. the first view) when it
+ * lies in a largest connected group of views joined by usable edges, otherwise the view
+ * of that group with the largest summed edge weight (lowest index on ties). A reference
+ * that registered with nothing would leave every other view unreached (issue #18: a
+ * held-out camel set whose first view found no 4-inlier consensus with any other).
+ * Edges with endpoints out of range are ignored. \return -1 when num_views < 1 */
+int
+chooseReferenceView (int num_views,
+                     const std::vector<ViewGraphEdge>& edges,
+                     int preferred = 0);
+
 /** \brief Maximum spanning forest (Boost Graph's Kruskal on negated weights; ties
  * broken by edge order, so the result is deterministic), then a breadth-first walk from
  * `reference` composing the motions (inverting an edge when it is walked from target to

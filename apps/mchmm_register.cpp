@@ -105,7 +105,9 @@ run (int argc, char** argv)
       "descriptors -> one-to-one assignment -> rigid RANSAC per\npair (with --icp: "
       "ICP and a surface check), poses chained along the maximum spanning tree of\n"
       "the inlier-weighted view graph after dropping edges that close only "
-      "inconsistent cycles.\n"
+      "inconsistent cycles.\nWhen the first view is cut off from the others, the "
+      "frame is that of the view that reaches the most\n(summary.json names it: "
+      "global.reference_view).\n"
       "Registration's descriptor default is preset v1 (the first wave's); --preset "
       "default for v2.");
   apps::Stopwatch total_watch;

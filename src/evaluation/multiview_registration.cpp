@@ -566,7 +566,8 @@ registerMultiview (const std::string& method,
         est.setInputNormals (normals);
         est.setRadiusSearch (d_k);
         fpfh[v].reset (new pcl::PointCloud<pcl::FPFHSignature33>);
-        est.compute (*fpfh[v]);
+        if (!keypoints->empty()) // a view without keypoints registers with nothing
+          est.compute (*fpfh[v]);
       }
       else {
         pcl::SHOTEstimationOMP<pcl::PointXYZ, pcl::Normal, pcl::SHOT352> est;
@@ -576,7 +577,8 @@ registerMultiview (const std::string& method,
         est.setInputNormals (normals);
         est.setRadiusSearch (d_k);
         shot[v].reset (new pcl::PointCloud<pcl::SHOT352>);
-        est.compute (*shot[v]);
+        if (!keypoints->empty())
+          est.compute (*shot[v]);
       }
     }
     else { // prerejective: dense FPFH on a 3-voxel grid, every point a feature

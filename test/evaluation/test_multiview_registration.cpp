@@ -177,16 +177,29 @@ TEST_F (SyntheticViews, AFirstViewThatMatchesNothingDoesNotCutOffTheOthers)
     plane.vertices.push_back (p);
   for (const auto& f : flat.faces())
     plane.polygons.push_back ({f[0], f[1], f[2]});
+  // Under a new name (the views of earlier tests in this process are registered as
+  // inputs, which no writer may replace), with view0's ground-truth pose.
   std::string error;
-  ASSERT_TRUE (mesh::writeOFF (paths_[0], plane, &error)) << error;
+  const std::string plane_path = dir_ + "/plane0.off";
+  ASSERT_TRUE (mesh::writeOFF (plane_path, plane, &error)) << error;
+  std::vector<mesh::ScanPose> truth;
+  ASSERT_TRUE (mesh::readStanfordConf (settings_.conf_path, truth, &error)) << error;
+  ASSERT_EQ (truth.front().file, "view0.off");
+  truth.front().file = "plane0.off";
+  MultiviewSettings settings = settings_;
+  settings.conf_path = dir_ + "/cut.conf";
+  ASSERT_TRUE (mesh::writeStanfordConf (settings.conf_path, truth));
+  std::vector<std::string> paths = paths_;
+  paths[0] = plane_path;
   MultiviewData data;
-  ASSERT_TRUE (loadMultiview (paths_, settings_, data, &error)) << error;
+  ASSERT_TRUE (loadMultiview (paths, settings, data, &error)) << error;
   MultiviewRun run;
   ASSERT_TRUE (registerMultiview ("fpfh", data, run, &error)) << error;
   const MultiviewReport report = evaluateMultiview (data, run);
   EXPECT_EQ (report.reached, 2);
   EXPECT_FALSE (run.graph.reached[0]);
   EXPECT_EQ (report.global["reference_view"], "view1.off");
+  EXPECT_EQ (run.graph.reference, 1);
   ASSERT_TRUE (report.has_view_errors);
   EXPECT_LT (report.max_rot, 0.5); // degrees
 }

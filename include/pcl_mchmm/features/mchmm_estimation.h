@@ -75,8 +75,8 @@ public:
   {
     describer_ = describer;
   }
-  /** \brief The describer of the last compute (curvature, saliency map, keypoints,
-   * timings). */
+  /** \brief The describer of the last compute (saliency map, keypoints, timings, and
+   * the curvature at the vertices the rings needed: see MCHMMDescriber::curvature()). */
   features::MCHMMDescriber::Ptr
   getDescriber () const
   {

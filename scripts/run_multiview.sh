@@ -6,7 +6,7 @@
 # Environment: OBJECTS (default "armadillo bull cow dino elephant homer triceratops"), VIEWS (12), BUNNY (1 = also
 # the bunny), ICP (1 = --icp), SETS (folder of the generated sets, default OUT_DIR/sets; existing sets are reused),
 # BASELINES (default "open3d": Open3D's pipeline in the same run, when the build has Open3D; "" = MC-HMM only;
-# "open3d,prerejective" adds PCL's SampleConsensusPrerejective).
+# "open3d,prerejective" adds PCL's SampleConsensusPrerejective), REPORT_ONLY (1 = rebuild the table from OUT_DIR).
 set -euo pipefail
 BUILD=${1:?build dir}
 OUT=${2:?output dir}
@@ -22,6 +22,7 @@ BASELINE_FLAG=()
 if [ -n "$BASELINES" ]; then BASELINE_FLAG=(--baseline "$BASELINES"); fi
 mkdir -p "$OUT" "$SETS"
 for obj in $OBJECTS; do
+  [ "${REPORT_ONLY:-0}" = 1 ] && break
   if [ ! -f "$SETS/$obj/truth.conf" ]; then
     "$BUILD/apps/mchmm_make_multiview" --model "$obj" --views "$VIEWS" -o "$SETS/$obj" 2>&1 | tail -1
   fi
@@ -31,7 +32,7 @@ for obj in $OBJECTS; do
     --viewpoint 0,0,0 -o "$OUT/$obj" --threads "${THREADS:-2}" "${ICP_FLAG[@]}" "${BASELINE_FLAG[@]}" "$@" 2>&1 | grep -E "mchmm:|s wall|error" \
     || echo "$obj: mchmm_register failed (the table shows no result)"
 done
-if [ "${BUNNY:-1}" = 1 ]; then
+if [ "${BUNNY:-1}" = 1 ] && [ "${REPORT_ONLY:-0}" != 1 ]; then
   B=$DATA/stanford/bunny
   V=""
   for v in bun000 bun045 bun090 bun180 bun270 bun315 chin ear_back top2 top3; do V="$V $B/$v.ply"; done
@@ -63,7 +64,11 @@ for o, (m, p) in ((o, r) for o in objects for r in (runs(o) or [(None, None)])):
     kp = [v.get("keypoints", 0) for v in s["per_view"]]
     kp = "—" if m in ("open3d", "prerejective") else f"{min(kp)}–{max(kp)}"  # dense methods
     rot = g.get("max_rot_err_deg"); tr = g.get("max_centroid_err_mm")
-    err = "—" if rot is None else f"{rot:.2f} / {tr:.2f}"
+    if rot is None:  # not every view reached: the errors of those that were
+        rot = g.get("max_rot_err_reached_deg"); tr = g.get("max_centroid_err_reached_mm")
+        err = "—" if rot is None else f"{rot:.2f} / " + ("—" if tr is None else f"{tr:.2f}") + " (reached views)"
+    else:
+        err = f"{rot:.2f} / {tr:.2f}"
     rows.append(f"| {o} | {m} | {g['reached_views']}/{s['views']} | {g.get('overlapping_pairs_within_5deg')}/"
                 f"{g.get('overlapping_pairs')} | {g.get('wrong_edges_kept')} ({g.get('wrong_edges_in_tree')}) | "
                 f"{g['edges_contradicted']} / {g['pairs_rejected_by_surface_check']} | {kp} | {err} | "

@@ -1020,6 +1020,7 @@ evaluateMultiview (const MultiviewData& data, const MultiviewRun& run)
     global["max_trans_err_reached_mm"] = num (max_trans);
     global["max_centroid_err_mm"] =
         reached == n ? num (max_centroid) : nlohmann::json (nullptr);
+    global["max_centroid_err_reached_mm"] = num (max_centroid);
   }
   double describe_cpu_like = 0.0;
   for (double s : describe_seconds)

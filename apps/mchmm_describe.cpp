@@ -79,16 +79,14 @@ writeInspection (features::MCHMMDescriber& describer,
   std::vector<int> remap (m.numVertices(), -1);
   pcl::PointCloud<pcl::PointXYZRGB> patch_cloud;
   pcl::PolygonMesh patch;
-  auto inside = [&] (const Eigen::Vector3i& tri) {
-    return (m.vertex (tri[0]) - centre).norm() <= radius &&
-           (m.vertex (tri[1]) - centre).norm() <= radius &&
-           (m.vertex (tri[2]) - centre).norm() <= radius;
-  };
   // The shape index is computed on demand; this map needs it on the whole ball.
   std::vector<int> ball;
+  std::vector<bool> in_ball (m.numVertices(), false);
   for (int v = 0; v < m.numVertices(); ++v)
-    if ((m.vertex (v) - centre).norm() <= radius)
+    if ((m.vertex (v) - centre).norm() <= radius) {
       ball.push_back (v);
+      in_ball[v] = true;
+    }
   std::string why;
   if (!describer.computeCurvatureAt (ball, &why)) {
     pcl::console::print_error ("error: %s\n", why.c_str());
@@ -96,7 +94,7 @@ writeInspection (features::MCHMMDescriber& describer,
   }
   for (int f = 0; f < m.numFaces(); ++f) {
     const Eigen::Vector3i& tri = m.face (f);
-    if (!inside (tri))
+    if (!in_ball[tri[0]] || !in_ball[tri[1]] || !in_ball[tri[2]])
       continue;
     pcl::Vertices poly;
     for (int k = 0; k < 3; ++k) {

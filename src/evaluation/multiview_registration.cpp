@@ -713,11 +713,8 @@ registerMultiview (const std::string& method,
 
   // --- view graph
   // -------------------------------------------------------------------------------
-  // The reference is the first view unless chaining from another view reaches more
-  // views (issue #18: held-out sets whose first view registered with nothing, or only
-  // through edges the cycle check dropped, left every view unreached). The refined
-  // graph starts from the raw graph's reference; graph operations cost nothing next to
-  // the pairs, so every other start is tried only when views are left out.
+  // The reference is the first view unless another start reaches more views
+  // (chainFromBestReference); the refined graph starts from the raw graph's.
   int reference = 0;
   auto chain = [&] (bool refined, registration::VerifiedViewGraphSolution& solution) {
     std::vector<registration::ViewGraphEdge> edges;
@@ -729,34 +726,17 @@ registerMultiview (const std::string& method,
       e.target_from_source = refined && rec.refined ? rec.t_icp : rec.t;
       edges.push_back (e);
     }
-    auto solve = [&] (int from, registration::VerifiedViewGraphSolution& out) {
-      std::string why;
-      bool ok;
-      if (graph_mode == "mst") {
-        ok = registration::chainMaximumSpanningTree (n, edges, from, out, &why);
-        out.status.assign (edges.size(), registration::EdgeStatus::Unverified);
-      }
-      else
-        ok = registration::chainVerifiedSpanningTree (
-            n, edges, from, cycles, out, view_centers, &why);
-      if (!ok)
-        PCL_ERROR ("[pcl_mchmm::evaluation::registerMultiview] %s\n", why.c_str());
-      return ok ? static_cast<int> (
-                      std::count (out.reached.begin(), out.reached.end(), true))
-                : 0;
+    std::string why;
+    auto from = [&] (int start, registration::VerifiedViewGraphSolution& out) {
+      if (graph_mode != "mst")
+        return registration::chainVerifiedSpanningTree (
+            n, edges, start, cycles, out, view_centers, &why);
+      out.status.assign (edges.size(), registration::EdgeStatus::Unverified);
+      return registration::chainMaximumSpanningTree (n, edges, start, out, &why);
     };
-    int best = solve (reference, solution);
-    for (int from = 0; from < n && best < n; ++from) {
-      if (from == reference)
-        continue;
-      registration::VerifiedViewGraphSolution trial;
-      const int reached = solve (from, trial);
-      if (reached > best) {
-        best = reached;
-        reference = from;
-        solution = std::move (trial);
-      }
-    }
+    if (!registration::chainFromBestReference (n, reference, from, solution))
+      PCL_ERROR ("[pcl_mchmm::evaluation::registerMultiview] %s\n", why.c_str());
+    reference = solution.reference;
   };
   registration::VerifiedViewGraphSolution graph;
   chain (false, graph);
@@ -800,10 +780,12 @@ registerMultiview (const std::string& method,
     icp_pair_total = pw.seconds();
     Stopwatch jw;
     const int raw_reference = reference;
+    const std::vector<bool> raw_reached = graph.reached;
     chain (true, graph);
     poses = graph.poses;
-    // Report the raw poses in the final reference's frame when it changed.
-    if (reference != raw_reference) {
+    // Report the raw poses in the final reference's frame when it changed (and the
+    // raw graph had placed it).
+    if (reference != raw_reference && raw_reached[reference]) {
       const Eigen::Matrix4d to_final = inverseRigid (poses_before[reference]);
       for (auto& p : poses_before)
         p = to_final * p;

@@ -148,11 +148,18 @@ registerMultiviewOpen3D (MultiviewData& data,
     edges[p].target_from_source = rec.t_icp;
   }
   Stopwatch graph_watch;
-  // The reference as in MC-HMM's graph: the first view unless it is cut off.
-  const int reference = registration::chooseReferenceView (n, edges, 0);
+  // The reference as in MC-HMM's graph: the first view unless another start reaches
+  // more views.
   registration::ViewGraphSolution tree;
-  if (!registration::chainMaximumSpanningTree (n, edges, reference, tree, error))
+  if (!registration::chainFromBestReference (
+          n,
+          0,
+          [&] (int start, registration::ViewGraphSolution& out) {
+            return registration::chainMaximumSpanningTree (n, edges, start, out, error);
+          },
+          tree))
     return false;
+  const int reference = tree.reference;
   std::vector<bool> in_tree (edges.size(), false);
   for (int e : tree.tree_edges)
     in_tree[e] = true;

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <numeric>
 
 #ifdef _OPENMP
 #include <omp.h>
@@ -545,33 +546,35 @@ spreadBits3 (std::uint32_t v)
   return v;
 }
 
-/// The vertices sorted along a Morton (Z-order) curve of their positions. Visiting
+/// `vertices` sorted along a Morton (Z-order) curve of their positions. Visiting
 /// seeds in this order makes consecutive balls overlap, so their vertices are still in
 /// cache; a file's vertex order can be far from spatial (the ball walk was
 /// memory-bound). Ties by index keep the order deterministic; it only changes which
-/// vertex is computed when, never a result.
+/// vertex is computed when, never a result. O(k log k) in the vertices given.
 std::vector<int>
-spatialOrder (const mesh::TriangleMesh& mesh)
+spatialOrder (const mesh::TriangleMesh& mesh, const std::vector<int>& vertices)
 {
-  const int nv = mesh.numVertices();
-  Eigen::Vector3d lo = mesh.vertex (0), hi = lo;
-  for (int v = 1; v < nv; ++v) {
+  if (vertices.empty())
+    return {};
+  Eigen::Vector3d lo = mesh.vertex (vertices.front()), hi = lo;
+  for (const int v : vertices) {
     lo = lo.cwiseMin (mesh.vertex (v));
     hi = hi.cwiseMax (mesh.vertex (v));
   }
   const double extent = (hi - lo).maxCoeff();
   const double to_cell = extent > 0.0 ? 1023.0 / extent : 0.0;
-  std::vector<std::pair<std::uint32_t, int>> keyed (nv);
-  for (int v = 0; v < nv; ++v) {
+  std::vector<std::pair<std::uint32_t, int>> keyed;
+  keyed.reserve (vertices.size());
+  for (const int v : vertices) {
     const Eigen::Vector3d c = (mesh.vertex (v) - lo) * to_cell;
-    keyed[v] = {spreadBits3 (static_cast<std::uint32_t> (c.x())) |
-                    (spreadBits3 (static_cast<std::uint32_t> (c.y())) << 1) |
-                    (spreadBits3 (static_cast<std::uint32_t> (c.z())) << 2),
-                v};
+    keyed.push_back ({spreadBits3 (static_cast<std::uint32_t> (c.x())) |
+                          (spreadBits3 (static_cast<std::uint32_t> (c.y())) << 1) |
+                          (spreadBits3 (static_cast<std::uint32_t> (c.z())) << 2),
+                      v});
   }
   std::sort (keyed.begin(), keyed.end());
-  std::vector<int> order (nv);
-  for (int k = 0; k < nv; ++k)
+  std::vector<int> order (keyed.size());
+  for (std::size_t k = 0; k < keyed.size(); ++k)
     order[k] = keyed[k].second;
   return order;
 }
@@ -643,29 +646,24 @@ resetField (const mesh::TriangleMesh& mesh, double radius, CurvatureField& out)
   out.radius = radius;
 }
 
-/// Estimates the vertices with wanted[v] != 0 and stores them in `out` (sized by
-/// resetField). Each vertex's result depends on the vertex only, so neither the subset
-/// nor the thread count changes it.
+/// Estimates `vertices` (distinct, not yet computed) and stores them in `out` (sized
+/// by resetField). Each vertex's result depends on the vertex only, so neither the
+/// subset nor the thread count changes it.
 void
 estimateInto (const mesh::TriangleMesh& mesh,
               const CurvatureSettings& settings,
               double mr,
               double radius,
-              const std::vector<std::uint8_t>& wanted,
+              const std::vector<int>& vertices,
               CurvatureField& out)
 {
-  const int nv = mesh.numVertices();
   const int threads = std::max (settings.num_threads, 1);
-  std::vector<VertexEstimate> est (nv);
+  // Seeds in Morton order (cache locality of the quadric ball walks).
+  const std::vector<int> order = spatialOrder (mesh, vertices);
+  const int n = static_cast<int> (order.size());
+  std::vector<VertexEstimate> est (n);
 
   if (settings.method == CurvatureMethod::Quadric) {
-    // Seeds in Morton order (cache locality of the ball walks), the unwanted left out.
-    std::vector<int> order;
-    order.reserve (nv);
-    for (int v : spatialOrder (mesh))
-      if (wanted[v])
-        order.push_back (v);
-    const int n = static_cast<int> (order.size());
 #ifdef _OPENMP
 #pragma omp parallel num_threads(threads)
 #endif
@@ -676,11 +674,11 @@ estimateInto (const mesh::TriangleMesh& mesh,
 #pragma omp for schedule(dynamic, 256)
 #endif
       for (int k = 0; k < n; ++k)
-        est[order[k]] = estimator.estimate (order[k]);
+        est[k] = estimator.estimate (order[k]);
     }
   }
   else {
-    // The 1-ring methods are cheap: every face's terms, then the wanted vertices.
+    // The 1-ring methods are cheap: every face's terms, then the vertices asked for.
     const int nf = mesh.numFaces();
     std::vector<FaceCorners> corners (nf);
     parallelFor (nf, threads, [&] (int f) { corners[f] = faceCorners (mesh, f); });
@@ -688,24 +686,20 @@ estimateInto (const mesh::TriangleMesh& mesh,
       std::vector<FaceTensor> tensors (nf);
       parallelFor (nf, threads, [&] (int f) { tensors[f] = faceTensor (mesh, f); });
       // Gather per vertex (not scatter per face) so the summation order is fixed.
-      parallelFor (nv, threads, [&] (int v) {
-        if (wanted[v])
-          est[v] = rusinkiewiczVertex (mesh, tensors, corners, v);
+      parallelFor (n, threads, [&] (int k) {
+        est[k] = rusinkiewiczVertex (mesh, tensors, corners, order[k]);
       });
     }
     else
-      parallelFor (nv, threads, [&] (int v) {
-        if (wanted[v])
-          est[v] = meyerVertex (mesh, corners, v);
-      });
+      parallelFor (
+          n, threads, [&] (int k) { est[k] = meyerVertex (mesh, corners, order[k]); });
   }
 
   const double kappa_min = settings.planar_guard / mr;
-  for (int v = 0; v < nv; ++v) {
-    if (!wanted[v])
-      continue;
+  for (int k = 0; k < n; ++k) {
+    const int v = order[k];
+    const VertexEstimate& e = est[k];
     out.computed[v] = 1;
-    const VertexEstimate& e = est[v];
     if (!e.ok) {
       ++out.failed_vertices; // stays as resetField left it
       continue;
@@ -734,12 +728,9 @@ computeCurvature (const mesh::TriangleMesh& mesh,
   if (!resolveRadius (mesh, settings, mr, radius, error))
     return false;
   resetField (mesh, radius, out);
-  estimateInto (mesh,
-                settings,
-                mr,
-                radius,
-                std::vector<std::uint8_t> (mesh.numVertices(), 1),
-                out);
+  std::vector<int> every (mesh.numVertices());
+  std::iota (every.begin(), every.end(), 0);
+  estimateInto (mesh, settings, mr, radius, every, out);
   return true;
 }
 
@@ -759,15 +750,15 @@ computeCurvatureAt (const mesh::TriangleMesh& mesh,
       return fail (error, "vertex " + std::to_string (v) + " is not in the mesh");
   if (out.computed.size() != static_cast<std::size_t> (nv) || out.radius != radius)
     resetField (mesh, radius, out);
-  std::vector<std::uint8_t> wanted (nv, 0);
-  bool any = false;
-  for (int v : vertices)
-    if (!out.computed[v]) {
-      wanted[v] = 1;
-      any = true;
-    }
-  if (any)
-    estimateInto (mesh, settings, mr, radius, wanted, out);
+  // The vertices not computed yet, each once.
+  std::vector<int> todo;
+  for (const int v : vertices)
+    if (!out.computed[v])
+      todo.push_back (v);
+  std::sort (todo.begin(), todo.end());
+  todo.erase (std::unique (todo.begin(), todo.end()), todo.end());
+  if (!todo.empty())
+    estimateInto (mesh, settings, mr, radius, todo, out);
   return true;
 }
 

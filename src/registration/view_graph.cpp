@@ -129,43 +129,6 @@ loopError (const Eigen::Matrix4d& loop,
   displacement = (r * anchor + loop.topRightCorner<3, 1>() - anchor).norm();
 }
 
-int
-chooseReferenceView (int num_views,
-                     const std::vector<ViewGraphEdge>& edges,
-                     int preferred)
-{
-  if (num_views < 1)
-    return -1;
-  // Components of the usable edges (union-find), and each view's summed support.
-  std::vector<int> parent (num_views);
-  std::iota (parent.begin(), parent.end(), 0);
-  auto root = [&parent] (int v) {
-    while (parent[v] != v)
-      v = parent[v] = parent[parent[v]];
-    return v;
-  };
-  std::vector<double> support (num_views, 0.0);
-  for (const auto& e : edges) {
-    if (!isUsable (e) || e.source < 0 || e.source >= num_views || e.target < 0 ||
-        e.target >= num_views || e.source == e.target)
-      continue;
-    support[e.source] += e.weight;
-    support[e.target] += e.weight;
-    parent[root (e.source)] = root (e.target);
-  }
-  std::vector<int> size (num_views, 0);
-  for (int v = 0; v < num_views; ++v)
-    ++size[root (v)];
-  const int largest = *std::max_element (size.begin(), size.end());
-  if (preferred >= 0 && preferred < num_views && size[root (preferred)] == largest)
-    return preferred;
-  int best = -1;
-  for (int v = 0; v < num_views; ++v)
-    if (size[root (v)] == largest && (best < 0 || support[v] > support[best]))
-      best = v;
-  return best;
-}
-
 bool
 chainMaximumSpanningTree (int num_views,
                           const std::vector<ViewGraphEdge>& edges,

@@ -116,9 +116,9 @@ settingsForTable ()
 } // namespace
 
 /// Issue #18: a first view that registered with nothing must not leave every other view
-/// unreached. The reference stays the preferred view whenever it belongs to a largest
-/// group, and otherwise is the best-supported view of that group.
-TEST (ViewGraph, ReferenceIsTheFirstViewUnlessItIsCutOff)
+/// unreached. The preferred start stays whenever it reaches as many views as any other;
+/// otherwise the earliest start that reaches the most wins, for either chaining.
+TEST (ViewGraph, ChainingStartsElsewhereWhenTheFirstViewIsCutOff)
 {
   auto edge = [] (int s, int t, double w) {
     registration::ViewGraphEdge e;
@@ -127,32 +127,41 @@ TEST (ViewGraph, ReferenceIsTheFirstViewUnlessItIsCutOff)
     e.weight = w;
     return e;
   };
-  // Views 1-2-3 joined, 0 alone: 2 carries the most support (5 + 7).
+  // Views 1-2-3 joined, 0 alone (its only edge failed).
   std::vector<registration::ViewGraphEdge> edges = {
       edge (1, 2, 5.0), edge (2, 3, 7.0), edge (0, 3, 0.0)};
-  EXPECT_EQ (registration::chooseReferenceView (4, edges, 0), 2);
-  // Once 0 joins the group it is the reference again, whatever its support.
-  edges[2].weight = 1.0;
-  EXPECT_EQ (registration::chooseReferenceView (4, edges, 0), 0);
-  // Two groups of equal size: the preferred view's group wins.
-  EXPECT_EQ (
-      registration::chooseReferenceView (4, {edge (0, 1, 1.0), edge (2, 3, 9.0)}, 0),
-      0);
-  // No usable edge at all: every group has one view, so the preferred view stays.
-  EXPECT_EQ (registration::chooseReferenceView (3, {}, 0), 0);
-  // A non-finite weight, a self loop and an endpoint out of range count for nothing.
-  EXPECT_EQ (
-      registration::chooseReferenceView (
-          3, {edge (1, 2, std::nan ("")), edge (1, 1, 4.0), edge (2, 7, 4.0)}, 0),
-      0);
-  EXPECT_EQ (registration::chooseReferenceView (0, {}, 0), -1);
-
-  // Chained from that reference, the cut-off first view is the one unreached.
-  edges[2].weight = 0.0;
+  auto mst = [&] (int start, registration::ViewGraphSolution& out) {
+    return registration::chainMaximumSpanningTree (4, edges, start, out);
+  };
   registration::ViewGraphSolution solution;
-  ASSERT_TRUE (registration::chainMaximumSpanningTree (
-      4, edges, registration::chooseReferenceView (4, edges, 0), solution));
+  ASSERT_TRUE (registration::chainFromBestReference (4, 0, mst, solution));
+  EXPECT_EQ (solution.reference, 1);
   EXPECT_EQ (solution.reached, (std::vector<bool>{false, true, true, true}));
+  // The verified chaining gives the same (no cycle here: the edges bridge).
+  CycleConsistencySettings cycles;
+  cycles.max_translation = 1.0;
+  registration::VerifiedViewGraphSolution verified;
+  ASSERT_TRUE (registration::chainFromBestReference (
+      4,
+      0,
+      [&] (int start, registration::VerifiedViewGraphSolution& out) {
+        return registration::chainVerifiedSpanningTree (4, edges, start, cycles, out);
+      },
+      verified));
+  EXPECT_EQ (verified.reference, 1);
+  EXPECT_EQ (verified.reached, solution.reached);
+  // Once 0 joins the group it is the reference again.
+  edges[2].weight = 1.0;
+  ASSERT_TRUE (registration::chainFromBestReference (4, 0, mst, solution));
+  EXPECT_EQ (solution.reference, 0);
+  EXPECT_EQ (solution.reached, std::vector<bool> (4, true));
+  // Two groups of equal size: the preferred start's group wins.
+  edges = {edge (0, 1, 1.0), edge (2, 3, 9.0)};
+  ASSERT_TRUE (registration::chainFromBestReference (4, 0, mst, solution));
+  EXPECT_EQ (solution.reference, 0);
+  // Invalid input fails from the preferred start.
+  edges = {edge (1, 7, 1.0)};
+  EXPECT_FALSE (registration::chainFromBestReference (4, 0, mst, solution));
 }
 
 TEST (ViewGraphCycles, LoopErrorOfTheIdentityAndOfAKnownMotion)

@@ -20,6 +20,7 @@
 #include <Eigen/Core>
 
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace pcl_mchmm {
@@ -51,17 +52,6 @@ struct ViewGraphSolution {
   std::vector<int> parent_edge;
   int reference = 0;
 };
-
-/** \brief The view to chain the others from: `preferred` (e.g. the first view) when it
- * lies in a largest connected group of views joined by usable edges, otherwise the view
- * of that group with the largest summed edge weight (lowest index on ties). A reference
- * that registered with nothing would leave every other view unreached (issue #18: a
- * held-out camel set whose first view found no 4-inlier consensus with any other).
- * Edges with endpoints out of range are ignored. \return -1 when num_views < 1 */
-int
-chooseReferenceView (int num_views,
-                     const std::vector<ViewGraphEdge>& edges,
-                     int preferred = 0);
 
 /** \brief Maximum spanning forest (Boost Graph's Kruskal on negated weights; ties
  * broken by edge order, so the result is deterministic), then a breadth-first walk from
@@ -166,6 +156,40 @@ chainVerifiedSpanningTree (int num_views,
                            VerifiedViewGraphSolution& solution,
                            const std::vector<Eigen::Vector3d>& view_centers = {},
                            std::string* error = nullptr);
+
+/** \brief Chains from `preferred` and, while views stay unreached, from every other
+ * view in turn; keeps the solution that reaches the most views (the earliest start on
+ * ties), so that a first view which registered with nothing, or only through edges the
+ * cycle check dropped, cannot leave the others unreached (issue #18: held-out camel and
+ * man sets, 1 and 3 of 12 views reached from their first view). `chain (reference,
+ * solution)` is chainMaximumSpanningTree or chainVerifiedSpanningTree with the other
+ * arguments bound; graph operations cost nothing next to the pairs, so the extra starts
+ * are cheap. The solution's `reference` says which view won.
+ * \return false when chaining from `preferred` fails (invalid input) */
+template <typename Solution, typename Chain>
+bool
+chainFromBestReference (int num_views, int preferred, Chain&& chain, Solution& solution)
+{
+  auto reachedCount = [] (const Solution& s) {
+    int count = 0;
+    for (const bool r : s.reached)
+      count += r;
+    return count;
+  };
+  if (!chain (preferred, solution))
+    return false;
+  int best = reachedCount (solution);
+  for (int from = 0; from < num_views && best < num_views; ++from) {
+    if (from == preferred)
+      continue;
+    Solution trial;
+    if (chain (from, trial) && reachedCount (trial) > best) {
+      best = reachedCount (trial);
+      solution = std::move (trial);
+    }
+  }
+  return true;
+}
 
 } // namespace registration
 } // namespace pcl_mchmm

@@ -341,6 +341,23 @@ addDescriptorOptions (
     s.saliency.diagonal_box = type;
     return std::string();
   });
+  // The refinement rule and the march's update, parsed like the box but only when given
+  // (a preset sets them too).
+  auto refinement =
+      std::make_shared<std::string> (geodesic::toString (s.rings.refinement));
+  auto update = std::make_shared<std::string> (
+      s.rings.point_source_update ? "point-source" : "plane-wave");
+  cli.addCheck ([&s, refinement, update] (const po::variables_map& vm) {
+    if (vm.count ("ring-refinement") &&
+        !geodesic::parsePatchRefinement (*refinement, s.rings.refinement))
+      return "--ring-refinement: '" + *refinement + "' is neither graded nor uniform";
+    if (vm.count ("fmm-update")) {
+      if (*update != "point-source" && *update != "plane-wave")
+        return "--fmm-update: '" + *update + "' is neither point-source nor plane-wave";
+      s.rings.point_source_update = *update == "point-source";
+    }
+    return std::string();
+  });
   po::options_description g ("Descriptor (MC-HMM)", 100, 50);
   g.add_options() ("support-ratio",
                    bound (s.support_ratio, "F"),
@@ -375,9 +392,23 @@ addDescriptorOptions (
       "smoothing-scale",
       bound (s.smoothing_scale, "S"),
       "describe on a Taubin-smoothed copy, smoothing length S ring spacings (0 = "
-      "none)") ("refinement-target",
-                bound (s.rings.refinement_target, "H"),
-                "refine each ring patch until its edges are <= H ring spacings") (
+      "none)") (
+      "ring-refinement",
+      bound (*refinement, "graded|uniform"),
+      "ring patch refinement: graded = split the edges longer than the bound "
+      "(--refinement-target, --refinement-grading); uniform = the whole patch "
+      "1->4 while its 0.9-quantile edge exceeds the target (paper, v1)") (
+      "refinement-target",
+      bound (s.rings.refinement_target, "H"),
+      "refine each ring patch until its edges are <= H ring spacings") (
+      "refinement-grading",
+      bound (s.rings.refinement_grading, "G"),
+      "graded refinement: edges also <= G x their distance from the keypoint (not "
+      "below G ring spacings; 0 = off)") (
+      "fmm-update",
+      bound (*update, "point-source|plane-wave"),
+      "fast marching face update: point-source (exact on a plane for one source) or "
+      "plane-wave (Kimmel-Sethian's, first order for a point source)") (
       "tangent-span",
       bound (s.observations.tangent_span, "L"),
       "chord of the ring tangent (slope, rslope, dsi) in ring spacings") (

@@ -47,7 +47,10 @@ fail (std::string* error, const std::string& message)
 //    under noise fast marching measures zig-zag paths and the shape index is noise;
 //  - the quadric-fit radius 0.3 d_K, a length of the shape rather than of the sampling
 //    (0.2 d_K was 0.02 better on clean TOSCA, but worse under noise and on the held-out
-//    models).
+//    models);
+//  - the RingSettings defaults: the point-source march on patches with graded
+//    refinement, 2.6x faster than the first wave's rings (kept by paper() below) for
+//    the same ranking (docs/results.md, "Fourth session").
 MCHMMSettings::MCHMMSettings()
 {
   curvature.radius_factor = 4.0; // used only when curvature_radius_ratio is 0
@@ -82,6 +85,11 @@ MCHMMSettings::paper()
   s.hmm.restarts = 1;
   s.hmm.kmeans_restarts = 10;
   s.hmm.tolerance = 1e-6;
+  // The first wave's rings: the plane-wave march on patches refined 1->4 to half a
+  // ring spacing.
+  s.rings.refinement = geodesic::PatchRefinement::Uniform;
+  s.rings.refinement_target = 0.5;
+  s.rings.point_source_update = false;
   // The paper's d_K: 5% of the axis-aligned bounding-box diagonal.
   s.support_box = mesh::BoundingBoxType::AxisAligned;
   s.saliency.diagonal_box = mesh::BoundingBoxType::AxisAligned;

@@ -181,6 +181,39 @@ FastMarching::triangleUpdate (double t_a, double t_b, double a, double b, double
   return edge;
 }
 
+double
+FastMarching::pointSourceUpdate (
+    double t_a, double t_b, double a, double b, double cos_c)
+{
+  if (!std::isfinite (t_a) || !std::isfinite (t_b) || !(a > 0.0) || !(b > 0.0))
+    return triangleUpdate (t_a, t_b, a, b, cos_c);
+  const double sin_c = std::sqrt (std::max (0.0, 1.0 - cos_c * cos_c));
+  const Eigen::Vector2d pa (b, 0.0), pb (a * cos_c, a * sin_c);
+  const Eigen::Vector2d ab = pb - pa;
+  const double c = ab.norm();
+  // S = A + x u + y n: x along AB from A, y >= 0 away from C.
+  const double x = (t_a * t_a - t_b * t_b + c * c) / (2.0 * c);
+  const double y2 = t_a * t_a - x * x;
+  if (!(c > 0.0) || !(y2 >= 0.0))
+    return triangleUpdate (t_a, t_b, a, b, cos_c);
+  const Eigen::Vector2d u = ab / c;
+  Eigen::Vector2d n (-u.y(), u.x());
+  if (n.dot (pa) < 0.0) // n must point away from C (the origin), i.e. along A's side
+    n = -n;
+  const Eigen::Vector2d s = pa + x * u + std::sqrt (y2) * n;
+  // SC crosses the segment AB where A + lambda (B - A) = mu S: lambda in [0, 1], with a
+  // margin, since on regular meshes the ray from the source often runs exactly through
+  // A or B; there |SC| equals the edge update, so the margin changes no value, but
+  // without it round-off would pick the plane-wave update on one side of a symmetry
+  // and not on the other.
+  constexpr double kMargin = 1e-9;
+  const double den = ab.x() * s.y() - ab.y() * s.x();
+  const double lambda = -(pa.x() * s.y() - pa.y() * s.x()) / den;
+  if (!(den != 0.0) || !(lambda >= -kMargin && lambda <= 1.0 + kMargin))
+    return triangleUpdate (t_a, t_b, a, b, cos_c);
+  return std::min (s.norm(), std::min (t_a + b, t_b + a));
+}
+
 template <typename MeshAdapter>
 const FastMarching::VirtualEdge&
 FastMarching::virtualEdge (const MeshAdapter& m, int face, int k)
@@ -277,10 +310,8 @@ FastMarching::obtuseUpdate (
   // monotone, so the candidate is an upper bound too; it is recomputed when A or B is
   // accepted later.
   const double t_d = distance_[ve.d];
-  const double v1 =
-      triangleUpdate (t_a, t_d, ve.cd, b, ve.cos_ad); // (A, D, C): |CD|, |CA|
-  const double v2 =
-      triangleUpdate (t_d, t_b, a, ve.cd, ve.cos_db); // (D, B, C): |CB|, |CD|
+  const double v1 = faceUpdate (t_a, t_d, ve.cd, b, ve.cos_ad); // (A, D, C): |CD|, |CA|
+  const double v2 = faceUpdate (t_d, t_b, a, ve.cd, ve.cos_db); // (D, B, C): |CB|, |CD|
   return std::min (edge, std::min (v1, v2));
 }
 
@@ -392,7 +423,7 @@ FastMarching::run (const MeshAdapter& m,
           }
           else if (w_final) {
             ++stats_.face_updates;
-            candidate = triangleUpdate (t_v, t_w, lw, lv, cos_c);
+            candidate = faceUpdate (t_v, t_w, lw, lv, cos_c);
           }
           else
             candidate = t_v + lv;

@@ -228,30 +228,74 @@ PatchBuilder::build (int seed, double radius, RefinedPatch& patch, double quanti
   patch.keypoint = 0;
   patch.original_faces = patch.numFaces();
   patch.max_edge_length = std::sqrt (max_edge2);
-  if (!lengths_.empty()) {
-    const double q = std::min (1.0, std::max (0.0, quantile));
-    const std::size_t k =
-        std::min (lengths_.size() - 1, static_cast<std::size_t> (q * lengths_.size()));
-    std::nth_element (lengths_.begin(), lengths_.begin() + k, lengths_.end());
-    patch.reference_edge_length = std::sqrt (lengths_[k]);
-  }
+  patch.reference_edge_length = quantileLength (quantile);
   return patch.numFaces();
 }
 
-void
-PatchBuilder::subdivide (RefinedPatch& patch)
+int
+PatchBuilder::splitLongEdges (RefinedPatch& patch,
+                              const EdgeLengthBound& bound,
+                              double quantile)
 {
   const mesh::TriangleMesh& m = *mesh_;
   const int nv = patch.numVertices(), ne = patch.numEdges(), nf = patch.numFaces();
-  // New vertices: one per old edge, index nv + e.
-  patch.vertices.resize (nv + ne);
-  patch.vertex_origin.resize (nv + ne, -1);
-  patch.vertex_origin_face.resize (nv + ne);
-  patch.vertex_barycentric.resize (nv + ne);
+  // Mark the edges longer than their bound, then close: a face with two marked edges
+  // gets the third too, so every face splits 1 -> 2 (one edge, towards the opposite
+  // corner) or 1 -> 4, both unique. Cutting the quad of a two-edge split would need a
+  // diagonal, and a choice between two would not commute with a reflection of the
+  // surface (the chiral rows' test measures that).
+  split_.assign (ne, 0);
+  int marked = 0;
+  for (int e = 0; e < ne; ++e) {
+    const Eigen::Vector3d& a = patch.vertices[patch.edges[e][0]];
+    const Eigen::Vector3d& b = patch.vertices[patch.edges[e][1]];
+    if ((a - b).squaredNorm() > bound.squaredAt (0.5 * (a + b))) {
+      split_[e] = 1;
+      ++marked;
+    }
+  }
+  if (marked == 0)
+    return 0; // nothing longer than its bound
+  for (bool changed = true; changed;) {
+    changed = false;
+    for (int f = 0; f < nf; ++f) {
+      const Eigen::Vector3i& fe = patch.face_edges[f];
+      if (split_[fe[0]] + split_[fe[1]] + split_[fe[2]] == 2) {
+        split_[fe[0]] = split_[fe[1]] = split_[fe[2]] = 1;
+        changed = true;
+      }
+    }
+  }
+  // Old edge e -> first new edge edge_base_[e]: two halves (at edges[e][0], then at
+  // edges[e][1]) when split, else one; a split edge's midpoint is vertex midpoint_[e].
+  edge_base_.resize (ne);
+  midpoint_.assign (ne, -1);
+  int next_edge = 0, next_vertex = nv;
+  for (int e = 0; e < ne; ++e) {
+    edge_base_[e] = next_edge;
+    if (split_[e]) {
+      midpoint_[e] = next_vertex++;
+      next_edge += 2;
+    }
+    else
+      next_edge += 1;
+  }
+  patch.vertices.resize (next_vertex);
+  patch.vertex_origin.resize (next_vertex, -1);
+  patch.vertex_origin_face.resize (next_vertex);
+  patch.vertex_barycentric.resize (next_vertex);
+  edges_next_.resize (next_edge);
   for (int e = 0; e < ne; ++e) {
     const Eigen::Vector2i& ev = patch.edges[e];
+    const int mid = midpoint_[e];
+    if (mid < 0) {
+      edges_next_[edge_base_[e]] = ev;
+      continue;
+    }
+    edges_next_[edge_base_[e]] = Eigen::Vector2i (ev[0], mid);
+    edges_next_[edge_base_[e] + 1] = Eigen::Vector2i (mid, ev[1]);
     const Eigen::Vector3d p = 0.5 * (patch.vertices[ev[0]] + patch.vertices[ev[1]]);
-    patch.vertices[nv + e] = p;
+    patch.vertices[mid] = p;
     int f = patch.edge_faces[e][0];
     if (f < 0) { // non-manifold edge: any face holding it will do; the first one found
       for (int g = 0; g < nf && f < 0; ++g)
@@ -263,50 +307,60 @@ PatchBuilder::subdivide (RefinedPatch& patch)
     }
     const int of = patch.face_origin[f];
     const Eigen::Vector3i& ov = m.face (of);
-    patch.vertex_origin_face[nv + e] = of;
-    patch.vertex_barycentric[nv + e] = barycentricCoordinates (
+    patch.vertex_origin_face[mid] = of;
+    patch.vertex_barycentric[mid] = barycentricCoordinates (
         p, m.vertex (ov[0]), m.vertex (ov[1]), m.vertex (ov[2]));
   }
-  // New edges: old edge e -> halves 2e (at edges[e][0]) and 2e+1 (at edges[e][1]); face
-  // f -> interior edges 2 ne + 3 f + {0: m0-m1, 1: m1-m2, 2: m2-m0}.
-  edges_next_.resize (2 * ne + 3 * nf);
-  for (int e = 0; e < ne; ++e) {
-    const Eigen::Vector2i& ev = patch.edges[e];
-    edges_next_[2 * e] = Eigen::Vector2i (ev[0], nv + e);
-    edges_next_[2 * e + 1] = Eigen::Vector2i (nv + e, ev[1]);
-  }
-  faces_next_.resize (4 * nf);
-  face_edges_next_.resize (4 * nf);
-  face_origin_next_.resize (4 * nf);
+  // The new edge of old edge e that starts or ends at vertex x: its half at x when e
+  // is split.
+  auto part = [&] (int e, int x) {
+    return edge_base_[e] + (midpoint_[e] >= 0 && patch.edges[e][0] != x ? 1 : 0);
+  };
+  auto addEdge = [&] (int a, int b) {
+    edges_next_.emplace_back (a, b);
+    return static_cast<int> (edges_next_.size()) - 1;
+  };
+  faces_next_.clear();
+  face_edges_next_.clear();
+  face_origin_next_.clear();
+  // Children keep the parent's winding; edge k of a face joins corners k and k + 1.
+  auto emit = [&] (int of, int a, int b, int c, int ab, int bc, int ca) {
+    faces_next_.emplace_back (a, b, c);
+    face_edges_next_.emplace_back (ab, bc, ca);
+    face_origin_next_.push_back (of);
+  };
   for (int f = 0; f < nf; ++f) {
     const Eigen::Vector3i& fv = patch.faces[f];
     const Eigen::Vector3i& fe = patch.face_edges[f];
-    const int m0 = nv + fe[0], m1 = nv + fe[1], m2 = nv + fe[2];
-    const int i0 = 2 * ne + 3 * f, i1 = i0 + 1, i2 = i0 + 2;
-    edges_next_[i0] = Eigen::Vector2i (m0, m1);
-    edges_next_[i1] = Eigen::Vector2i (m1, m2);
-    edges_next_[i2] = Eigen::Vector2i (m2, m0);
-    // Half of old edge e at vertex x.
-    auto half = [&] (int e, int x) {
-      return patch.edges[e][0] == x ? 2 * e : 2 * e + 1;
-    };
-    const int h0a = half (fe[0], fv[0]), h0b = half (fe[0], fv[1]);
-    const int h1a = half (fe[1], fv[1]), h1b = half (fe[1], fv[2]);
-    const int h2a = half (fe[2], fv[2]), h2b = half (fe[2], fv[0]);
-    const int c = 4 * f;
-    // Children keep the winding: (v0, m0, m2), (m0, v1, m1), (m2, m1, v2), (m0, m1,
-    // m2).
-    faces_next_[c] = Eigen::Vector3i (fv[0], m0, m2);
-    face_edges_next_[c] = Eigen::Vector3i (h0a, i2, h2b);
-    faces_next_[c + 1] = Eigen::Vector3i (m0, fv[1], m1);
-    face_edges_next_[c + 1] = Eigen::Vector3i (h0b, h1a, i0);
-    faces_next_[c + 2] = Eigen::Vector3i (m2, m1, fv[2]);
-    face_edges_next_[c + 2] = Eigen::Vector3i (i1, h1b, h2a);
-    faces_next_[c + 3] = Eigen::Vector3i (m0, m1, m2);
-    face_edges_next_[c + 3] = Eigen::Vector3i (i0, i1, i2);
     const int of = patch.face_origin[f];
-    face_origin_next_[c] = face_origin_next_[c + 1] = face_origin_next_[c + 2] =
-        face_origin_next_[c + 3] = of;
+    const int split =
+        (midpoint_[fe[0]] >= 0) + (midpoint_[fe[1]] >= 0) + (midpoint_[fe[2]] >= 0);
+    if (split == 0) {
+      emit (of,
+            fv[0],
+            fv[1],
+            fv[2],
+            part (fe[0], fv[0]),
+            part (fe[1], fv[1]),
+            part (fe[2], fv[2]));
+    }
+    else if (split == 3) {
+      const int m0 = midpoint_[fe[0]], m1 = midpoint_[fe[1]], m2 = midpoint_[fe[2]];
+      const int i0 = addEdge (m0, m1), i1 = addEdge (m1, m2), i2 = addEdge (m2, m0);
+      emit (of, fv[0], m0, m2, part (fe[0], fv[0]), i2, part (fe[2], fv[0]));
+      emit (of, m0, fv[1], m1, part (fe[0], fv[1]), part (fe[1], fv[1]), i0);
+      emit (of, m2, m1, fv[2], i1, part (fe[1], fv[2]), part (fe[2], fv[2]));
+      emit (of, m0, m1, m2, i0, i1, i2);
+    }
+    else { // one split edge (the closure above left no face with two)
+      // Edge k (corners a -> b) is split at mid; c is the opposite corner.
+      const int k = midpoint_[fe[0]] >= 0 ? 0 : (midpoint_[fe[1]] >= 0 ? 1 : 2);
+      const int a = fv[k], b = fv[(k + 1) % 3], c = fv[(k + 2) % 3];
+      const int mid = midpoint_[fe[k]];
+      const int inner = addEdge (mid, c);
+      emit (of, a, mid, c, part (fe[k], a), inner, part (fe[(k + 2) % 3], c));
+      emit (of, mid, b, c, part (fe[k], b), part (fe[(k + 1) % 3], b), inner);
+    }
   }
   patch.faces.swap (faces_next_);
   patch.face_edges.swap (face_edges_next_);
@@ -314,8 +368,34 @@ PatchBuilder::subdivide (RefinedPatch& patch)
   patch.face_origin.swap (face_origin_next_);
   fillEdgeFaces (patch.face_edges, patch.numEdges(), patch.edge_faces, edge_count_);
   ++patch.refinement_levels;
-  patch.max_edge_length *= 0.5;
-  patch.reference_edge_length *= 0.5;
+  if (bound.max_length > 0.0) {
+    lengths_.resize (patch.numEdges());
+    double longest2 = 0.0;
+    for (int e = 0; e < patch.numEdges(); ++e) {
+      const Eigen::Vector2i& ev = patch.edges[e];
+      lengths_[e] = (patch.vertices[ev[0]] - patch.vertices[ev[1]]).squaredNorm();
+      longest2 = std::max (longest2, lengths_[e]);
+    }
+    patch.max_edge_length = std::sqrt (longest2);
+    patch.reference_edge_length = quantileLength (quantile);
+  }
+  else { // 1->4: every length halves (the uniform rule's sizes, as before)
+    patch.max_edge_length *= 0.5;
+    patch.reference_edge_length *= 0.5;
+  }
+  return next_vertex - nv;
+}
+
+double
+PatchBuilder::quantileLength (double quantile)
+{
+  if (lengths_.empty())
+    return 0.0;
+  const double q = std::min (1.0, std::max (0.0, quantile));
+  const std::size_t k =
+      std::min (lengths_.size() - 1, static_cast<std::size_t> (q * lengths_.size()));
+  std::nth_element (lengths_.begin(), lengths_.begin() + k, lengths_.end());
+  return std::sqrt (lengths_[k]);
 }
 
 } // namespace geodesic

@@ -45,8 +45,10 @@ RingSettings::validate (std::string* error) const
            !std::isfinite (support_ratio) || !(support_ratio > 0.0))
     why = "support_radius must be finite and >= 0, support_ratio finite and > 0";
   else if (!(std::isfinite (refinement_target) && refinement_target > 0.0) ||
+           !(std::isfinite (refinement_grading) && refinement_grading >= 0.0) ||
            !(refinement_quantile > 0.0 && refinement_quantile <= 1.0))
-    why = "refinement_target must be finite and > 0, refinement_quantile in (0, 1]";
+    why = "refinement_target must be finite and > 0, refinement_grading finite and >= "
+          "0, refinement_quantile in (0, 1]";
   else if (max_refinement_levels < 0 || max_patch_faces < 1)
     why = "max_refinement_levels must be >= 0 and max_patch_faces >= 1";
   else if (!fraction (min_coverage) || !fraction (min_component_fraction))
@@ -60,12 +62,31 @@ RingSettings::validate (std::string* error) const
   return false;
 }
 
+bool
+parsePatchRefinement (const std::string& name, PatchRefinement& refinement)
+{
+  if (name == "graded")
+    refinement = PatchRefinement::Graded;
+  else if (name == "uniform")
+    refinement = PatchRefinement::Uniform;
+  else
+    return false;
+  return true;
+}
+
+std::string
+toString (PatchRefinement refinement)
+{
+  return refinement == PatchRefinement::Uniform ? "uniform" : "graded";
+}
+
 GeodesicRingExtractor::GeodesicRingExtractor (const mesh::TriangleMesh& mesh,
                                               const RingSettings& settings)
 : mesh_ (&mesh), settings_ (settings), builder_ (mesh)
 {
   FastMarchingSettings fs;
   fs.unfold_obtuse = settings.unfold_obtuse;
+  fs.point_source = settings.point_source_update;
   fmm_.setSettings (fs);
 }
 
@@ -205,13 +226,32 @@ GeodesicRingExtractor::compute (int vertex,
   if (patch_.numFaces() == 0)
     return fail (out, "no complete face around vertex " + std::to_string (vertex));
 
-  // --- refinement: 1->4 until the reference edge <= refinement_target * d_K / K
+  // --- refinement: split the edges longer than the graded bound (refinement_grading x
+  // the distance from the keypoint, between that x one ring spacing and
+  // refinement_target ring spacings) until none is left, within the level and face
+  // caps. The point-source march is accurate on faces of several ring spacings, so
+  // what limits the faces is the contour: ring r is a polygon of the faces it
+  // crosses, and its facets must be short against its radius r d_K / K.
   // -----------------------
-  const double h_target = s.refinement_target * d_k / s.num_rings;
-  while (patch_.reference_edge_length > h_target &&
-         patch_.refinement_levels < s.max_refinement_levels &&
-         4.0 * patch_.numFaces() <= static_cast<double> (s.max_patch_faces))
-    builder_.subdivide (patch_);
+  const double spacing = d_k / s.num_rings;
+  const auto room = [&] {
+    return patch_.refinement_levels < s.max_refinement_levels &&
+           4.0 * patch_.numFaces() <= static_cast<double> (s.max_patch_faces);
+  };
+  if (s.refinement == PatchRefinement::Uniform) {
+    const EdgeLengthBound every; // max_length 0: split every edge (1->4)
+    while (patch_.reference_edge_length > s.refinement_target * spacing && room())
+      builder_.splitLongEdges (patch_, every, q);
+  }
+  else {
+    EdgeLengthBound bound;
+    bound.center = pv;
+    bound.max_length = s.refinement_target * spacing;
+    bound.grading = s.refinement_grading;
+    bound.min_distance = spacing;
+    while (room() && builder_.splitLongEdges (patch_, bound, q) > 0) {
+    }
+  }
   patch_.buildVertexFaces();
   out.patch_vertices = patch_.numVertices();
   out.patch_faces = patch_.numFaces();

@@ -72,6 +72,30 @@ TEST (TriangleUpdate, PlaneWaveIsExact)
   EXPECT_DOUBLE_EQ (far, 1.0);
 }
 
+TEST (TriangleUpdate, PointSourceIsExact)
+{
+  // A point source S beyond AB: T(A) = |SA|, T(B) = |SB| give T(C) = |SC| exactly, in
+  // either order, where the plane-wave update errs by the front's curvature.
+  const Eigen::Vector2d c (0.0, 0.0), a (1.0, 0.2), b (0.3, 1.1), s (1.6, 1.9);
+  const double ta = (s - a).norm(), tb = (s - b).norm();
+  const double cos_c = (a - c).dot (b - c) / ((a - c).norm() * (b - c).norm());
+  const double la = (a - c).norm(), lb = (b - c).norm();
+  EXPECT_NEAR (
+      FastMarching::pointSourceUpdate (ta, tb, lb, la, cos_c), s.norm(), 1e-12);
+  EXPECT_NEAR (
+      FastMarching::pointSourceUpdate (tb, ta, la, lb, cos_c), s.norm(), 1e-12);
+  const double plane = FastMarching::triangleUpdate (ta, tb, lb, la, cos_c);
+  EXPECT_GT (std::abs (plane - s.norm()), 1e-3);
+  // A source whose ray to C misses AB (here beyond A's side): the plane-wave value.
+  const Eigen::Vector2d off (3.0, -0.5);
+  const double oa = (off - a).norm(), ob = (off - b).norm();
+  EXPECT_DOUBLE_EQ (FastMarching::pointSourceUpdate (oa, ob, lb, la, cos_c),
+                    FastMarching::triangleUpdate (oa, ob, lb, la, cos_c));
+  // Circles about A and B that do not meet (|T(A) - T(B)| > |AB|): the same.
+  EXPECT_DOUBLE_EQ (FastMarching::pointSourceUpdate (0.0, 10.0, 1.0, 1.0, 0.5),
+                    FastMarching::triangleUpdate (0.0, 10.0, 1.0, 1.0, 0.5));
+}
+
 TEST (FastMarching, RegularPlaneMatchesEuclidean)
 {
   const mesh::TriangleMesh m = mesh::makeGridPlane (1.0, 40);
@@ -87,11 +111,10 @@ TEST (FastMarching, RegularPlaneMatchesEuclidean)
       100 * s.max_rel,
       s.max_abs,
       s.count);
-  // Point source, first-order scheme: the relative error decays like (h / r) log(r /
-  // h); here r / h = 5..16.
+  // The point-source update is exact on a plane (the plane-wave update's first-order
+  // error decays like (h / r) log(r / h): 1.5% mean here, r / h = 5..16).
   EXPECT_GT (s.count, 700);
-  EXPECT_LT (s.mean_rel, 0.02);
-  EXPECT_LT (s.max_rel, 0.04);
+  EXPECT_LT (s.max_abs, 1e-12);
   // FMM never undershoots the Euclidean distance by more than round-off on a plane.
   for (int v = 0; v < m.numVertices(); ++v) {
     if (std::isfinite (d[v])) {
@@ -138,14 +161,17 @@ TEST (FastMarching, AcceptedVerticesAreTheFiniteOnes)
   }
 }
 
-TEST (FastMarching, PointSourceErrorConverges)
+TEST (FastMarching, PlaneWaveUpdateConvergesOnAPointSource)
 {
-  // First order: halving h (at fixed r) must shrink the error markedly.
+  // KS98's plane-wave update is first order for a point source: halving h (at fixed r)
+  // must shrink the error markedly.
   double previous = 1.0;
+  FastMarchingSettings plane_wave;
+  plane_wave.point_source = false;
   for (int n : {40, 80, 160}) {
     const mesh::TriangleMesh m = mesh::makeGridPlane (1.0, n);
     const int src = test::closestVertex (m, Eigen::Vector3d::Zero());
-    FastMarching fmm;
+    FastMarching fmm (plane_wave);
     std::vector<double> d;
     ASSERT_TRUE (fmm.compute (m, src, 0.9, d));
     const auto truth = [&] (int v) { return (m.vertex (v) - m.vertex (src)).norm(); };
@@ -176,6 +202,7 @@ TEST (FastMarching, PlaneWaveIsReproduced)
         }
       FastMarchingSettings fs;
       fs.unfold_obtuse = unfold;
+      fs.point_source = false; // the update that is exact for plane waves
       FastMarching fmm (fs);
       std::vector<double> d;
       ASSERT_TRUE (fmm.compute (m, src, val, 100.0, d));
@@ -264,22 +291,30 @@ TEST (FastMarching, SphereMatchesGreatCircle)
   const double R = 1.0;
   const mesh::TriangleMesh m = mesh::makeIcosphere (R, 5);
   const int src = 0;
-  FastMarching fmm;
-  std::vector<double> d;
-  ASSERT_TRUE (fmm.compute (m, src, 2.0, d));
   const Eigen::Vector3d n0 = m.vertex (src).normalized();
   const auto truth = [&] (int v) {
     return R * std::acos (
                    std::max (-1.0, std::min (1.0, n0.dot (m.vertex (v).normalized()))));
   };
-  const ErrorStats s = compare (m, d, truth, 0.25, 1.5);
-  std::printf ("[ sphere ] mean rel %.4f%%, max rel %.4f%% (%d vertices)\n",
-               100 * s.mean_rel,
-               100 * s.max_rel,
-               s.count);
-  EXPECT_GT (s.count, 3000);
-  EXPECT_LT (s.mean_rel, 0.02);
-  EXPECT_LT (s.max_rel, 0.06);
+  for (const bool point_source : {true, false}) {
+    FastMarchingSettings fs;
+    fs.point_source = point_source;
+    FastMarching fmm (fs);
+    std::vector<double> d;
+    ASSERT_TRUE (fmm.compute (m, src, 2.0, d));
+    const ErrorStats s = compare (m, d, truth, 0.25, 1.5);
+    std::printf (
+        "[ sphere ] %s update: mean rel %.4f%%, max rel %.4f%% (%d vertices)\n",
+        point_source ? "point-source" : "plane-wave",
+        100 * s.mean_rel,
+        100 * s.max_rel,
+        s.count);
+    EXPECT_GT (s.count, 3000);
+    // The point-source update is exact on each face's plane, so what is left is the
+    // curvature of the sphere across a face: 20x smaller than the plane-wave error.
+    EXPECT_LT (s.mean_rel, point_source ? 0.002 : 0.02);
+    EXPECT_LT (s.max_rel, point_source ? 0.005 : 0.06);
+  }
 }
 
 TEST (FastMarching, CylinderMatchesUnrolledDistance)

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <numeric>
 
 namespace pcl_mchmm {
 namespace geodesic {
@@ -73,7 +74,20 @@ checkPlaneRings (const mesh::TriangleMesh& m, const char* name)
                100 * worst);
   EXPECT_LT (mean, 0.005); // method.md §4.6
   EXPECT_LT (worst, 0.015);
-  EXPECT_LE (extractor.lastPatch().reference_edge_length, 0.5 * 0.5 / 15 + 1e-12);
+  // Every edge of the refined patch within the graded bound (RingSettings): at most
+  // refinement_target ring spacings, and refinement_grading x its distance from the
+  // keypoint (not below one spacing).
+  const RefinedPatch& patch = extractor.lastPatch();
+  EdgeLengthBound bound;
+  bound.center = m.vertex (v);
+  bound.max_length = settings.refinement_target * 0.5 / 15;
+  bound.grading = settings.refinement_grading;
+  bound.min_distance = 0.5 / 15;
+  for (const Eigen::Vector2i& e : patch.edges) {
+    const Eigen::Vector3d& a = patch.vertices[e[0]];
+    const Eigen::Vector3d& b = patch.vertices[e[1]];
+    EXPECT_LE ((a - b).squaredNorm(), bound.squaredAt (0.5 * (a + b)) * (1 + 1e-12));
+  }
   for (int r = 0; r < 15; ++r) {
     const GeodesicRing& ring = kp.rings[r];
     EXPECT_DOUBLE_EQ (ring.radius, (r + 1) * 0.5 / 15);
@@ -354,6 +368,100 @@ TEST (GeodesicRings, LastPatchCarriesDistanceAndProvenance)
         c, m.vertex (of[0]), m.vertex (of[1]), m.vertex (of[2]));
     EXPECT_GE (b.minCoeff(), -1e-12);
   }
+}
+
+/// Facts of a patch that refinement must keep: every edge joins the two corners its
+/// faces say, each edge has at most two faces and an interior one has two with opposite
+/// directions (a conforming, consistently wound surface), and the area.
+void
+checkConformingPatch (const RefinedPatch& p, double area, const Eigen::Vector3d& normal)
+{
+  double sum = 0.0;
+  std::vector<int> uses (p.numEdges(), 0);
+  for (int f = 0; f < p.numFaces(); ++f) {
+    const Eigen::Vector3i& fv = p.faces[f];
+    const Eigen::Vector3d n = (p.vertices[fv[1]] - p.vertices[fv[0]])
+                                  .cross (p.vertices[fv[2]] - p.vertices[fv[0]]);
+    EXPECT_GT (n.dot (normal), 0.0) << "face " << f << " flipped or degenerate";
+    sum += 0.5 * n.norm();
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector2i& e = p.edges[p.face_edges[f][k]];
+      const int a = fv[k], b = fv[(k + 1) % 3];
+      EXPECT_TRUE ((e[0] == a && e[1] == b) || (e[0] == b && e[1] == a))
+          << "face " << f << " edge " << k;
+      ++uses[p.face_edges[f][k]];
+    }
+  }
+  EXPECT_NEAR (sum, area, 1e-12 * area);
+  for (int e = 0; e < p.numEdges(); ++e) {
+    EXPECT_GE (uses[e], 1) << "edge " << e << " belongs to no face";
+    EXPECT_LE (uses[e], 2) << "edge " << e;
+    if (uses[e] == 2) {
+      EXPECT_GE (p.edge_faces[e][0], 0);
+      EXPECT_GE (p.edge_faces[e][1], 0);
+    }
+  }
+}
+
+TEST (PatchBuilder, SplitLongEdgesKeepsAConformingPatchWithinItsBound)
+{
+  // A jittered grid (edges 0.02-0.07): the graded bound splits some edges and not
+  // others, and faces with one split edge become two, with two or three four.
+  const mesh::TriangleMesh m = mesh::makeGridPlane (1.0, 30, 0.3, 5);
+  const int v = test::closestVertex (m, Eigen::Vector3d::Zero());
+  std::vector<int> all (m.numVertices());
+  std::iota (all.begin(), all.end(), 0);
+  PatchBuilder builder (m);
+  RefinedPatch p;
+  ASSERT_GT (builder.gatherVertices (v, all, 10.0, p, 0.9), 0);
+  const int faces0 = p.numFaces(), edges0 = p.numEdges();
+  double area = 0.0;
+  for (const auto& f : p.faces)
+    area += 0.5 * (p.vertices[f[1]] - p.vertices[f[0]])
+                      .cross (p.vertices[f[2]] - p.vertices[f[0]])
+                      .norm();
+  EdgeLengthBound bound;
+  bound.center = m.vertex (v);
+  bound.max_length = 0.03;
+  bound.grading = 0.1;
+  bound.min_distance = 0.05;
+  int passes = 0;
+  while (builder.splitLongEdges (p, bound, 0.9) > 0)
+    ASSERT_LT (++passes, 8);
+  EXPECT_GE (passes, 2);
+  EXPECT_EQ (p.refinement_levels, passes);
+  p.buildVertexFaces();
+  checkConformingPatch (p, area, Eigen::Vector3d::UnitZ());
+  double longest = 0.0;
+  for (const Eigen::Vector2i& e : p.edges) {
+    const Eigen::Vector3d& a = p.vertices[e[0]];
+    const Eigen::Vector3d& b = p.vertices[e[1]];
+    EXPECT_LE ((a - b).squaredNorm(), bound.squaredAt (0.5 * (a + b)) * (1 + 1e-12));
+    longest = std::max (longest, (a - b).norm());
+  }
+  EXPECT_NEAR (p.max_edge_length, longest, 1e-15);
+  // Provenance: every vertex is its barycentric point of its original face.
+  for (int i = 0; i < p.numVertices(); ++i) {
+    const Eigen::Vector3i& f = m.face (p.vertex_origin_face[i]);
+    const Eigen::Vector3d& l = p.vertex_barycentric[i];
+    EXPECT_LT ((l[0] * m.vertex (f[0]) + l[1] * m.vertex (f[1]) +
+                l[2] * m.vertex (f[2]) - p.vertices[i])
+                   .norm(),
+               1e-12);
+  }
+  // Graded: the passes refine less and less of the patch, so it holds far fewer faces
+  // than as many 1->4 subdivisions (to the same finest edge) would make.
+  EXPECT_LT (p.numFaces(), faces0 * std::pow (4.0, passes) / 16);
+  // The bound 0 splits every edge: one 1->4 subdivision (faces x4, edges 2E + 3F).
+  RefinedPatch q;
+  builder.gatherVertices (v, all, 10.0, q, 0.9);
+  const double reference = q.reference_edge_length, longest0 = q.max_edge_length;
+  EXPECT_EQ (builder.splitLongEdges (q, EdgeLengthBound(), 0.9), edges0);
+  EXPECT_EQ (q.numFaces(), 4 * faces0);
+  EXPECT_EQ (q.numEdges(), 2 * edges0 + 3 * faces0);
+  EXPECT_DOUBLE_EQ (q.reference_edge_length, 0.5 * reference);
+  EXPECT_DOUBLE_EQ (q.max_edge_length, 0.5 * longest0);
+  checkConformingPatch (q, area, Eigen::Vector3d::UnitZ());
 }
 
 TEST (GeodesicRings, BorderCornerGivesOpenArcsWithAnalyticCoverage)

@@ -21,6 +21,16 @@ struct FastMarchingSettings {
   /// it, or at a boundary / non-manifold edge, the update falls back to the edge
   /// (Dijkstra) update.
   int max_unfold_steps = 50;
+  /// Update a face's third corner C from a virtual point source (default true): S at
+  /// distances T(A) and T(B) from A and B, unfolded across AB into the face's plane,
+  /// gives T(C) = |SC| when the segment SC crosses AB (pointSourceUpdate). Exact on a
+  /// plane for one source, where KS98's plane-wave update (false) errs by O(h) (the
+  /// front's curvature over a face): on a unit-radius sphere the mean relative error
+  /// falls from 1.3% to 0.07% at the same faces (test_fast_marching). The plane-wave
+  /// update stays the fallback where no such S exists, and the only rule when false;
+  /// it is exact for plane waves (sources on a line with linear values), this one for
+  /// point sources, which is what the rings measure from.
+  bool point_source = true;
 };
 
 /** \brief Counters of the last run (diagnostics and tests). */
@@ -36,7 +46,9 @@ struct FastMarchingStats {
 /** \brief Kimmel-Sethian (PNAS 1998) first-order fast marching on an indexed triangle
  * set, unit speed.
  *
- * Update rule (method.md §4.1): for a triangle (A, B, C) with T(A) <= T(B) known, a =
+ * Update rule (method.md §4.1): the point-source update below (the default,
+ * FastMarchingSettings::point_source), else and as its fallback KS98's: for a
+ * triangle (A, B, C) with T(A) <= T(B) known, a =
  * |BC|, b = |AC|, u = T(B) - T(A), the larger root t of (a^2+b^2-2ab cos C) t^2 + 2bu(a
  * cos C - b) t + b^2(u^2 - a^2 sin^2 C) gives T(C) = T(A) + t when the upwind direction
  * lies inside the face (u < t and a cos C < b(t-u)/t < a / cos C); otherwise T(C) =
@@ -128,7 +140,22 @@ public:
   static double
   triangleUpdate (double t_a, double t_b, double a, double b, double cos_c);
 
+  /** \brief The point-source update of C from A and B (same arguments): with C at the
+   * origin, A = (b, 0) and B = a (cos C, sin C), the virtual source S lies across AB
+   * from C at |SA| = T(A), |SB| = T(B); T(C) = min(|SC|, T(A) + b, T(B) + a) when the
+   * segment SC crosses AB, else triangleUpdate's value (no such S: the circles about A
+   * and B do not meet, or the path from S would leave the face). */
+  static double
+  pointSourceUpdate (double t_a, double t_b, double a, double b, double cos_c);
+
 private:
+  double
+  faceUpdate (double t_a, double t_b, double a, double b, double cos_c) const
+  {
+    return settings_.point_source ? pointSourceUpdate (t_a, t_b, a, b, cos_c)
+                                  : triangleUpdate (t_a, t_b, a, b, cos_c);
+  }
+
   template <typename MeshAdapter>
   bool
   run (const MeshAdapter& m,

@@ -4,13 +4,14 @@
 
 #include <Eigen/Core>
 
+#include <algorithm>
 #include <vector>
 
 namespace pcl_mchmm {
 namespace geodesic {
 
-/** \brief A local piece of a TriangleMesh, optionally refined by 1->4 midpoint
- * subdivision, with the adjacency fast marching and contour chaining need and the
+/** \brief A local piece of a TriangleMesh, optionally refined by midpoint splits of
+ * its long edges, with the adjacency fast marching and contour chaining need and the
  * provenance of every vertex and face.
  *
  * Lighter than a TriangleMesh (no normals, areas, boundary loops, components): it is
@@ -51,12 +52,12 @@ struct RefinedPatch {
   std::vector<double> distance;
 
   int keypoint = -1;         ///< patch index of the keypoint (0 for extractor patches)
-  int refinement_levels = 0; ///< number of 1->4 subdivisions applied
+  int refinement_levels = 0; ///< number of refinement passes (splitLongEdges)
   int original_faces = 0;    ///< faces before refinement
   double max_edge_length = 0.0; ///< longest edge after refinement (mesh units)
-  /// The `quantile` edge length of the gathered patch (see PatchBuilder::gather),
-  /// halved by each level: a robust size that a few long sliver edges do not dominate
-  /// (mesh units).
+  /// The `quantile` edge length of the patch (see PatchBuilder::gatherVertices),
+  /// updated by each refinement pass: a robust size that a few long sliver edges do
+  /// not dominate (mesh units).
   double reference_edge_length = 0.0;
   /// Radius of the gathered ball (mesh units): geodesic, as measured by the march that
   /// grew it (GeodesicRingExtractor).
@@ -104,6 +105,31 @@ barycentricCoordinates (const Eigen::Vector3d& p,
                         const Eigen::Vector3d& b,
                         const Eigen::Vector3d& c);
 
+/** \brief The longest edge a refined patch may keep at a point x (mesh units): grading
+ * x |x - center|, clamped to [grading x min_distance, max_length]. With grading > 0 the
+ * faces grow with the distance from the keypoint, as the rings do: a ring of radius r
+ * is then a polygon of at least 2 pi / grading sides, and the patch holds
+ * O(log(max / min) / grading^2) more faces than a uniform one of max_length. grading
+ * <= 0 gives the uniform bound max_length; max_length <= 0 splits every edge (the
+ * 1->4 subdivision). */
+struct EdgeLengthBound {
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();
+  double max_length = 0.0;
+  double grading = 0.0;
+  double min_distance = 0.0;
+
+  double
+  squaredAt (const Eigen::Vector3d& x) const
+  {
+    if (!(max_length > 0.0))
+      return 0.0;
+    double l = max_length;
+    if (grading > 0.0)
+      l = std::min (l, grading * std::max (min_distance, (x - center).norm()));
+    return l * l;
+  }
+};
+
 /** \brief Gathers and refines local patches of one mesh; reusable scratch buffers (one
  * per thread). */
 class PatchBuilder {
@@ -124,10 +150,19 @@ public:
                   RefinedPatch& patch,
                   double quantile = 0.9);
 
-  /** \brief One 1->4 midpoint subdivision of every face (edges halve, faces x4),
-   * provenance kept. */
-  void
-  subdivide (RefinedPatch& patch);
+  /** \brief One refinement pass: every edge longer than `bound` at its midpoint is
+   * split there; a face with two such edges gets its third
+   * split too, so each face stays, becomes 2 (one edge split, towards the opposite
+   * corner) or 4 (1->4). The result is conforming, commutes with a reflection of the
+   * surface, keeps the winding and
+   * the provenance, and splitting every edge is the 1->4 midpoint subdivision. Only
+   * what is too long for the rings' accuracy bound is refined, so a mesh whose edges
+   * are mostly short enough grows by the few faces that are not. Updates
+   * max_edge_length and reference_edge_length (the `quantile` edge of the result).
+   * No vertex->face adjacency (call RefinedPatch::buildVertexFaces). \return the
+   * number of edges split (0: the patch is unchanged). */
+  int
+  splitLongEdges (RefinedPatch& patch, const EdgeLengthBound& bound, double quantile);
 
   const mesh::TriangleMesh&
   mesh () const
@@ -139,6 +174,9 @@ private:
   /// The patch of the vertex set in ball_ (seed first).
   int
   build (int seed, double radius, RefinedPatch& patch, double quantile);
+  /// The `quantile` of sqrt(lengths_) (squared edge lengths); reorders lengths_.
+  double
+  quantileLength (double quantile);
 
   const mesh::TriangleMesh* mesh_;
   std::vector<int> ball_; ///< the patch's vertex set, seed first
@@ -157,7 +195,10 @@ private:
   std::vector<int> face_origin_next_;
   std::vector<unsigned char>
       edge_count_;              ///< faces seen per edge while filling edge_faces
-  std::vector<double> lengths_; ///< edge lengths, for the quantile
+  std::vector<double> lengths_; ///< squared edge lengths, for the quantile
+  /// splitLongEdges: first new edge of each old edge, and its midpoint vertex or -1.
+  std::vector<int> edge_base_, midpoint_;
+  std::vector<unsigned char> split_; ///< splitLongEdges: the edges to split
 };
 
 } // namespace geodesic

@@ -12,6 +12,25 @@
 namespace pcl_mchmm {
 namespace geodesic {
 
+/** \brief How a ring patch is refined before the march (RingSettings::refinement). */
+enum class PatchRefinement {
+  /// Every edge longer than the graded bound (refinement_grading x its distance from
+  /// the keypoint, between that x one ring spacing and refinement_target spacings) is
+  /// split, until none is (PatchBuilder::splitLongEdges; the default).
+  Graded,
+  /// The whole patch 1->4 while its refinement_quantile edge exceeds refinement_target
+  /// spacings: the first wave's rule, which the plane-wave march needed (the paper and
+  /// v1 presets keep it, with refinement_target 0.5).
+  Uniform
+};
+
+/** \brief Parses "graded" or "uniform". \return false on another name. */
+bool
+parsePatchRefinement (const std::string& name, PatchRefinement& refinement);
+/** \brief "graded" or "uniform". */
+std::string
+toString (PatchRefinement refinement);
+
 /** \brief Settings of the geodesic ring extraction (method.md §4.3-4.5). Lengths are in
  * mesh units. */
 struct RingSettings {
@@ -27,11 +46,19 @@ struct RingSettings {
   /// d_K as a fraction of the bounding-box diagonal D, used when support_radius <= 0
   /// (default 0.05, paper).
   double support_ratio = 0.05;
-  /// Refine the patch by 1->4 subdivision until its reference edge length (see
-  /// refinement_quantile) is
-  /// <= refinement_target * d_K / K (default 0.5: half the ring spacing, method.md
-  /// §4.3; unitless).
-  double refinement_target = 0.5;
+  /// How the patch is refined (default PatchRefinement::Graded).
+  PatchRefinement refinement = PatchRefinement::Graded;
+  /// Longest edge of the refined patch, in ring spacings d_K / K (default 1; unitless;
+  /// method.md §4.3). With the point-source march the distances stay accurate on such
+  /// faces (plane rings within 0.02% of d_K); the first-order plane-wave march needed
+  /// 0.5 and uniform refinement (PatchRefinement::Uniform).
+  double refinement_target = 1.0;
+  /// Graded refinement also keeps edges below refinement_grading x their distance from
+  /// the keypoint, and not below that x one ring spacing (default 0.25; 0 = off): ring
+  /// r, of radius r spacings, is then a polygon of at least 2 pi / 0.25 = 25 facets,
+  /// so its length is within ~0.3% of the circle's, while the patch grows by only
+  /// O(log K) faces.
+  double refinement_grading = 0.25;
   /// Quantile of the patch's edge lengths used as its size for refinement, widening and
   /// the stop distance (default 0.9, unitless). method.md says "max edge"; on scanned /
   /// remeshed data (TOSCA david0 has edges from 0.07 to 4.4) the max is an outlier that
@@ -57,6 +84,9 @@ struct RingSettings {
   double min_component_fraction = 0.02;
   /// KS98 obtuse-angle unfolding in the fast marching (default true).
   bool unfold_obtuse = true;
+  /// Point-source face updates in the fast marching (default true; false = KS98's
+  /// plane-wave update, FastMarchingSettings::point_source).
+  bool point_source_update = true;
 
   /// \brief Checks the ranges (counts >= 1, fractions in [0, 1], finite lengths);
   /// false with the reason in `error`.

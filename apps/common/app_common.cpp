@@ -461,6 +461,17 @@ registrationDescriptorDefaults (features::MCHMMSettings& s)
   s.saliency.coverage_density = 3.0;
   s.hmm.kmeans_restarts = 3;
   s.hmm.max_iterations = 40;
+  // The default descriptor's rings (point-source march, graded refinement) in place of
+  // v1's: on 7 synthetic turntable sets and the bunny (scripts/run_multiview.sh,
+  // --icp) 198 instead of 193 of 287 overlapping pairs within 5 degrees before ICP,
+  // the same views reached, no wrong edge kept; on 4 held-out sets 100 instead of 103
+  // of 174 pairs but 47 instead of 44 of 48 views; the bunny's description 13.0
+  // instead of 16.5 s and 284 instead of 414 MB peak.
+  const geodesic::RingSettings rings;
+  s.rings.refinement = rings.refinement;
+  s.rings.refinement_target = rings.refinement_target;
+  s.rings.refinement_grading = rings.refinement_grading;
+  s.rings.point_source_update = rings.point_source_update;
 }
 
 void

@@ -166,7 +166,9 @@ cacheKey (const RegistrationView& view,
       << geodesic::toString (s.observations.rows) << '|' << s.observations.tangent_span
       << '|' << s.smoothing_scale << '|' << s.curvature_radius_ratio << '|'
       << s.curvature.radius_factor << '|' << s.second_curvature_radius_ratio << '|'
-      << stride << "|v2";
+      << geodesic::toString (s.rings.refinement) << '|' << s.rings.refinement_target
+      << '|' << s.rings.refinement_grading << '|' << s.rings.point_source_update << '|'
+      << stride << "|v3";
   return key.str();
 }
 

@@ -353,6 +353,28 @@ TEST (AppCommandLine, PresetFirstThenTheFlagsGiven)
   EXPECT_EQ (r.hmm.kmeans_restarts, 3);
   EXPECT_EQ (r.saliency.max_keypoints, 50);
   EXPECT_EQ (r.observations.rows, features::MCHMMSettings().observations.rows);
+  // Registration's rings are the default descriptor's, whatever the preset; the paper
+  // preset's are the first wave's, and flags override either.
+  EXPECT_EQ (r.rings.refinement, geodesic::PatchRefinement::Graded);
+  EXPECT_TRUE (r.rings.point_source_update);
+  features::MCHMMSettings p;
+  ASSERT_FALSE (parseDescriptor ({"--preset", "paper"}, p));
+  EXPECT_EQ (p.rings.refinement, geodesic::PatchRefinement::Uniform);
+  EXPECT_EQ (p.rings.refinement_target, 0.5);
+  EXPECT_FALSE (p.rings.point_source_update);
+  ASSERT_FALSE (parseDescriptor ({"--preset",
+                                  "paper",
+                                  "--ring-refinement",
+                                  "graded",
+                                  "--fmm-update",
+                                  "point-source"},
+                                 p));
+  EXPECT_EQ (p.rings.refinement, geodesic::PatchRefinement::Graded);
+  EXPECT_TRUE (p.rings.point_source_update);
+  EXPECT_EQ (p.rings.refinement_target, 0.5);
+  EXPECT_EQ (parseDescriptor ({"--ring-refinement", "coarse"}, p),
+             std::optional<int> (2));
+  EXPECT_EQ (parseDescriptor ({"--fmm-update", "exact"}, p), std::optional<int> (2));
   features::MCHMMSettings u;
   EXPECT_EQ (parseDescriptor ({"--preset", "nope"}, u), std::optional<int> (2));
   EXPECT_EQ (parseDescriptor ({"--hmm-states", "six"}, u), std::optional<int> (2));

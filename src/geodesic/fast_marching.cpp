@@ -191,10 +191,12 @@ FastMarching::pointSourceUpdate (
   const Eigen::Vector2d pa (b, 0.0), pb (a * cos_c, a * sin_c);
   const Eigen::Vector2d ab = pb - pa;
   const double c = ab.norm();
+  if (!(c > 0.0))
+    return triangleUpdate (t_a, t_b, a, b, cos_c);
   // S = A + x u + y n: x along AB from A, y >= 0 away from C.
   const double x = (t_a * t_a - t_b * t_b + c * c) / (2.0 * c);
   const double y2 = t_a * t_a - x * x;
-  if (!(c > 0.0) || !(y2 >= 0.0))
+  if (!(y2 >= 0.0))
     return triangleUpdate (t_a, t_b, a, b, cos_c);
   const Eigen::Vector2d u = ab / c;
   Eigen::Vector2d n (-u.y(), u.x());
@@ -208,8 +210,10 @@ FastMarching::pointSourceUpdate (
   // and not on the other.
   constexpr double kMargin = 1e-9;
   const double den = ab.x() * s.y() - ab.y() * s.x();
+  if (den == 0.0)
+    return triangleUpdate (t_a, t_b, a, b, cos_c);
   const double lambda = -(pa.x() * s.y() - pa.y() * s.x()) / den;
-  if (!(den != 0.0) || !(lambda >= -kMargin && lambda <= 1.0 + kMargin))
+  if (!(lambda >= -kMargin && lambda <= 1.0 + kMargin))
     return triangleUpdate (t_a, t_b, a, b, cos_c);
   return std::min (s.norm(), std::min (t_a + b, t_b + a));
 }

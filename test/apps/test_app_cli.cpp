@@ -33,6 +33,15 @@ using namespace pcl_mchmm;
 
 namespace {
 
+/// A scratch path of this process: two test runs at once (the Release and the
+/// sanitizer suite, or ctest -j) must not remove each other's files.
+std::filesystem::path
+scratchPath (const std::string& name, const std::string& extension = "")
+{
+  return std::filesystem::temp_directory_path() /
+         (name + "_" + std::to_string (::getpid()) + extension);
+}
+
 struct AppRun {
   int status = -1;
   std::string output; ///< stdout and stderr
@@ -247,8 +256,7 @@ TEST (AppCommandLine, MeshMayStandAnywhereAndThreadsAreClamped)
   const std::string mesh = dataPath ("models/mushroom.off");
   if (!fileExists (mesh))
     GTEST_SKIP() << "no " << mesh;
-  const std::string out =
-      (std::filesystem::temp_directory_path() / "pcl_mchmm_cli_test.pcd").string();
+  const std::string out = scratchPath ("pcl_mchmm_cli_test", ".pcd").string();
   const int cores =
       std::max (1, static_cast<int> (std::thread::hardware_concurrency()));
   // Flags first, the mesh last; --threads far above the cores.
@@ -262,8 +270,7 @@ TEST (AppCommandLine, MeshMayStandAnywhereAndThreadsAreClamped)
       << r.output;
   EXPECT_TRUE (std::filesystem::exists (out));
   std::filesystem::remove (out);
-  std::filesystem::remove (
-      (std::filesystem::temp_directory_path() / "pcl_mchmm_cli_test_keypoints.pcd"));
+  std::filesystem::remove (scratchPath ("pcl_mchmm_cli_test", "_keypoints.pcd"));
 }
 
 TEST (AppCommandLine, MatchFindsEveryKeypointOfAMeshOnItselfAndTheIdentityPose)
@@ -271,8 +278,7 @@ TEST (AppCommandLine, MatchFindsEveryKeypointOfAMeshOnItselfAndTheIdentityPose)
   const std::string mesh = dataPath ("models/mushroom.off");
   if (!fileExists (mesh))
     GTEST_SKIP() << "no " << mesh;
-  const std::filesystem::path dir =
-      std::filesystem::temp_directory_path() / "pcl_mchmm_cli_match_test";
+  const std::filesystem::path dir = scratchPath ("pcl_mchmm_cli_match_test");
   std::filesystem::create_directories (dir);
   const std::string sig = (dir / "sig.pcd").string();
   ASSERT_EQ (
@@ -386,8 +392,7 @@ TEST (AppCommandLine, DescribeSeveralMeshesIntoAFolderWithOneSharedDk)
                     b = dataPath ("models/cow.off");
   if (!fileExists (a) || !fileExists (b))
     GTEST_SKIP() << "no " << a << " or " << b;
-  const std::filesystem::path dir =
-      std::filesystem::temp_directory_path() / "pcl_mchmm_cli_several_test";
+  const std::filesystem::path dir = scratchPath ("pcl_mchmm_cli_several_test");
   std::filesystem::remove_all (dir);
   std::filesystem::create_directories (dir);
   {
@@ -421,8 +426,7 @@ TEST (AppCommandLine, DescribeOutputsNeverReplaceEachOtherOrLeaveTheirFolder)
   const std::string mesh = dataPath ("models/mushroom.off");
   if (!fileExists (mesh))
     GTEST_SKIP() << "no " << mesh;
-  const std::filesystem::path dir =
-      std::filesystem::temp_directory_path() / "pcl_mchmm_cli_outputs_test";
+  const std::filesystem::path dir = scratchPath ("pcl_mchmm_cli_outputs_test");
   std::filesystem::remove_all (dir);
   std::filesystem::create_directories (dir / "run.v1.2");
   const std::string same = (dir / "sig.pcd").string();
@@ -446,8 +450,7 @@ TEST (AppCommandLine, DescribeOutputsNeverReplaceEachOtherOrLeaveTheirFolder)
 /// sheets, which have no salient keypoint and no shape to match).
 TEST (AppCommandLine, RegisterFailsWhenNoPairRegisters)
 {
-  const std::filesystem::path dir =
-      std::filesystem::temp_directory_path() / "pcl_mchmm_cli_register_fail_test";
+  const std::filesystem::path dir = scratchPath ("pcl_mchmm_cli_register_fail_test");
   std::filesystem::remove_all (dir);
   std::filesystem::create_directories (dir);
   std::string views;
@@ -484,8 +487,7 @@ TEST (AppCommandLine, GeneratedScenesAndTheRecognizerAgreeByDefault)
   for (const char* m : {"armadillo", "bull"})
     if (!fileExists (dataPath (std::string ("models/") + m + ".off")))
       GTEST_SKIP() << "no models/" << m << ".off";
-  const std::filesystem::path dir =
-      std::filesystem::temp_directory_path() / "pcl_mchmm_cli_scenes_test";
+  const std::filesystem::path dir = scratchPath ("pcl_mchmm_cli_scenes_test");
   std::filesystem::remove_all (dir);
   const std::string scenes = (dir / "scenes").string(),
                     other = (dir / "other").string();

@@ -183,8 +183,10 @@ chainFromBestReference (int num_views, int preferred, Chain&& chain, Solution& s
     if (from == preferred)
       continue;
     Solution trial;
-    if (chain (from, trial) && reachedCount (trial) > best) {
-      best = reachedCount (trial);
+    if (!chain (from, trial))
+      continue;
+    if (const int count = reachedCount (trial); count > best) {
+      best = count;
       solution = std::move (trial);
     }
   }

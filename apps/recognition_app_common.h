@@ -41,6 +41,7 @@ addRecognitionOptions (CommandLine& cli,
     s.descriptor.observations = preset.observations;
     s.descriptor.smoothing_scale = preset.smoothing_scale;
   });
+  addRingOptions (cli, s.descriptor.rings);
   auto lever_ratio = std::make_shared<double> (0.0);
   po::options_description g ("Recognition", 100, 50);
   g.add_options() (

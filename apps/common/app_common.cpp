@@ -310,6 +310,58 @@ addPresetOptions (CommandLine& cli,
 }
 
 void
+addRingOptions (CommandLine& cli, geodesic::RingSettings& rings)
+{
+  // The refinement rule, the march's update and the contours are parsed from text after
+  // the flags are stored, and only when given (a preset sets them too).
+  auto refinement =
+      std::make_shared<std::string> (geodesic::toString (rings.refinement));
+  auto update = std::make_shared<std::string> (
+      rings.point_source_update ? "point-source" : "plane-wave");
+  auto contours =
+      std::make_shared<std::string> (rings.circular_contours ? "circular" : "linear");
+  cli.addCheck ([&rings, refinement, update, contours] (const po::variables_map& vm) {
+    if (vm.count ("ring-refinement") &&
+        !geodesic::parsePatchRefinement (*refinement, rings.refinement))
+      return "--ring-refinement: '" + *refinement + "' is neither graded nor uniform";
+    if (vm.count ("fmm-update")) {
+      if (*update != "point-source" && *update != "plane-wave")
+        return "--fmm-update: '" + *update + "' is neither point-source nor plane-wave";
+      rings.point_source_update = *update == "point-source";
+    }
+    if (vm.count ("ring-contours")) {
+      if (*contours != "circular" && *contours != "linear")
+        return "--ring-contours: '" + *contours + "' is neither circular nor linear";
+      rings.circular_contours = *contours == "circular";
+    }
+    return std::string();
+  });
+  po::options_description g ("Geodesic rings", 100, 50);
+  g.add_options() (
+      "ring-refinement",
+      bound (*refinement, "graded|uniform"),
+      "ring patch refinement: graded = split the edges longer than the bound "
+      "(--refinement-target, --refinement-grading); uniform = the whole patch "
+      "1->4 while its 0.9-quantile edge exceeds the target (paper, v1)") (
+      "refinement-target",
+      bound (rings.refinement_target, "H"),
+      "refine each ring patch until its edges are <= H ring spacings") (
+      "refinement-grading",
+      bound (rings.refinement_grading, "G"),
+      "graded refinement: edges also <= G x their distance from the keypoint (not "
+      "below G ring spacings; 0 = off)") (
+      "fmm-update",
+      bound (*update, "point-source|plane-wave"),
+      "fast marching face update: point-source (exact on a plane for one source) or "
+      "plane-wave (Kimmel-Sethian's, first order for a point source)") (
+      "ring-contours",
+      bound (*contours, "circular|linear"),
+      "level sets: circular = the point-source model of the distance per face (arcs), "
+      "linear = linear interpolation along edges (chords; paper, v1)");
+  cli.addGroup (g);
+}
+
+void
 addDescriptorOptions (
     CommandLine& cli,
     features::MCHMMSettings& s,
@@ -339,23 +391,6 @@ addDescriptorOptions (
       return "--support-box: '" + *box + "' is neither aabb nor pca";
     s.support_box = type;
     s.saliency.diagonal_box = type;
-    return std::string();
-  });
-  // The refinement rule and the march's update, parsed like the box but only when given
-  // (a preset sets them too).
-  auto refinement =
-      std::make_shared<std::string> (geodesic::toString (s.rings.refinement));
-  auto update = std::make_shared<std::string> (
-      s.rings.point_source_update ? "point-source" : "plane-wave");
-  cli.addCheck ([&s, refinement, update] (const po::variables_map& vm) {
-    if (vm.count ("ring-refinement") &&
-        !geodesic::parsePatchRefinement (*refinement, s.rings.refinement))
-      return "--ring-refinement: '" + *refinement + "' is neither graded nor uniform";
-    if (vm.count ("fmm-update")) {
-      if (*update != "point-source" && *update != "plane-wave")
-        return "--fmm-update: '" + *update + "' is neither point-source nor plane-wave";
-      s.rings.point_source_update = *update == "point-source";
-    }
     return std::string();
   });
   po::options_description g ("Descriptor (MC-HMM)", 100, 50);
@@ -392,26 +427,9 @@ addDescriptorOptions (
       "smoothing-scale",
       bound (s.smoothing_scale, "S"),
       "describe on a Taubin-smoothed copy, smoothing length S ring spacings (0 = "
-      "none)") (
-      "ring-refinement",
-      bound (*refinement, "graded|uniform"),
-      "ring patch refinement: graded = split the edges longer than the bound "
-      "(--refinement-target, --refinement-grading); uniform = the whole patch "
-      "1->4 while its 0.9-quantile edge exceeds the target (paper, v1)") (
-      "refinement-target",
-      bound (s.rings.refinement_target, "H"),
-      "refine each ring patch until its edges are <= H ring spacings") (
-      "refinement-grading",
-      bound (s.rings.refinement_grading, "G"),
-      "graded refinement: edges also <= G x their distance from the keypoint (not "
-      "below G ring spacings; 0 = off)") (
-      "fmm-update",
-      bound (*update, "point-source|plane-wave"),
-      "fast marching face update: point-source (exact on a plane for one source) or "
-      "plane-wave (Kimmel-Sethian's, first order for a point source)") (
-      "tangent-span",
-      bound (s.observations.tangent_span, "L"),
-      "chord of the ring tangent (slope, rslope, dsi) in ring spacings") (
+      "none)") ("tangent-span",
+                bound (s.observations.tangent_span, "L"),
+                "chord of the ring tangent (slope, rslope, dsi) in ring spacings") (
       "hmm-states", bound (s.hmm.num_states, "N"), "HMM states (signatures need 6)") (
       "hmm-restarts", bound (s.hmm.restarts, "R"), "EM restarts per keypoint") (
       "hmm-iterations", bound (s.hmm.max_iterations, "I"), "EM iterations cap") (
@@ -429,6 +447,7 @@ addDescriptorOptions (
               "HMM state variances are also floored at V (squared row units)") (
       "seed", bound (s.seed, "S"), "seed of the HMM initialisation");
   cli.addGroup (g);
+  addRingOptions (cli, s.rings);
 }
 
 void
@@ -461,17 +480,20 @@ registrationDescriptorDefaults (features::MCHMMSettings& s)
   s.saliency.coverage_density = 3.0;
   s.hmm.kmeans_restarts = 3;
   s.hmm.max_iterations = 40;
-  // The default descriptor's rings (point-source march, graded refinement) in place of
-  // v1's: on 7 synthetic turntable sets and the bunny (scripts/run_multiview.sh,
-  // --icp) 198 instead of 193 of 287 overlapping pairs within 5 degrees before ICP,
-  // the same views reached, no wrong edge kept; on 4 held-out sets 100 instead of 103
-  // of 174 pairs but 47 instead of 44 of 48 views; the bunny's description 13.0
-  // instead of 16.5 s and 284 instead of 414 MB peak.
-  const geodesic::RingSettings rings;
-  s.rings.refinement = rings.refinement;
-  s.rings.refinement_target = rings.refinement_target;
-  s.rings.refinement_grading = rings.refinement_grading;
-  s.rings.point_source_update = rings.point_source_update;
+  // The point-source march with graded refinement (H = 1 spacing, grading 0.25) and
+  // linear contours in place of v1's rings: on 7 synthetic turntable sets and the bunny
+  // (scripts/run_multiview.sh, --icp) 198 instead of 193 of 287 overlapping pairs
+  // within 5 degrees before ICP, the same views reached, no wrong edge kept; on 4
+  // held-out sets 100 instead of 103 of 174 pairs but 47 instead of 44 of 48 views;
+  // the bunny's description 13.0 instead of 16.5 s and 284 instead of 414 MB peak.
+  // The default descriptor's newer rings (circular contours, H = 1.5, grading 0.5)
+  // gave 198 / 287 too, but 43 of 48 held-out views (man 7 / 12), so registration
+  // keeps these.
+  s.rings.refinement = geodesic::PatchRefinement::Graded;
+  s.rings.refinement_target = 1.0;
+  s.rings.refinement_grading = 0.25;
+  s.rings.point_source_update = true;
+  s.rings.circular_contours = false;
 }
 
 void

@@ -154,6 +154,12 @@ addPresetOptions (CommandLine& cli,
                   std::vector<geodesic::Observation>& rows,
                   std::function<void (const features::MCHMMSettings&)> apply_preset);
 
+/** \brief The ring flags (--ring-refinement, --refinement-target, --refinement-grading,
+ * --fmm-update, --ring-contours) bound to `rings`; the three named ones are applied
+ * only when given. Part of addDescriptorOptions and of the recognition apps' flags. */
+void
+addRingOptions (CommandLine& cli, geodesic::RingSettings& rings);
+
 /** \brief The descriptor flags (--preset, --observations, --support-ratio, ...,
  * --seed, --threads) bound to `settings`, whose current values are the defaults --help
  * shows.

@@ -204,6 +204,8 @@ public:
     if (!describer) {
       features::MCHMMSettings s = settings_;
       s.support_radius = ctx.support_radius;
+      // The keypoints are given: the saliency map is needed only by an sv row.
+      s.compute_saliency = s.observations.usesSaliency();
       describer = std::make_shared<features::MCHMMDescriber> (s);
       std::string why;
       if (!describer->setMesh (ctx.mesh, &why))

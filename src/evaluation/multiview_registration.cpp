@@ -168,7 +168,7 @@ cacheKey (const RegistrationView& view,
       << s.curvature.radius_factor << '|' << s.second_curvature_radius_ratio << '|'
       << geodesic::toString (s.rings.refinement) << '|' << s.rings.refinement_target
       << '|' << s.rings.refinement_grading << '|' << s.rings.point_source_update << '|'
-      << stride << "|v3";
+      << s.rings.circular_contours << '|' << stride << "|v3";
   return key.str();
 }
 

@@ -86,10 +86,11 @@ MCHMMSettings::paper()
   s.hmm.kmeans_restarts = 10;
   s.hmm.tolerance = 1e-6;
   // The first wave's rings: the plane-wave march on patches refined 1->4 to half a
-  // ring spacing.
+  // ring spacing, level sets by linear interpolation.
   s.rings.refinement = geodesic::PatchRefinement::Uniform;
   s.rings.refinement_target = 0.5;
   s.rings.point_source_update = false;
+  s.rings.circular_contours = false;
   // The paper's d_K: 5% of the axis-aligned bounding-box diagonal.
   s.support_box = mesh::BoundingBoxType::AxisAligned;
   s.saliency.diagonal_box = mesh::BoundingBoxType::AxisAligned;
@@ -125,11 +126,13 @@ smoothForDescription (const mesh::TriangleMesh& mesh,
                       int num_rings,
                       mesh::TriangleMesh& out,
                       int* iterations,
-                      std::string* error)
+                      std::string* error,
+                      int num_threads)
 {
   mesh::TaubinSettings taubin;
   taubin.iterations = kMaxSmoothingIterations;
   taubin.target_length = smoothing_scale * support_radius / std::max (1, num_rings);
+  taubin.num_threads = num_threads;
   return mesh::smoothTaubin (mesh, taubin, out, error, iterations);
 }
 
@@ -204,7 +207,8 @@ MCHMMDescriber::setMesh (std::shared_ptr<const mesh::TriangleMesh> mesh,
                                settings_.rings.num_rings,
                                *smoothed,
                                &smoothing_iterations_,
-                               &why))
+                               &why,
+                               settings_.num_threads))
       return fail (error, "MCHMMDescriber::setMesh: " + why);
     surface = std::move (smoothed);
   }

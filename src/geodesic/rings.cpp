@@ -361,11 +361,64 @@ GeodesicRingExtractor::crossing (int e, double L)
     }
     // da < L <= db; an unreached far end (never for L <= d_K, see the stop rule) puts
     // it at the near end.
-    const double t = std::isfinite (db) && db > da ? (L - da) / (db - da) : 0.0;
-    crossing_[e] = patch_.vertices[a] + std::min (1.0, std::max (0.0, t)) *
-                                            (patch_.vertices[b] - patch_.vertices[a]);
+    const Eigen::Vector3d ab = patch_.vertices[b] - patch_.vertices[a];
+    double t = 0.0;
+    if (std::isfinite (db) && db > da) {
+      t = (L - da) / (db - da);
+      const double c2 = ab.squaredNorm();
+      if (settings_.circular_contours && c2 > 0.0) {
+        // d^2(u) = u^2 + beta u + da^2 along the edge (u = t |AB|), the point-source
+        // model through both ends: d^2(0) < L^2 <= d^2(|AB|) gives exactly one root
+        // in (0, |AB|]; written without cancellation for beta > 0.
+        const double c = std::sqrt (c2);
+        const double beta = (db * db - da * da - c2) / c;
+        const double rest = L * L - da * da; // > 0
+        const double root = std::sqrt (beta * beta + 4.0 * rest);
+        const double u = beta > 0.0 ? 2.0 * rest / (beta + root) : 0.5 * (root - beta);
+        t = u / c;
+      }
+    }
+    crossing_[e] = patch_.vertices[a] + std::min (1.0, std::max (0.0, t)) * ab;
   }
   return crossing_[e];
+}
+
+Eigen::Vector3d
+GeodesicRingExtractor::arcMidpoint (int f,
+                                    const Eigen::Vector3d& p,
+                                    const Eigen::Vector3d& q,
+                                    double L) const
+{
+  const Eigen::Vector3d mid = 0.5 * (p + q);
+  // S = P0 + w in the face's plane with |P_i - S|^2 - d_i^2 the same for the three
+  // corners: (P_i - P0) . w = (|P_i - P0|^2 - d_i^2 + d_0^2) / 2, i = 1, 2.
+  const Eigen::Vector3i& fv = patch_.faces[f];
+  const std::vector<double>& d = patch_.distance;
+  const Eigen::Vector3d& p0 = patch_.vertices[fv[0]];
+  const Eigen::Vector3d e1 = patch_.vertices[fv[1]] - p0;
+  const Eigen::Vector3d e2 = patch_.vertices[fv[2]] - p0;
+  const double d0 = d[fv[0]], d1 = d[fv[1]], d2 = d[fv[2]];
+  if (!std::isfinite (d0 + d1 + d2))
+    return mid;
+  const double g11 = e1.squaredNorm(), g12 = e1.dot (e2), g22 = e2.squaredNorm();
+  const double det = g11 * g22 - g12 * g12;
+  if (!(det > 1e-12 * g11 * g22))
+    return mid;
+  const double r1 = 0.5 * (g11 - d1 * d1 + d0 * d0);
+  const double r2 = 0.5 * (g22 - d2 * d2 + d0 * d0);
+  const double x = (g22 * r1 - g12 * r2) / det, y = (g11 * r2 - g12 * r1) / det;
+  const Eigen::Vector3d w = x * e1 + y * e2;
+  const double radius2 = L * L + w.squaredNorm() - d0 * d0; // the level's circle
+  const Eigen::Vector3d from_center = mid - (p0 + w);
+  const double len = from_center.norm();
+  if (!(radius2 > 0.0) || !(len > 0.0))
+    return mid;
+  const Eigen::Vector3d arc = p0 + w + (std::sqrt (radius2) / len) * from_center;
+  // An arc of at most a half circle bulges by no more than half its chord; more means
+  // the model does not describe this face (distances not from one source).
+  if (!((arc - mid).squaredNorm() <= 0.25 * (q - p).squaredNorm()))
+    return mid;
+  return arc;
 }
 
 void
@@ -428,20 +481,26 @@ GeodesicRingExtractor::extractRing (double L,
     int e = e0;
     for (;;) {
       visit_stamp_[e] = stamp_;
-      points_.push_back (crossing (e, L));
+      const Eigen::Vector3d p = crossing (e, L);
+      points_.push_back (p);
       if (succ_stamp_[e] != stamp_) { // open end
         point_face_.push_back (-1);
         break;
       }
-      point_face_.push_back (seg_face_[e]);
       const int next = succ_[e];
-      if (next == e0) {
-        c.closed = true;
+      if (next != e0 && visit_stamp_[next] == stamp_) {
+        // inconsistent orientation (non-manifold input): cut here
+        point_face_.push_back (-1);
         break;
       }
-      if (visit_stamp_[next] ==
-          stamp_) { // inconsistent orientation (non-manifold input): cut here
-        point_face_.back() = -1;
+      const int f = seg_face_[e];
+      point_face_.push_back (f);
+      if (s.circular_contours) {
+        points_.push_back (arcMidpoint (f, p, crossing (next, L), L));
+        point_face_.push_back (f);
+      }
+      if (next == e0) {
+        c.closed = true;
         break;
       }
       e = next;

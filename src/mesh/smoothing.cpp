@@ -1,5 +1,6 @@
 #include <pcl_mchmm/mesh/smoothing.h>
 
+#include <algorithm>
 #include <cmath>
 
 namespace pcl_mchmm {
@@ -25,6 +26,7 @@ smoothTaubin (const TriangleMesh& mesh,
     return fail ("need iterations >= 0, 0 < lambda < 1, -1 < mu < -lambda and a finite "
                  "target_length >= 0");
   const int nv = mesh.numVertices();
+  const int threads = std::max (1, settings.num_threads);
   const CSRAdjacency& neighbors = mesh.vertexNeighbors();
   // Neighbours each vertex averages over: every edge neighbour for an interior vertex,
   // the border-edge neighbours for a border vertex (a manifold border vertex has two;
@@ -59,6 +61,9 @@ smoothTaubin (const TriangleMesh& mesh,
       ++done;
     }
     const double step = it % 2 == 0 ? settings.lambda : settings.mu;
+    // Each step reads only the previous positions, so the result is the same for any
+    // thread count.
+#pragma omp parallel for schedule(static) num_threads(threads)
     for (int v = 0; v < nv; ++v) {
       const int n = offsets[v + 1] - offsets[v];
       if (n == 0) {
@@ -72,12 +77,11 @@ smoothTaubin (const TriangleMesh& mesh,
     }
     p.swap (next);
   }
-  TriangleMesh smoothed;
+  // Same faces and connectivity: only the geometry is recomputed.
+  TriangleMesh smoothed = mesh;
   std::string why;
-  if (!smoothed.build (std::move (p), mesh.faces(), mesh.settings(), &why))
+  if (!smoothed.setVertexPositions (std::move (p), &why))
     return fail (why);
-  if (smoothed.numVertices() != nv)
-    return fail ("the smoothed copy lost vertices");
   out = std::move (smoothed);
   if (iterations_done != nullptr)
     *iterations_done = done;

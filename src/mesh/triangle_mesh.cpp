@@ -467,6 +467,10 @@ TriangleMesh::computeGeometry()
     total_area_ += face_areas_[f];
     face_normals_[f] =
         norm > 0.0 ? Eigen::Vector3d (cross / norm) : Eigen::Vector3d::Zero();
+    // A face with no area adds nothing (its angles would give 0/0 Voronoi areas);
+    // build() drops such faces, setVertexPositions() and transform() may make them.
+    if (!(norm > 0.0))
+      continue;
 
     const Eigen::Vector3d p[3] = {p0, p1, p2};
     double angle[3];
@@ -547,6 +551,26 @@ TriangleMesh::transform (const Eigen::Isometry3d& motion)
   for (auto& v : vertices_)
     v = motion * v;
   computeGeometry();
+}
+
+bool
+TriangleMesh::setVertexPositions (std::vector<Eigen::Vector3d> positions,
+                                  std::string* error)
+{
+  if (positions.size() != vertices_.size()) {
+    setError (error,
+              "setVertexPositions: " + std::to_string (positions.size()) +
+                  " positions for " + std::to_string (vertices_.size()) + " vertices");
+    return false;
+  }
+  for (const auto& p : positions)
+    if (!p.allFinite()) {
+      setError (error, "setVertexPositions: a position is not finite");
+      return false;
+    }
+  vertices_ = std::move (positions);
+  computeGeometry();
+  return true;
 }
 
 void

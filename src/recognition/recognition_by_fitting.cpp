@@ -717,6 +717,8 @@ RecognitionByFitting::cacheSettings (const mesh::TriangleMesh& mesh) const
       {"ring_refinement_target", settings_.descriptor.rings.refinement_target},
       {"ring_refinement_grading", settings_.descriptor.rings.refinement_grading},
       {"ring_point_source", settings_.descriptor.rings.point_source_update ? 1.0 : 0.0},
+      {"ring_circular_contours",
+       settings_.descriptor.rings.circular_contours ? 1.0 : 0.0},
       {"observation_rows",
        observationRowsCode (settings_.descriptor.observations.rows)},
       {"tangent_span", settings_.descriptor.observations.tangent_span},

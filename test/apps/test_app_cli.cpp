@@ -336,6 +336,34 @@ parseDescriptor (
 
 } // namespace
 
+/// The ring flags alone (apps::addRingOptions, which the recognition apps add to
+/// their own settings): unnamed ones leave the rings as they were.
+TEST (AppCommandLine, RingFlagsChangeOnlyWhatIsGiven)
+{
+  const auto parse = [] (std::vector<std::string> args, geodesic::RingSettings& rings) {
+    args.insert (args.begin(), "app");
+    std::vector<char*> argv;
+    for (auto& a : args)
+      argv.push_back (a.data());
+    apps::CommandLine cli ("[options]", "test");
+    apps::addRingOptions (cli, rings);
+    return cli.parse (static_cast<int> (argv.size()), argv.data());
+  };
+  const geodesic::RingSettings v1 = features::MCHMMSettings::v1().rings;
+  geodesic::RingSettings rings = v1;
+  ASSERT_FALSE (
+      parse ({"--ring-contours", "circular", "--refinement-target", "1.5"}, rings));
+  EXPECT_TRUE (rings.circular_contours);
+  EXPECT_EQ (rings.refinement_target, 1.5);
+  EXPECT_EQ (rings.refinement, v1.refinement);
+  EXPECT_EQ (rings.point_source_update, v1.point_source_update);
+  rings = v1;
+  ASSERT_FALSE (parse ({}, rings));
+  EXPECT_EQ (rings.circular_contours, v1.circular_contours);
+  EXPECT_EQ (rings.refinement_target, v1.refinement_target);
+  EXPECT_EQ (parse ({"--ring-contours", "bezier"}, rings), std::optional<int> (2));
+}
+
 TEST (AppCommandLine, PresetFirstThenTheFlagsGiven)
 {
   features::MCHMMSettings s;
@@ -359,28 +387,38 @@ TEST (AppCommandLine, PresetFirstThenTheFlagsGiven)
   EXPECT_EQ (r.hmm.kmeans_restarts, 3);
   EXPECT_EQ (r.saliency.max_keypoints, 50);
   EXPECT_EQ (r.observations.rows, features::MCHMMSettings().observations.rows);
-  // Registration's rings are the default descriptor's, whatever the preset; the paper
-  // preset's are the first wave's, and flags override either.
+  // Registration's rings are its own (the point-source march, graded refinement, linear
+  // contours), whatever the preset; the paper preset's are the first wave's, and flags
+  // override either.
   EXPECT_EQ (r.rings.refinement, geodesic::PatchRefinement::Graded);
   EXPECT_TRUE (r.rings.point_source_update);
+  EXPECT_FALSE (r.rings.circular_contours);
+  EXPECT_EQ (r.rings.refinement_target, 1.0);
+  EXPECT_EQ (r.rings.refinement_grading, 0.25);
   features::MCHMMSettings p;
   ASSERT_FALSE (parseDescriptor ({"--preset", "paper"}, p));
   EXPECT_EQ (p.rings.refinement, geodesic::PatchRefinement::Uniform);
   EXPECT_EQ (p.rings.refinement_target, 0.5);
   EXPECT_FALSE (p.rings.point_source_update);
+  EXPECT_FALSE (p.rings.circular_contours);
   ASSERT_FALSE (parseDescriptor ({"--preset",
                                   "paper",
                                   "--ring-refinement",
                                   "graded",
                                   "--fmm-update",
-                                  "point-source"},
+                                  "point-source",
+                                  "--ring-contours",
+                                  "circular"},
                                  p));
   EXPECT_EQ (p.rings.refinement, geodesic::PatchRefinement::Graded);
   EXPECT_TRUE (p.rings.point_source_update);
+  EXPECT_TRUE (p.rings.circular_contours);
   EXPECT_EQ (p.rings.refinement_target, 0.5);
   EXPECT_EQ (parseDescriptor ({"--ring-refinement", "coarse"}, p),
              std::optional<int> (2));
   EXPECT_EQ (parseDescriptor ({"--fmm-update", "exact"}, p), std::optional<int> (2));
+  EXPECT_EQ (parseDescriptor ({"--ring-contours", "spline"}, p),
+             std::optional<int> (2));
   features::MCHMMSettings u;
   EXPECT_EQ (parseDescriptor ({"--preset", "nope"}, u), std::optional<int> (2));
   EXPECT_EQ (parseDescriptor ({"--hmm-states", "six"}, u), std::optional<int> (2));

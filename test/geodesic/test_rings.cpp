@@ -114,6 +114,52 @@ TEST (GeodesicRings, IrregularPlaneRingsAreCircles)
   checkPlaneRings (mesh::makeGridPlane (1.0, 40, 0.35, 11), "irregular plane");
 }
 
+/// Without refinement the faces are up to 1.5 ring spacings long (the 40 x 40 grid of
+/// side 1, d_K = 0.5): the first rings cross a handful of faces. On a plane the
+/// point-source march is exact, so with circular contours every crossing and arc
+/// midpoint lies on the circle and only the chords between them err; linear
+/// interpolation puts the crossings themselves off the circle.
+TEST (GeodesicRings, CircularContoursFollowThePointSourceOnCoarseFaces)
+{
+  for (const double jitter : {0.0, 0.35}) {
+    const mesh::TriangleMesh m = mesh::makeGridPlane (1.0, 40, jitter, 11);
+    double mean[2], worst[2], area_error[2];
+    for (int circular = 0; circular < 2; ++circular) {
+      RingSettings settings;
+      settings.support_radius = 0.5;
+      settings.refinement_target = 100.0; // no refinement
+      settings.refinement_grading = 0.0;
+      settings.circular_contours = circular == 1;
+      GeodesicRingExtractor extractor (m, settings);
+      KeypointRings kp;
+      ASSERT_TRUE (extractor.compute (test::closestVertex (m, Eigen::Vector3d::Zero()),
+                                      Eigen::Vector3d::UnitZ(),
+                                      kp));
+      ASSERT_EQ (kp.refinement_levels, 0);
+      planarRadialError (m, kp, &mean[circular], &worst[circular]);
+      area_error[circular] = 0.0;
+      for (const GeodesicRing& ring : kp.rings)
+        area_error[circular] = std::max (
+            area_error[circular],
+            std::abs (ring.signed_area / (-M_PI * ring.radius * ring.radius) - 1));
+    }
+    std::printf ("[ coarse plane, jitter %.2f ] mean / max radial error %% of d_K: "
+                 "circular %.4f / %.4f, linear %.4f / %.4f; worst ring area %.2f%% / "
+                 "%.2f%%\n",
+                 jitter,
+                 100 * mean[1],
+                 100 * worst[1],
+                 100 * mean[0],
+                 100 * worst[0],
+                 100 * area_error[1],
+                 100 * area_error[0]);
+    EXPECT_LT (mean[1], 0.0005);
+    EXPECT_LT (4.0 * mean[1], mean[0]);
+    EXPECT_LT (2.0 * worst[1], worst[0]);
+    EXPECT_LT (2.0 * area_error[1], area_error[0]);
+  }
+}
+
 TEST (GeodesicRings, SamplesClockwiseEquallySpacedAndOnTheirFaces)
 {
   const mesh::TriangleMesh m = mesh::makeGridPlane (1.0, 40, 0.3, 5);

@@ -44,6 +44,12 @@ TEST (TaubinSmoothing, RemovesNoiseWithoutShrinkingASphere)
                mean_radius);
   EXPECT_LT (after, before / 2.5);
   EXPECT_NEAR (mean_radius, 1.0, 0.01);
+  // The same copy on two threads, to the bit.
+  TriangleMesh threaded;
+  settings.num_threads = 2;
+  ASSERT_TRUE (smoothTaubin (noisy, settings, threaded));
+  EXPECT_EQ (threaded.vertices(), smoothed.vertices());
+  settings.num_threads = 1;
   // Zero iterations: the same positions.
   settings.iterations = 0;
   ASSERT_TRUE (smoothTaubin (noisy, settings, smoothed));

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 using namespace pcl_mchmm::mesh;
@@ -251,6 +252,47 @@ TEST (TriangleMesh, RigidMotionPreservesIntrinsicQuantities)
   for (int v = 0; v < mesh.numVertices(); ++v)
     EXPECT_NEAR (mesh.vertexAreas()[v], areas[v], 1e-12);
   EXPECT_NEAR ((mesh.vertexNormals()[10] - motion.linear() * n0).norm(), 0.0, 1e-12);
+}
+
+TEST (TriangleMesh, SetVertexPositionsKeepsTopologyAndRecomputesGeometry)
+{
+  // The unit icosphere scaled by 2 in place: the same faces, edges and adjacency, areas
+  // x4, edge lengths x2, the same (outward) normals.
+  TriangleMesh mesh = makeIcosphere (1.0, 2);
+  const TriangleMesh before = mesh;
+  std::vector<Eigen::Vector3d> scaled = mesh.vertices();
+  for (auto& p : scaled)
+    p *= 2.0;
+  std::string error;
+  ASSERT_TRUE (mesh.setVertexPositions (scaled, &error)) << error;
+  EXPECT_EQ (mesh.faces(), before.faces());
+  EXPECT_EQ (mesh.edges(), before.edges());
+  EXPECT_EQ (mesh.vertexNeighbors().data, before.vertexNeighbors().data);
+  EXPECT_NEAR (mesh.totalArea(), 4.0 * before.totalArea(), 1e-12);
+  EXPECT_NEAR (mesh.meanEdgeLength(), 2.0 * before.meanEdgeLength(), 1e-12);
+  EXPECT_NEAR (mesh.boundingBoxDiagonal(), 2.0 * before.boundingBoxDiagonal(), 1e-12);
+  for (int v = 0; v < mesh.numVertices(); ++v)
+    EXPECT_LT ((mesh.vertexNormals()[v] - before.vertexNormals()[v]).norm(), 1e-12);
+
+  // A count mismatch or a non-finite point is refused and leaves the mesh as it was.
+  scaled.pop_back();
+  EXPECT_FALSE (mesh.setVertexPositions (scaled, &error));
+  EXPECT_NE (error.find ("setVertexPositions"), std::string::npos);
+  scaled = mesh.vertices();
+  scaled[3].x() = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE (mesh.setVertexPositions (scaled, &error));
+  EXPECT_NEAR (mesh.totalArea(), 4.0 * before.totalArea(), 1e-12);
+
+  // A face collapsed to a point keeps its place with no area and adds no NaN.
+  scaled = mesh.vertices();
+  const Eigen::Vector3i f0 = mesh.face (0);
+  scaled[f0[1]] = scaled[f0[0]];
+  scaled[f0[2]] = scaled[f0[0]];
+  ASSERT_TRUE (mesh.setVertexPositions (scaled));
+  EXPECT_EQ (mesh.numFaces(), before.numFaces());
+  EXPECT_EQ (mesh.faceAreas()[0], 0.0);
+  for (double a : mesh.vertexAreas())
+    EXPECT_TRUE (std::isfinite (a));
 }
 
 TEST (EuclideanBall, MatchesBruteForceOnAPlaneAndDoesNotBleedAcrossGaps)

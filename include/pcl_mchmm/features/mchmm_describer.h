@@ -246,7 +246,8 @@ private:
 
 /** \brief The smoothed copy MCHMMDescriber describes (MCHMMSettings::smoothing_scale):
  * Taubin steps until sqrt(n) x the copy's mean edge reaches smoothing_scale x
- * support_radius / num_rings, at most 400. Also gives baselines the same surface.
+ * support_radius / num_rings, at most 400, on `num_threads` OpenMP threads (the copy
+ * does not depend on them). Also gives baselines the same surface.
  * \return false with a message on an empty mesh or bad lengths. */
 bool
 smoothForDescription (const mesh::TriangleMesh& mesh,
@@ -255,7 +256,8 @@ smoothForDescription (const mesh::TriangleMesh& mesh,
                       int num_rings,
                       mesh::TriangleMesh& out,
                       int* iterations = nullptr,
-                      std::string* error = nullptr);
+                      std::string* error = nullptr,
+                      int num_threads = 1);
 
 /** \brief Fixes d_K and the detector's size D of `settings` on `mesh`, from
  * settings.support_box: support_radius <= 0 becomes support_ratio x the box's diagonal,

@@ -48,17 +48,19 @@ struct RingSettings {
   double support_ratio = 0.05;
   /// How the patch is refined (default PatchRefinement::Graded).
   PatchRefinement refinement = PatchRefinement::Graded;
-  /// Longest edge of the refined patch, in ring spacings d_K / K (default 1; unitless;
-  /// method.md §4.3). With the point-source march the distances stay accurate on such
-  /// faces (plane rings within 0.02% of d_K); the first-order plane-wave march needed
-  /// 0.5 and uniform refinement (PatchRefinement::Uniform).
-  double refinement_target = 1.0;
+  /// Longest edge of the refined patch, in ring spacings d_K / K (default 1.5;
+  /// unitless; method.md §4.3). With the point-source march and circular contours the
+  /// rings stay accurate on such faces (plane rings within 0.006% of d_K on average);
+  /// the first-order plane-wave march with linear contours needed 0.5 and uniform
+  /// refinement (PatchRefinement::Uniform).
+  double refinement_target = 1.5;
   /// Graded refinement also keeps edges below refinement_grading x their distance from
-  /// the keypoint, and not below that x one ring spacing (default 0.25; 0 = off): ring
-  /// r, of radius r spacings, is then a polygon of at least 2 pi / 0.25 = 25 facets,
-  /// so its length is within ~0.3% of the circle's, while the patch grows by only
-  /// O(log K) faces.
-  double refinement_grading = 0.25;
+  /// the keypoint, and not below that x one ring spacing (default 0.5; 0 = off): ring
+  /// r, of radius r spacings, then crosses at least 2 pi / 0.5 ~ 13 faces, each an arc
+  /// of two chords (circular_contours), while the patch grows by only O(log K) faces.
+  /// 0 leaves the first ring on faces of refinement_target spacings: its chords no
+  /// longer have equal arc length within 1%.
+  double refinement_grading = 0.5;
   /// Quantile of the patch's edge lengths used as its size for refinement, widening and
   /// the stop distance (default 0.9, unitless). method.md says "max edge"; on scanned /
   /// remeshed data (TOSCA david0 has edges from 0.07 to 4.4) the max is an outlier that
@@ -87,6 +89,16 @@ struct RingSettings {
   /// Point-source face updates in the fast marching (default true; false = KS98's
   /// plane-wave update, FastMarchingSettings::point_source).
   bool point_source_update = true;
+  /// Trace the level sets with the point-source model of the distance (default true;
+  /// false = linear interpolation of d along edges, the paper and v1 presets). Per face
+  /// d^2 = |x - S|^2 - c, with S and c fitted to the three corner distances, which is
+  /// exact for one source on a plane: crossings solve the model along the edge (where
+  /// it depends only on the edge's two distances, so the faces sharing an edge agree),
+  /// and each face's piece of a ring gets one more point, on the circle, halfway. With
+  /// linear interpolation ring r is a polygon of chords whose sag, h^2 / (8 r d_K /
+  /// K) for facets of length h, needed the faces near the keypoint split to a quarter
+  /// of a ring spacing; with the model it is a polygon of arcs (exact on a plane).
+  bool circular_contours = true;
 
   /// \brief Checks the ranges (counts >= 1, fractions in [0, 1], finite lengths);
   /// false with the reason in `error`.
@@ -220,6 +232,14 @@ private:
                const KeypointRings& kp);
   const Eigen::Vector3d&
   crossing (int e, double level);
+  /// The point of face f's level-set piece halfway between the crossings p and q, on
+  /// the circle of the face's point-source model (the chord midpoint where the model
+  /// degenerates or would bulge by more than half the chord).
+  Eigen::Vector3d
+  arcMidpoint (int f,
+               const Eigen::Vector3d& p,
+               const Eigen::Vector3d& q,
+               double level) const;
 
   const mesh::TriangleMesh* mesh_;
   RingSettings settings_;

@@ -24,6 +24,8 @@ struct TaubinSettings {
   /// re-measured after every step because noise inflates it: on a noisy copy of a mesh
   /// a count from the input's edges alone would smooth it less than the clean mesh.
   double target_length = 0.0;
+  /// OpenMP threads (default 1; the result does not depend on it).
+  int num_threads = 1;
 };
 
 /** \brief Taubin smoothing with uniform umbrella weights: a copy of `mesh` with the

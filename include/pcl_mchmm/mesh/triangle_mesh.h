@@ -324,6 +324,16 @@ public:
   void
   flipOrientation ();
 
+  /** \brief Moves the vertices to `positions` (one finite point per vertex) and
+   * recomputes the geometry, keeping faces and topology as they are (a smoothed or
+   * deformed copy has the same connectivity, so it need not be rebuilt). Faces that
+   * become degenerate are kept (zero area and normal), unlike in build().
+   * \return false, with the mesh unchanged, on a count mismatch or a non-finite point.
+   */
+  bool
+  setVertexPositions (std::vector<Eigen::Vector3d> positions,
+                      std::string* error = nullptr);
+
 private:
   void
   buildTopology ();

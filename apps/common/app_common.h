@@ -154,9 +154,9 @@ addPresetOptions (CommandLine& cli,
                   std::vector<geodesic::Observation>& rows,
                   std::function<void (const features::MCHMMSettings&)> apply_preset);
 
-/** \brief The ring flags (--ring-refinement, --refinement-target, --refinement-grading,
- * --fmm-update, --ring-contours) bound to `rings`; the three named ones are applied
- * only when given. Part of addDescriptorOptions and of the recognition apps' flags. */
+/** \brief The ring flags bound to `rings`: --refinement-target and --refinement-grading
+ * directly, --ring-refinement, --fmm-update and --ring-contours (parsed from text) only
+ * when given. Part of addDescriptorOptions and of the recognition apps' flags. */
 void
 addRingOptions (CommandLine& cli, geodesic::RingSettings& rings);
 

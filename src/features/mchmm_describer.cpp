@@ -42,20 +42,23 @@ fail (std::string* error, const std::string& message)
 //    follows the pose of the neighbourhood. [si, slope, rslope, nd] was the first
 //    choice; pdir in place of rslope was better on clean TOSCA (0.719 vs 0.709), under
 //    noise (0.828 vs 0.816) and on all three held-out noise levels;
-//  - rings and observations on a Taubin-smoothed copy, smoothing length 6 ring
-//  spacings:
-//    under noise fast marching measures zig-zag paths and the shape index is noise;
-//  - the quadric-fit radius 0.3 d_K, a length of the shape rather than of the sampling
-//    (0.2 d_K was 0.02 better on clean TOSCA, but worse under noise and on the held-out
-//    models);
+//  - rings and observations on a Taubin-smoothed copy, smoothing length 8 ring
+//    spacings: under noise fast marching measures zig-zag paths and the shape index
+//    is noise;
+//  - the quadric-fit radius 0.2 d_K, a length of the shape rather than of the sampling.
+//    With the fifth session's rings, 0.2 d_K and smoothing 8 against 0.3 d_K and 6:
+//    clean TOSCA mean P@1 over four seeds 0.742 against 0.716, noise 0.836 against
+//    0.832, the held-out models 0.984 / 0.829 / 0.551 against 0.974 / 0.822 / 0.484
+//    (s = 0.1 / 0.5 / 1.0). 0.2 d_K with smoothing 6 lost under noise (0.777), 10
+//    smoothing lengths lost on clean TOSCA (0.735);
 //  - the RingSettings defaults: the point-source march on patches with graded
 //    refinement, 2.6x faster than the first wave's rings (kept by paper() below) for
 //    the same ranking (docs/results.md, "Fourth session").
 MCHMMSettings::MCHMMSettings()
 {
   curvature.radius_factor = 4.0; // used only when curvature_radius_ratio is 0
-  curvature_radius_ratio = 0.3;
-  smoothing_scale = 6.0;
+  curvature_radius_ratio = 0.2;
+  smoothing_scale = 8.0;
   hmm.restarts = 1;
   // One k-means++ run and a gain of 5e-3 nats per observation: the TOSCA ranking stays
   // within 0.005 of 10 runs at 1e-6 (clean mean P@1 / P@15 0.718 / 0.977 against 0.719

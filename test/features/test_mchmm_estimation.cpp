@@ -268,7 +268,7 @@ TEST (MCHMMDescriber, OnDemandCurvatureLeavesTheDescriptionsUnchanged)
 {
   auto mesh = std::make_shared<mesh::TriangleMesh> (
       mesh::makeBumpySphere (1.0, 5, 10, 0.25, 11));
-  features::MCHMMSettings s; // the default: 0.3 d_K quadric fits on the smoothed copy
+  features::MCHMMSettings s; // the default: 0.2 d_K quadric fits on the smoothed copy
   s.support_ratio = 0.1;
   const std::vector<int> vertices = {10, 2000, 7000};
   std::vector<std::vector<features::KeypointDescription>> out (2);
@@ -568,8 +568,8 @@ TEST (MCHMMSettings, Presets)
   ASSERT_TRUE (features::MCHMMSettings::fromPreset ("default", s));
   // The documented v2 default (README, docs/results.md).
   EXPECT_EQ (geodesic::toString (s.observations.rows), "si,slope,pdir,nd");
-  EXPECT_EQ (s.smoothing_scale, 6.0);
-  EXPECT_EQ (s.curvature_radius_ratio, 0.3);
+  EXPECT_EQ (s.smoothing_scale, 8.0);
+  EXPECT_EQ (s.curvature_radius_ratio, 0.2);
   EXPECT_EQ (s.hmm.kmeans_restarts, 1);
   EXPECT_EQ (s.hmm.tolerance, 5e-3);
   ASSERT_TRUE (features::MCHMMSettings::fromPreset ("v1", s));

@@ -67,7 +67,7 @@ struct MCHMMSettings {
   mesh::BoundingBoxType support_box = mesh::BoundingBoxType::PrincipalAxes;
   geometry::CurvatureSettings curvature;
   /// Quadric-fit radius as a fraction of d_K; when > 0 it overrides
-  /// curvature.radius and curvature.radius_factor (default 0.3; 0 = those apply, as in
+  /// curvature.radius and curvature.radius_factor (default 0.2; 0 = those apply, as in
   /// paper(), whose radius is 4 mean edge lengths). A radius tied to the support
   /// belongs to the shape, one tied to the mesh resolution does not.
   double curvature_radius_ratio = 0.0;
@@ -79,7 +79,7 @@ struct MCHMMSettings {
   /// Rings and observations are computed on a Taubin-smoothed copy of the mesh (same
   /// vertices and faces; keypoints and saliency stay those of the mesh itself) whose
   /// smoothing length is this many ring spacings d_K / K: Taubin steps until sqrt(n)
-  /// times the smoothed copy's mean edge length reaches it, at most 400 (default 6; 0 =
+  /// times the smoothed copy's mean edge length reaches it, at most 400 (default 8; 0 =
   /// none, as in paper(); mesh::TaubinSettings::target_length). Fast marching on a
   /// rough surface measures zig-zag paths, and normals and curvature from rough facets
   /// are noise.

@@ -30,8 +30,8 @@ constexpr double kMinSupportFraction = 1e-6;
 
 struct MCHMMSettings {
   /// The module's default descriptor ("default" preset, v2): observations [si, slope,
-  /// pdir, nd], rings on a copy smoothed over 6 ring spacings, quadric-fit radius
-  /// 0.3 d_K, one EM restart from one k-means++ run, EM tolerance 5e-3 nats per
+  /// pdir, nd], rings on a copy smoothed over 8 ring spacings, quadric-fit radius
+  /// 0.2 d_K, one EM restart from one k-means++ run, EM tolerance 5e-3 nats per
   /// observation. See paper() for the paper's; the choice is explained at the
   /// definition (mchmm_describer.cpp) and measured in docs/results.md.
   MCHMMSettings();
@@ -133,7 +133,7 @@ struct DescriberTimings {
 
 /** \brief The MC-HMM pipeline on a triangle mesh, free of PCL types: saliency once
  * per mesh, then per keypoint geodesic rings -> observations -> a circular HMM trained
- * by the modified Baum-Welch. The curvature (quadric fits at 0.3 d_K, the costliest
+ * by the modified Baum-Welch. The curvature (quadric fits at 0.2 d_K, the costliest
  * per-vertex stage) is computed on demand, only at the vertices the rings cross
  * (issue #19); the values do not depend on which vertices were asked for.
  *

@@ -309,6 +309,25 @@ addPresetOptions (CommandLine& cli,
   });
 }
 
+/// --FLAG YES|NO into `target` when the flag was given; the error message when `text`
+/// is neither word, else empty.
+static std::string
+applyTwoWayFlag (const po::variables_map& vm,
+                 const char* flag,
+                 const std::string& text,
+                 const char* yes,
+                 const char* no,
+                 bool& target)
+{
+  if (!vm.count (flag))
+    return std::string();
+  if (text != yes && text != no)
+    return std::string ("--") + flag + ": '" + text + "' is neither " + yes + " nor " +
+           no;
+  target = text == yes;
+  return std::string();
+}
+
 void
 addRingOptions (CommandLine& cli, geodesic::RingSettings& rings)
 {
@@ -324,17 +343,16 @@ addRingOptions (CommandLine& cli, geodesic::RingSettings& rings)
     if (vm.count ("ring-refinement") &&
         !geodesic::parsePatchRefinement (*refinement, rings.refinement))
       return "--ring-refinement: '" + *refinement + "' is neither graded nor uniform";
-    if (vm.count ("fmm-update")) {
-      if (*update != "point-source" && *update != "plane-wave")
-        return "--fmm-update: '" + *update + "' is neither point-source nor plane-wave";
-      rings.point_source_update = *update == "point-source";
-    }
-    if (vm.count ("ring-contours")) {
-      if (*contours != "circular" && *contours != "linear")
-        return "--ring-contours: '" + *contours + "' is neither circular nor linear";
-      rings.circular_contours = *contours == "circular";
-    }
-    return std::string();
+    const std::string error = applyTwoWayFlag (vm,
+                                               "fmm-update",
+                                               *update,
+                                               "point-source",
+                                               "plane-wave",
+                                               rings.point_source_update);
+    if (!error.empty())
+      return error;
+    return applyTwoWayFlag (
+        vm, "ring-contours", *contours, "circular", "linear", rings.circular_contours);
   });
   po::options_description g ("Geodesic rings", 100, 50);
   g.add_options() (

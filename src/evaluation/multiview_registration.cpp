@@ -157,18 +157,10 @@ cacheKey (const RegistrationView& view,
   std::ostringstream key;
   std::error_code ec;
   key << fs::absolute (view.path).string() << '|' << fs::file_size (view.path, ec)
-      << '|' << method << '|' << std::setprecision (12) << s.support_radius << '|'
-      << s.saliency.diagonal << '|' << s.saliency.max_keypoints << '|'
-      << s.saliency.threshold << '|' << s.saliency.nms_radius_ratio << '|'
-      << s.saliency.coverage_density << '|' << s.hmm.kmeans_restarts << '|'
-      << s.hmm.tolerance << '|' << s.seed << '|' << s.hmm.restarts << '|'
-      << s.hmm.max_iterations << '|' << s.hmm.variance_floor_ratio << '|'
-      << geodesic::toString (s.observations.rows) << '|' << s.observations.tangent_span
-      << '|' << s.smoothing_scale << '|' << s.curvature_radius_ratio << '|'
-      << s.curvature.radius_factor << '|' << s.second_curvature_radius_ratio << '|'
-      << geodesic::toString (s.rings.refinement) << '|' << s.rings.refinement_target
-      << '|' << s.rings.refinement_grading << '|' << s.rings.point_source_update << '|'
-      << s.rings.circular_contours << '|' << stride << "|v3";
+      << '|' << method << '|' << stride << std::setprecision (17);
+  for (const auto& [name, value] : features::descriptionFingerprint (s))
+    key << '|' << name << '=' << value;
+  key << "|v4";
   return key.str();
 }
 

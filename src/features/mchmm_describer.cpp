@@ -139,6 +139,81 @@ smoothForDescription (const mesh::TriangleMesh& mesh,
   return mesh::smoothTaubin (mesh, taubin, out, error, iterations);
 }
 
+std::vector<std::pair<std::string, double>>
+descriptionFingerprint (const MCHMMSettings& s)
+{
+  const auto flag = [] (bool b) { return b ? 1.0 : 0.0; };
+  std::vector<std::pair<std::string, double>> out = {
+      {"support_radius", s.support_radius},
+      {"support_ratio", s.support_ratio},
+      {"support_box", static_cast<double> (s.support_box)},
+      {"curvature_method", static_cast<double> (s.curvature.method)},
+      {"curvature_radius_factor", s.curvature.radius_factor},
+      {"curvature_radius", s.curvature.radius},
+      {"curvature_min_neighbors", static_cast<double> (s.curvature.min_neighbors)},
+      {"curvature_refine_normals", flag (s.curvature.refine_normals)},
+      {"curvature_smooth_initial_normal", flag (s.curvature.smooth_initial_normal)},
+      {"curvature_fit_offset", flag (s.curvature.fit_offset)},
+      {"curvature_planar_guard", s.curvature.planar_guard},
+      {"curvature_radius_ratio", s.curvature_radius_ratio},
+      {"second_curvature_radius_ratio", s.second_curvature_radius_ratio},
+      {"smoothing_scale", s.smoothing_scale},
+      {"compute_saliency", flag (s.compute_saliency)},
+      {"saliency_diagonal", s.saliency.diagonal},
+      {"saliency_diagonal_box", static_cast<double> (s.saliency.diagonal_box)},
+      {"saliency_break_rounding_ties", flag (s.saliency.break_rounding_ties)},
+      {"saliency_eps_ratio", s.saliency.eps_ratio},
+      {"saliency_eps_resolution", s.saliency.eps_resolution},
+      {"saliency_support_radius", s.saliency.support_radius},
+      {"saliency_support_ratio", s.saliency.support_ratio},
+      {"saliency_nms_radius_ratio", s.saliency.nms_radius_ratio},
+      {"saliency_threshold", s.saliency.threshold},
+      {"saliency_max_keypoints", static_cast<double> (s.saliency.max_keypoints)},
+      {"saliency_coverage_density", s.saliency.coverage_density},
+      {"saliency_border_margin_ratio", s.saliency.border_margin_ratio},
+      {"saliency_area_weighted", flag (s.saliency.area_weighted)},
+      {"saliency_cluster_spacing_ratio", s.saliency.cluster_spacing_ratio},
+      {"saliency_min_peak_strength", s.saliency.min_peak_strength},
+      {"rings", static_cast<double> (s.rings.num_rings)},
+      {"ring_samples", static_cast<double> (s.rings.samples_per_ring)},
+      {"ring_support_radius", s.rings.support_radius},
+      {"ring_support_ratio", s.rings.support_ratio},
+      {"ring_refinement", static_cast<double> (s.rings.refinement)},
+      {"ring_refinement_target", s.rings.refinement_target},
+      {"ring_refinement_grading", s.rings.refinement_grading},
+      {"ring_refinement_quantile", s.rings.refinement_quantile},
+      {"ring_max_refinement_levels",
+       static_cast<double> (s.rings.max_refinement_levels)},
+      {"ring_max_patch_faces", static_cast<double> (s.rings.max_patch_faces)},
+      {"ring_min_coverage", s.rings.min_coverage},
+      {"ring_min_valid_rings", static_cast<double> (s.rings.min_valid_rings)},
+      {"ring_min_component_fraction", s.rings.min_component_fraction},
+      {"ring_unfold_obtuse", flag (s.rings.unfold_obtuse)},
+      {"ring_point_source", flag (s.rings.point_source_update)},
+      {"ring_circular_contours", flag (s.rings.circular_contours)},
+      {"observation_rows", geodesic::observationRowsCode (s.observations.rows)},
+      {"beta_scale", s.observations.beta_scale},
+      {"tangent_span", s.observations.tangent_span},
+      {"hmm_states", static_cast<double> (s.hmm.num_states)},
+      {"hmm_max_iterations", static_cast<double> (s.hmm.max_iterations)},
+      {"hmm_min_iterations", static_cast<double> (s.hmm.min_iterations)},
+      {"hmm_tolerance", s.hmm.tolerance},
+      {"hmm_restarts", static_cast<double> (s.hmm.restarts)},
+      {"hmm_kmeans_restarts", static_cast<double> (s.hmm.kmeans_restarts)},
+      {"hmm_kmeans_max_iterations", static_cast<double> (s.hmm.kmeans_max_iterations)},
+      {"hmm_transition_pseudo_count", s.hmm.transition_pseudo_count},
+      {"hmm_transition_floor", s.hmm.transition_floor},
+      {"hmm_variance_floor", s.hmm.variance_floor_ratio},
+      {"hmm_variance_floor_absolute", s.hmm.variance_floor_absolute},
+      {"hmm_empty_state_fraction", s.hmm.empty_state_fraction},
+      // Split in two exact halves: a double holds 53 bits, a seed 64.
+      {"seed_high", static_cast<double> (s.seed >> 32)},
+      {"seed_low", static_cast<double> (s.seed & 0xffffffffULL)}};
+  for (std::size_t k = 0; k < s.saliency.scales.size(); ++k)
+    out.emplace_back ("saliency_scale_" + std::to_string (k), s.saliency.scales[k]);
+  return out;
+}
+
 std::uint64_t
 keypointSeed (std::uint64_t seed, int vertex)
 {

@@ -690,12 +690,11 @@ RecognitionByFitting::addModel (const std::string& name,
 std::vector<std::pair<std::string, double>>
 RecognitionByFitting::cacheSettings (const mesh::TriangleMesh& mesh) const
 {
-  return {
+  std::vector<std::pair<std::string, double>> out = {
       {"support_radius", settings_.support_radius},
       {"vertices", mesh.numVertices()},
       {"diagonal", mesh.boundingBoxDiagonal()},
       {"saliency_diagonal", saliencyDiagonal()},
-      {"curvature_radius_ratio", settings_.descriptor.curvature_radius_ratio},
       {"model_keypoint_spacing", settings_.model_keypoint_spacing},
       {"model_max_edge_ratio", settings_.model_max_edge_ratio},
       {"model_keypoints", settings_.model_keypoints},
@@ -704,28 +703,11 @@ RecognitionByFitting::cacheSettings (const mesh::TriangleMesh& mesh) const
       {"baseline_normal_radius", settings_.baseline.normal_radius_ratio},
       {"baseline_shot_radius", settings_.baseline.shot_radius_ratio},
       {"baseline_rops_radius", settings_.baseline.rops_radius_ratio},
-      {"baseline_fpfh_radius", settings_.baseline.fpfh_radius_ratio},
-      {"hmm_states", settings_.descriptor.hmm.num_states},
-      {"hmm_tolerance", settings_.descriptor.hmm.tolerance},
-      {"hmm_max_iterations", settings_.descriptor.hmm.max_iterations},
-      {"hmm_restarts", settings_.descriptor.hmm.restarts},
-      {"hmm_kmeans_restarts", settings_.descriptor.hmm.kmeans_restarts},
-      {"hmm_variance_floor", settings_.descriptor.hmm.variance_floor_ratio},
-      {"rings", settings_.descriptor.rings.num_rings},
-      {"ring_samples", settings_.descriptor.rings.samples_per_ring},
-      {"ring_refinement", static_cast<double> (settings_.descriptor.rings.refinement)},
-      {"ring_refinement_target", settings_.descriptor.rings.refinement_target},
-      {"ring_refinement_grading", settings_.descriptor.rings.refinement_grading},
-      {"ring_point_source", settings_.descriptor.rings.point_source_update ? 1.0 : 0.0},
-      {"ring_circular_contours",
-       settings_.descriptor.rings.circular_contours ? 1.0 : 0.0},
-      {"observation_rows",
-       observationRowsCode (settings_.descriptor.observations.rows)},
-      {"tangent_span", settings_.descriptor.observations.tangent_span},
-      {"smoothing_scale", settings_.descriptor.smoothing_scale},
-      {"second_curvature_radius_ratio",
-       settings_.descriptor.second_curvature_radius_ratio},
-      {"seed", static_cast<double> (settings_.descriptor.seed)}};
+      {"baseline_fpfh_radius", settings_.baseline.fpfh_radius_ratio}};
+  for (const auto& [name, value] :
+       features::descriptionFingerprint (settings_.descriptor))
+    out.emplace_back ("descriptor." + name, value);
+  return out;
 }
 
 bool

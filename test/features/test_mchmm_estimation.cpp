@@ -14,6 +14,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <functional>
 #include <numeric>
 
 using namespace pcl_mchmm;
@@ -557,6 +558,41 @@ TEST (MCHMMDescriber, UnresolvedSupportRadiusIgnoresRotation)
   }
   EXPECT_NEAR (d[1][0] / d[0][0], 1.0, 1e-9);
   EXPECT_GT (std::abs (d[1][1] / d[0][1] - 1.0), 1e-3); // the axis-aligned box turns
+}
+
+/// The caches key on descriptionFingerprint: any setting that changes a description
+/// must change it, a thread count must not.
+TEST (MCHMMSettings, FingerprintFollowsEverySettingButThreads)
+{
+  const features::MCHMMSettings base;
+  const auto fingerprint = [] (const features::MCHMMSettings& s) {
+    return features::descriptionFingerprint (s);
+  };
+  features::MCHMMSettings same = base;
+  same.num_threads = 7;
+  same.curvature.num_threads = 7;
+  EXPECT_EQ (fingerprint (same), fingerprint (base));
+  const std::vector<std::function<void (features::MCHMMSettings&)>> changes = {
+      [] (auto& s) { s.rings.num_rings = 10; },
+      [] (auto& s) { s.rings.circular_contours = !s.rings.circular_contours; },
+      [] (auto& s) { s.rings.refinement_grading *= 2.0; },
+      [] (auto& s) { s.hmm.num_states = 5; },
+      [] (auto& s) { s.hmm.variance_floor_absolute *= 2.0; },
+      [] (auto& s) { s.saliency.scales.push_back (5.0); },
+      [] (auto& s) { s.observations.rows[1] = geodesic::Observation::Height; },
+      [] (auto& s) { s.smoothing_scale += 1.0; },
+      [] (auto& s) { s.curvature_radius_ratio += 0.1; },
+      [] (auto& s) { s.seed = std::uint64_t (1) << 60; }, // beyond a double's 53 bits
+      [] (auto& s) { s.seed = (std::uint64_t (1) << 60) + 1; }};
+  std::vector<std::vector<std::pair<std::string, double>>> seen = {fingerprint (base)};
+  for (const auto& change : changes) {
+    features::MCHMMSettings s = base;
+    change (s);
+    const auto f = fingerprint (s);
+    for (const auto& other : seen)
+      EXPECT_NE (f, other);
+    seen.push_back (f);
+  }
 }
 
 TEST (MCHMMSettings, Presets)

@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace pcl_mchmm {
@@ -258,6 +259,14 @@ smoothForDescription (const mesh::TriangleMesh& mesh,
                       int* iterations = nullptr,
                       std::string* error = nullptr,
                       int num_threads = 1);
+
+/** \brief Every setting of `settings` that can change a description (keypoints,
+ * curvature, smoothing, rings, observations, HMM training, seed), as (name, value)
+ * pairs, enums and observation rows as numeric codes; thread counts are left out (they
+ * change no result). What a descriptor cache must key on: one list, so that a new
+ * setting cannot be forgotten by one cache and not another. */
+std::vector<std::pair<std::string, double>>
+descriptionFingerprint (const MCHMMSettings& settings);
 
 /** \brief Fixes d_K and the detector's size D of `settings` on `mesh`, from
  * settings.support_box: support_radius <= 0 becomes support_ratio x the box's diagonal,

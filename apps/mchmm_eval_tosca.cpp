@@ -68,7 +68,8 @@ run (int argc, char** argv)
   ToscaSettings tosca;
   tosca.data_dir = dataPath ("tosca");
   std::string out_path, out_dir, plot_path, classes_arg = "cat,centaur,david,dog";
-  std::string descriptor_arg = "mchmm", noise_arg, radius_scale_arg;
+  std::string descriptor_arg = "mchmm", noise_arg, radius_scale_arg,
+              baseline_smoothing_arg;
   features::MCHMMSettings& settings = tosca.descriptor;
   cli.add() ("data", apps::bound (tosca.data_dir, "DIR"), "TOSCA folder") (
       "descriptor",
@@ -93,9 +94,10 @@ run (int argc, char** argv)
       apps::bound (tosca.gsi_lambda, "L"),
       "GSI: lambda of C = atanh(R)^2 - lambda/(N-3)") (
       "baseline-smoothing",
-      apps::bound (tosca.baseline_smoothing, "S"),
+      apps::optional (baseline_smoothing_arg, "S"),
       "every descriptor but MC-HMM describes a Taubin-smoothed copy of each mesh, "
-      "smoothing length S ring spacings (the rule of --smoothing-scale; 0 = none)") (
+      "smoothing length S ring spacings (the rule of --smoothing-scale), or 'same' "
+      "for MC-HMM's own length in this run (default: none)") (
       "radius-scale",
       apps::optional (radius_scale_arg, "LIST"),
       "support radius per descriptor in units of d_K, \"shot:0.5,emd:0.5\", or one "
@@ -111,9 +113,22 @@ run (int argc, char** argv)
   if (const auto status = cli.parse (argc, argv))
     return *status;
   tosca.score.num_threads = settings.num_threads;
-  if (!(tosca.baseline_smoothing >= 0.0) || !std::isfinite (tosca.baseline_smoothing)) {
-    pcl::console::print_error ("error: --baseline-smoothing must be >= 0\n");
-    return 2;
+  if (baseline_smoothing_arg == "same")
+    tosca.baseline_smoothing = settings.smoothing_scale;
+  else if (!baseline_smoothing_arg.empty()) {
+    std::size_t used = 0;
+    try {
+      tosca.baseline_smoothing = std::stod (baseline_smoothing_arg, &used);
+    }
+    catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != baseline_smoothing_arg.size() || !(tosca.baseline_smoothing >= 0.0) ||
+        !std::isfinite (tosca.baseline_smoothing)) {
+      pcl::console::print_error (
+          "error: --baseline-smoothing must be a number >= 0 or 'same'\n");
+      return 2;
+    }
   }
   if (tosca.csls_k < 0) {
     pcl::console::print_error ("error: --csls must be >= 0\n");

@@ -20,8 +20,8 @@
 # `--report-only` skips the runs and only validates, copies the figures and rewrites the block.
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/env.sh"
-# The smoothing length the MC-HMM default uses (MCHMMSettings::smoothing_scale), given to the baselines.
-SMOOTHING="${SMOOTHING:-6}"
+# The smoothing length given to the baselines: 'same' = MC-HMM's own in the same run (MCHMMSettings::smoothing_scale).
+SMOOTHING="${SMOOTHING:-same}"
 # Each descriptor's best support radius in units of d_K on clean TOSCA (docs/results.md, radius_scan block; MC-HMM's
 # is d_K itself).
 TUNED="${TUNED:-gsi:0.75,emd:0.6,shot:0.6,fpfh:0.25,spin:0.25,rops:0.35}"

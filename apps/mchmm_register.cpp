@@ -145,6 +145,10 @@ run (int argc, char** argv)
       "icp",
       po::bool_switch (&settings.icp),
       "refine every registered pair and then all views jointly by ICP") (
+      "icp-objective",
+      apps::bound (settings.icp_objective, "point|plane"),
+      "with --icp, the pair ICP minimises point-to-point or point-to-plane (the "
+      "target's mesh normals) distances") (
       "inlier-ratio",
       apps::bound (settings.inlier_ratio, "F"),
       "RANSAC inlier threshold tau_in as a fraction of d_K") (
@@ -247,6 +251,10 @@ run (int argc, char** argv)
       return 2;
     }
     settings.viewpoint = Eigen::Vector3d (x, y, z);
+  }
+  if (settings.icp_objective != "point" && settings.icp_objective != "plane") {
+    pcl::console::print_error ("error: --icp-objective must be point or plane\n");
+    return 2;
   }
   if (settings.graph != "verified" && settings.graph != "mst") {
     pcl::console::print_error ("error: --graph must be verified or mst\n");

@@ -3,12 +3,21 @@
 // the same input (baseline). Counters: `correct` = the pose is within 0.01 rad / 0.01
 // of the truth, `reported_success` = the method claims a registration (ours:
 // hasConverged(); PCL: it changed its input, since it has no failure flag).
+// BM_PairICP: mchmm_register's pair ICP on the bunny scans, point-to-point (PCL's
+// default objective) and point-to-plane in the same run. BM_NearestNeighbour: the
+// search under it, search::SerialKdTree against PCL's pcl::search::KdTree.
 
+#include <pcl_mchmm/common/data_directory.h>
+#include <pcl_mchmm/evaluation/multiview_registration.h>
 #include <pcl_mchmm/mesh/primitives.h>
+#include <pcl_mchmm/mesh/stanford_conf.h>
 #include <pcl_mchmm/registration/assignment.h>
 #include <pcl_mchmm/registration/correspondence_rejection_rigid_ransac.h>
+#include <pcl_mchmm/search/serial_kdtree.h>
 
+#include <pcl/common/transforms.h>
 #include <pcl/registration/correspondence_rejection_sample_consensus.h>
+#include <pcl/search/kdtree.h>
 
 #include <benchmark/benchmark.h>
 
@@ -16,6 +25,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
+#include <sstream>
 
 using namespace pcl_mchmm;
 using namespace pcl_mchmm::registration;
@@ -208,8 +219,151 @@ BM_AssignmentRecognitionShape (benchmark::State& state)
   state.counters["matched"] = matched;
 }
 
+/// The 10 bunny scans as mchmm_register loads them (every other scanner row and
+/// column, 1 mm voxel ICP targets with the mesh normals, 2 mm sources), once.
+const evaluation::MultiviewData*
+bunnyViews ()
+{
+  static std::unique_ptr<evaluation::MultiviewData> data;
+  static bool tried = false;
+  if (!tried) {
+    tried = true;
+    const std::string dir = dataPath ("stanford/bunny/");
+    std::vector<std::string> paths;
+    for (const char* v : {"bun000",
+                          "bun045",
+                          "bun090",
+                          "bun180",
+                          "bun270",
+                          "bun315",
+                          "chin",
+                          "ear_back",
+                          "top2",
+                          "top3"})
+      paths.push_back (dir + v + ".ply");
+    evaluation::MultiviewSettings settings;
+    settings.conf_path = dir + "bun.conf";
+    settings.grid_stride = 2;
+    settings.icp = true;
+    settings.surface_check = false;
+    auto loaded = std::make_unique<evaluation::MultiviewData>();
+    std::ostringstream log;
+    if (evaluation::loadMultiview (paths, settings, *loaded, nullptr, &log) &&
+        loaded->have_gt)
+      data = std::move (loaded);
+  }
+  return data.get();
+}
+
+/** The pairs with >= 30% true overlap, ICP started from the truth moved by 2 degrees
+ * and 2 mm (a good RANSAC pose; `chance` = false) or by 60 degrees about the target's
+ * centroid (a chance pose, which the surface check rejects after ICP; `chance` =
+ * true), with mchmm_register's gates (8, 4, 2, 1 mm). Arg: 0 = point-to-point, 1 =
+ * point-to-plane. Counters: mean rotation error after ICP (degrees) and the pairs. */
+void
+BM_PairICP (benchmark::State& state, bool chance)
+{
+  const evaluation::MultiviewData* data = bunnyViews();
+  if (!data) {
+    state.SkipWithError ("stanford/bunny not found (set PCL_MCHMM_DATA_DIR)");
+    return;
+  }
+  ICPRefinementSettings settings;
+  settings.gates = {0.008, 0.004, 0.002, 0.001};
+  settings.point_to_plane = state.range (0) == 1;
+  const double spin = chance ? 60.0 : 2.0;
+  const Eigen::Matrix3d wrong =
+      Eigen::AngleAxisd (spin * M_PI / 180.0, Eigen::Vector3d (1, 2, 3).normalized())
+          .toRotationMatrix();
+  struct Pair {
+    int i, j;
+    Eigen::Matrix4d truth, start;
+  };
+  std::vector<Pair> pairs;
+  for (std::size_t p = 0; p < data->pair_list.size(); ++p) {
+    if (data->gt_overlap[p] < 0.3)
+      continue;
+    const auto [i, j] = data->pair_list[p];
+    Pair pair{i, j, data->views[i].gt.inverse() * data->views[j].gt, {}};
+    // Rotate about the target's centroid, then shift by 2 mm.
+    const Eigen::Vector3d c = data->view_centers[i];
+    Eigen::Matrix4d perturb = Eigen::Matrix4d::Identity();
+    perturb.topLeftCorner<3, 3>() = wrong;
+    perturb.topRightCorner<3, 1>() = c - wrong * c + Eigen::Vector3d (0.002, 0, 0);
+    pair.start = perturb * pair.truth;
+    pairs.push_back (pair);
+  }
+  double error_sum = 0.0;
+  int done = 0;
+  for (auto _ : state)
+    for (const Pair& p : pairs) {
+      Eigen::Matrix4d refined;
+      double overlap = 0.0;
+      refinePairICP (data->views[p.j].sparse,
+                     *data->views[p.i].icp_target,
+                     p.start,
+                     settings,
+                     refined,
+                     &overlap);
+      benchmark::DoNotOptimize (refined.data());
+      if (done < static_cast<int> (pairs.size())) {
+        error_sum += mesh::rotationErrorDegrees (refined.topLeftCorner<3, 3>(),
+                                                 p.truth.topLeftCorner<3, 3>());
+        ++done;
+      }
+    }
+  state.counters["pairs"] = static_cast<double> (pairs.size());
+  state.counters["mean_rot_err_deg"] = done ? error_sum / done : 0.0;
+}
+
+/** One nearest neighbour for every point of bun045's 2 mm source cloud in bun000's
+ * 1 mm target cloud (moved by the truth), as ICP asks them. Arg: 0 = PCL's
+ * pcl::search::KdTree, 1 = search::SerialKdTree. Counter: the mean squared distance
+ * (equal for both). */
+void
+BM_NearestNeighbour (benchmark::State& state)
+{
+  const evaluation::MultiviewData* data = bunnyViews();
+  if (!data) {
+    state.SkipWithError ("stanford/bunny not found (set PCL_MCHMM_DATA_DIR)");
+    return;
+  }
+  pcl::search::KdTree<pcl::PointXYZ>::Ptr tree;
+  if (state.range (0) == 0)
+    tree.reset (new pcl::search::KdTree<pcl::PointXYZ>);
+  else
+    tree.reset (new search::SerialKdTree<pcl::PointXYZ>);
+  tree->setInputCloud (data->views[0].dense);
+  const Eigen::Matrix4f truth =
+      (data->views[0].gt.inverse() * data->views[1].gt).cast<float>();
+  CloudXYZ queries;
+  pcl::transformPointCloud (*data->views[1].sparse, queries, truth);
+  pcl::Indices nn;
+  std::vector<float> d2;
+  double sum = 0.0;
+  for (auto _ : state) {
+    sum = 0.0;
+    for (const auto& q : queries)
+      if (tree->nearestKSearch (q, 1, nn, d2) == 1)
+        sum += d2[0];
+    benchmark::DoNotOptimize (sum);
+  }
+  state.counters["queries"] = static_cast<double> (queries.size());
+  state.counters["mean_sq_distance_mm2"] =
+      1e6 * sum / std::max<std::size_t> (1, queries.size());
+}
+
 } // namespace
 
+BENCHMARK (BM_NearestNeighbour)->Arg (0)->Arg (1)->Unit (benchmark::kMillisecond);
+BENCHMARK_CAPTURE (BM_PairICP, good_start, false)
+    ->Arg (0)
+    ->Arg (1)
+    ->Unit (benchmark::kMillisecond);
+BENCHMARK_CAPTURE (BM_PairICP, chance_start, true)
+    ->Arg (0)
+    ->Arg (1)
+    ->Unit (benchmark::kMillisecond);
 BENCHMARK_CAPTURE (BM_RigidRANSAC, overlap, true)
     ->Arg (75)
     ->Arg (250)

@@ -114,6 +114,7 @@ set(PCL_MCHMM_REGISTRATION_SOURCES
   registration/view_graph.cpp
   registration/pair_verification.cpp
   registration/multiview_icp.cpp
+  search/serial_kdtree.cpp
 )
 set(PCL_MCHMM_RECOGNITION_SOURCES
   recognition/scene_verifier.cpp

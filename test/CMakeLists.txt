@@ -60,6 +60,7 @@ pcl_mchmm_add_test(test_view_registration SOURCES registration/test_view_registr
 pcl_mchmm_add_test(test_view_graph SOURCES registration/test_view_graph.cpp LIBS pcl_mchmm)
 pcl_mchmm_add_test(test_pair_verification SOURCES registration/test_pair_verification.cpp LIBS pcl_mchmm)
 pcl_mchmm_add_test(test_recognition SOURCES recognition/test_recognition.cpp LIBS pcl_mchmm)
+pcl_mchmm_add_test(test_search SOURCES search/test_serial_kdtree.cpp LIBS pcl_mchmm)
 
 # Every app's command line (--help, unknown flags, defaults stated as the code uses them).
 if(TARGET pcl_mchmm_app_common)

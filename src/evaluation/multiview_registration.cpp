@@ -8,6 +8,7 @@
 #include <pcl_mchmm/point_types.h>
 #include <pcl_mchmm/registration/multiview_icp.h>
 #include <pcl_mchmm/registration/pairwise_registration.h>
+#include <pcl_mchmm/search/serial_kdtree.h>
 
 #include <pcl/common/io.h>
 #include <pcl/console/print.h>
@@ -15,7 +16,6 @@
 #include <pcl/features/shot_omp.h>
 #include <pcl/filters/voxel_grid.h>
 #include <pcl/io/pcd_io.h>
-#include <pcl/kdtree/kdtree_flann.h>
 #include <pcl/registration/sample_consensus_prerejective.h>
 
 #include "open3d_multiway.h"
@@ -223,7 +223,7 @@ saveCached (const std::string& dir,
 pcl::PointCloud<pcl::Normal>::Ptr
 meshNormalsAt (const RegistrationView& view, const Cloud& points)
 {
-  pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+  search::SerialKdTree<pcl::PointXYZ> tree;
   tree.setInputCloud (view.vertices);
   const auto& normals = view.mesh->vertexNormals();
   pcl::PointCloud<pcl::Normal>::Ptr out (new pcl::PointCloud<pcl::Normal>);
@@ -388,6 +388,9 @@ loadMultiview (const std::vector<std::string>& paths,
   for (auto& view : views) {
     view.dense = voxelize (view.vertices, leaf);
     view.sparse = voxelize (view.vertices, 2.0 * leaf);
+    if (use_icp)
+      view.icp_target = std::make_shared<const registration::ICPTarget> (
+          view.dense, meshNormalsAt (view, *view.dense));
   }
   // Cycle check: a view's centroid is the anchor whose displacement around a cycle is
   // measured (the origin of a scanner frame can lie far from the data, where a small
@@ -743,6 +746,7 @@ registerMultiview (const std::string& method,
   if (use_icp) {
     registration::ICPRefinementSettings icp;
     icp.gates = gatesInDataUnits (kPairGatesMm, unit_mm);
+    icp.point_to_plane = s.icp_objective == "plane";
     Stopwatch pw;
 #pragma omp parallel for schedule(dynamic) num_threads(threads)
     for (int p = 0; p < static_cast<int> (records.size()); ++p) {
@@ -751,7 +755,7 @@ registerMultiview (const std::string& method,
         continue;
       Stopwatch w;
       rec.refined = registration::refinePairICP (views[rec.j].sparse,
-                                                 views[rec.i].dense,
+                                                 *views[rec.i].icp_target,
                                                  rec.t,
                                                  icp,
                                                  rec.t_icp,
@@ -786,10 +790,16 @@ registerMultiview (const std::string& method,
     }
     registration::ICPRefinementSettings joint = icp;
     joint.gates = gatesInDataUnits (kJointGatesMm, unit_mm);
-    std::vector<Cloud::ConstPtr> sources, targets;
+    // Point-to-point: each view meets the union of the others in their current,
+    // imperfect poses, and point-to-plane lets it slide along a misplaced neighbour's
+    // surface (bunny: worst view 0.36 against 0.28 degrees; the strips of
+    // MultiviewICP.PairAndJointRefinementRecoverSmallErrors stall at 0.4 degrees).
+    joint.point_to_plane = false;
+    std::vector<Cloud::ConstPtr> sources;
+    std::vector<registration::ICPTarget::ConstPtr> targets;
     for (const auto& view : views) {
       sources.push_back (view.sparse);
-      targets.push_back (view.dense);
+      targets.push_back (view.icp_target);
     }
     std::string why;
     registration::refineJointICP (
@@ -1021,6 +1031,7 @@ evaluateMultiview (const MultiviewData& data, const MultiviewRun& run)
                             {"inlier_threshold", inlier_ratio * d_k},
                             {"normal_lever", normal_lever_ratio * d_k},
                             {"icp", use_icp},
+                            {"icp_objective", s.icp_objective},
                             {"pairs", jpairs},
                             {"per_view", jviews},
                             {"global", global},

@@ -1,8 +1,8 @@
 #include <pcl_mchmm/recognition/scene_generator.h>
 #include <pcl_mchmm/recognition/scene_verifier.h>
 #include <pcl_mchmm/registration/rigid_ransac.h>
+#include <pcl_mchmm/search/serial_kdtree.h>
 
-#include <pcl/kdtree/kdtree_flann.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 
@@ -61,7 +61,9 @@ kabsch (const std::vector<Eigen::Vector3d>& a,
 struct SceneVerifier::Impl {
   std::shared_ptr<const mesh::TriangleMesh> scene;
   VerificationSettings settings;
-  pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+  // Millions of single queries per scene: a tree without FLANN's per-query OpenMP
+  // region.
+  search::SerialKdTree<pcl::PointXYZ> tree;
   std::vector<Eigen::Vector3d> normals; // oriented towards the viewpoint
   // Depth map on an angular grid: (u, v) = tangent coordinates / depth along `axis`.
   Eigen::Vector3d axis, e1, e2;

@@ -378,12 +378,14 @@ TEST (ViewGraph, MaximumSpanningTreeRoutesAroundAFailedAndAWeakWrongEdge)
 
 namespace {
 
-/// Points of a bumpy height field over [x0, x1] x [-1, 1] (spacing h).
+/// Points of a bumpy height field over [x0, x1] x [-1, 1] (spacing h), moved by
+/// `motion`; with `normals`, also its analytic unit normals (moved alike).
 pcl::PointCloud<pcl::PointXYZ>::Ptr
 heightField (double x0,
              double x1,
              double h,
-             const Eigen::Matrix4d& motion = Eigen::Matrix4d::Identity())
+             const Eigen::Matrix4d& motion = Eigen::Matrix4d::Identity(),
+             pcl::PointCloud<pcl::Normal>* normals = nullptr)
 {
   pcl::PointCloud<pcl::PointXYZ>::Ptr cloud (new pcl::PointCloud<pcl::PointXYZ>);
   // Integer lattice: views sample the same points where they overlap (x0, x1 multiples
@@ -391,75 +393,161 @@ heightField (double x0,
   const int i0 = static_cast<int> (std::lround (x0 / h)),
             i1 = static_cast<int> (std::lround (x1 / h));
   const int jn = static_cast<int> (std::lround (1.0 / h));
+  const Eigen::Matrix3d r = motion.topLeftCorner<3, 3>();
   for (int i = i0; i <= i1; ++i)
     for (int j = -jn; j <= jn; ++j) {
       const double x = i * h, y = j * h;
+      const double e1 = std::exp (-6.0 * (x * x + y * y)),
+                   e2 = std::exp (-10.0 *
+                                  ((x - 0.6) * (x - 0.6) + (y + 0.4) * (y + 0.4)));
       const double z =
-          0.4 * std::sin (3.0 * x) * std::cos (4.0 * y) +
-          0.3 * std::exp (-6.0 * (x * x + y * y)) +
-          0.2 * std::exp (-10.0 * ((x - 0.6) * (x - 0.6) + (y + 0.4) * (y + 0.4)));
+          0.4 * std::sin (3.0 * x) * std::cos (4.0 * y) + 0.3 * e1 + 0.2 * e2;
       const Eigen::Vector3d p =
-          motion.topLeftCorner<3, 3>() * Eigen::Vector3d (x, y, z) +
-          motion.topRightCorner<3, 1>();
+          r * Eigen::Vector3d (x, y, z) + motion.topRightCorner<3, 1>();
       cloud->push_back (pcl::PointXYZ (p.x(), p.y(), p.z()));
+      if (!normals)
+        continue;
+      const double zx = 1.2 * std::cos (3.0 * x) * std::cos (4.0 * y) - 3.6 * x * e1 -
+                        4.0 * (x - 0.6) * e2;
+      const double zy = -1.6 * std::sin (3.0 * x) * std::sin (4.0 * y) - 3.6 * y * e1 -
+                        4.0 * (y + 0.4) * e2;
+      const Eigen::Vector3d n = r * Eigen::Vector3d (-zx, -zy, 1.0).normalized();
+      pcl::Normal out;
+      out.getNormalVector3fMap() = n.cast<float>();
+      normals->push_back (out);
     }
   return cloud;
+}
+
+/// The height field as an ICP target, with its analytic normals or without.
+ICPTarget::ConstPtr
+heightFieldTarget (double x0,
+                   double x1,
+                   double h,
+                   bool with_normals,
+                   const Eigen::Matrix4d& motion = Eigen::Matrix4d::Identity())
+{
+  pcl::PointCloud<pcl::Normal>::Ptr normals (new pcl::PointCloud<pcl::Normal>);
+  const auto points = heightField (x0, x1, h, motion, normals.get());
+  return std::make_shared<const ICPTarget> (
+      points, with_normals ? normals : pcl::PointCloud<pcl::Normal>::Ptr());
 }
 
 } // namespace
 
 TEST (MultiviewICP, PairAndJointRefinementRecoverSmallErrors)
 {
-  ICPRefinementSettings settings;
-  settings.gates = {0.2, 0.08, 0.04};
-  settings.iterations_per_gate = 100;
-  // Pair: target = x in [-1, 0.5], source = x in [-0.5, 1] (overlap 2/3), same grid.
-  const auto target = heightField (-1.0, 0.5, 0.025);
+  for (const bool plane : {false, true}) {
+    SCOPED_TRACE (plane ? "point-to-plane" : "point-to-point");
+    ICPRefinementSettings settings;
+    settings.gates = {0.2, 0.08, 0.04};
+    settings.iterations_per_gate = 100;
+    settings.point_to_plane = plane;
+    // Pair: target = x in [-1, 0.5], source = x in [-0.5, 1] (overlap 2/3), same grid.
+    const auto target = heightFieldTarget (-1.0, 0.5, 0.025, plane);
+    ASSERT_EQ (target->hasNormals(), plane);
+    const auto source = heightField (-0.5, 1.0, 0.025);
+    const Eigen::Matrix4d truth = Eigen::Matrix4d::Identity();
+    const Eigen::Matrix4d start = rigid (
+        0.03, Eigen::Vector3d (0.3, 1, 0.2), Eigen::Vector3d (0.03, -0.02, 0.01));
+    Eigen::Matrix4d refined;
+    double overlap = 0.0;
+    ASSERT_TRUE (refinePairICP (source, *target, start, settings, refined, &overlap));
+    EXPECT_LT (rotationError (refined, truth), 0.05);
+    EXPECT_LT (translationError (refined, truth), 2e-3);
+    EXPECT_GT (overlap, 0.6);
+    // No overlap at all: nothing to refine, the pose is returned unchanged.
+    const auto far = heightField (5.0, 6.0, 0.025);
+    EXPECT_FALSE (refinePairICP (far, *target, start, settings, refined));
+    EXPECT_TRUE (refined.isApprox (start));
+
+    // Joint: three strips in their own frames, views 1 and 2 perturbed.
+    std::vector<Eigen::Matrix4d> truth_poses = {
+        Eigen::Matrix4d::Identity(),
+        rigid (0.4, Eigen::Vector3d (0, 0, 1), Eigen::Vector3d (0.2, 0, 0)),
+        rigid (-0.3, Eigen::Vector3d (1, 0, 0), Eigen::Vector3d (0, 0.1, 0))};
+    const double x0[3] = {-1.0, -0.6, -0.2}, x1[3] = {0.2, 0.6, 1.0};
+    std::vector<pcl::PointCloud<pcl::PointXYZ>::ConstPtr> clouds;
+    std::vector<ICPTarget::ConstPtr> targets;
+    for (int v = 0; v < 3; ++v) {
+      clouds.push_back (heightField (x0[v], x1[v], 0.025, truth_poses[v].inverse()));
+      targets.push_back (
+          heightFieldTarget (x0[v], x1[v], 0.025, plane, truth_poses[v].inverse()));
+    }
+    std::vector<Eigen::Matrix4d> poses = truth_poses;
+    poses[1] = truth_poses[1] *
+               rigid (0.02, Eigen::Vector3d (1, 1, 1), Eigen::Vector3d (0.02, 0.01, 0));
+    poses[2] =
+        truth_poses[2] *
+        rigid (-0.02, Eigen::Vector3d (0, 1, 1), Eigen::Vector3d (-0.01, 0.02, 0));
+    // Tight gates, as the app uses for the joint stage: a loose gate lets the parts
+    // outside the overlap pull towards the other views' borders.
+    settings.gates = {0.06, 0.03, 0.015};
+    settings.joint_sweeps = 10;
+    // Point-to-point even where the targets have normals, as mchmm_register runs it:
+    // point-to-plane lets a view slide along its misplaced neighbours and stalls here
+    // at ~0.4 degrees.
+    settings.point_to_plane = false;
+    std::string error;
+    ASSERT_TRUE (refineJointICP (
+        clouds, targets, {true, true, true}, 0, settings, poses, &error))
+        << error;
+    EXPECT_TRUE (poses[0].isIdentity());
+    // Started 1.15 deg / 0.022 off; Gauss-Seidel sweeps converge slowly on this chain
+    // of strips (measured: 0.20 deg after 5 sweeps, 0.10 after 10), hence the bound.
+    for (int v = 1; v < 3; ++v) {
+      EXPECT_LT (rotationError (poses[v], truth_poses[v]), 0.15) << v;
+      EXPECT_LT (translationError (poses[v], truth_poses[v]), 2e-3) << v;
+    }
+    EXPECT_FALSE (
+        refineJointICP (clouds, targets, {true, true}, 0, settings, poses, &error));
+  }
+  // The overlap measure itself: 2/3 of the source lies on the target.
+  EXPECT_NEAR (overlapFraction (heightField (-0.5, 1.0, 0.025),
+                                heightField (-1.0, 0.5, 0.025),
+                                Eigen::Matrix4d::Identity(),
+                                1e-6),
+               1.0 / 1.5,
+               0.025);
+}
+
+TEST (MultiviewICP, PointToPlaneConvergesInAFewIterations)
+{
+  // Five iterations per gate: point-to-plane ends at the truth (the tangent planes of
+  // an identically sampled surface), while point-to-point, which slides by a fraction
+  // of the remaining error per iteration, is still off.
   const auto source = heightField (-0.5, 1.0, 0.025);
-  const Eigen::Matrix4d truth = Eigen::Matrix4d::Identity();
   const Eigen::Matrix4d start =
       rigid (0.03, Eigen::Vector3d (0.3, 1, 0.2), Eigen::Vector3d (0.03, -0.02, 0.01));
-  Eigen::Matrix4d refined;
-  double overlap = 0.0;
-  ASSERT_TRUE (refinePairICP (source, target, start, settings, refined, &overlap));
-  EXPECT_LT (rotationError (refined, truth), 0.05);
-  EXPECT_LT (translationError (refined, truth), 2e-3);
-  EXPECT_GT (overlap, 0.6);
-  EXPECT_NEAR (overlapFraction (source, target, truth, 1e-6), 1.0 / 1.5, 0.025);
-  // No overlap at all: nothing to refine, the pose is returned unchanged.
-  const auto far = heightField (5.0, 6.0, 0.025);
-  EXPECT_FALSE (refinePairICP (far, target, start, settings, refined));
-  EXPECT_TRUE (refined.isApprox (start));
-
-  // Joint: three strips in their own frames, views 1 and 2 perturbed.
-  std::vector<Eigen::Matrix4d> truth_poses = {
-      Eigen::Matrix4d::Identity(),
-      rigid (0.4, Eigen::Vector3d (0, 0, 1), Eigen::Vector3d (0.2, 0, 0)),
-      rigid (-0.3, Eigen::Vector3d (1, 0, 0), Eigen::Vector3d (0, 0.1, 0))};
-  std::vector<pcl::PointCloud<pcl::PointXYZ>::ConstPtr> clouds = {
-      heightField (-1.0, 0.2, 0.025),
-      heightField (-0.6, 0.6, 0.025, truth_poses[1].inverse()),
-      heightField (-0.2, 1.0, 0.025, truth_poses[2].inverse())};
-  std::vector<Eigen::Matrix4d> poses = truth_poses;
-  poses[1] = truth_poses[1] *
-             rigid (0.02, Eigen::Vector3d (1, 1, 1), Eigen::Vector3d (0.02, 0.01, 0));
-  poses[2] = truth_poses[2] *
-             rigid (-0.02, Eigen::Vector3d (0, 1, 1), Eigen::Vector3d (-0.01, 0.02, 0));
-  // Tight gates, as the app uses for the joint stage: a loose gate lets the parts
-  // outside the overlap pull towards the other views' borders.
-  settings.gates = {0.06, 0.03, 0.015};
-  settings.joint_sweeps = 10;
-  std::string error;
-  ASSERT_TRUE (
-      refineJointICP (clouds, clouds, {true, true, true}, 0, settings, poses, &error))
-      << error;
-  EXPECT_TRUE (poses[0].isIdentity());
-  // Started 1.15 deg / 0.022 off; Gauss-Seidel sweeps converge slowly on this chain of
-  // strips (measured: 0.20 deg after 5 sweeps, 0.10 after 10), hence the bound.
-  for (int v = 1; v < 3; ++v) {
-    EXPECT_LT (rotationError (poses[v], truth_poses[v]), 0.15) << v;
-    EXPECT_LT (translationError (poses[v], truth_poses[v]), 2e-3) << v;
+  ICPRefinementSettings settings;
+  settings.gates = {0.2, 0.08, 0.04};
+  settings.iterations_per_gate = 5;
+  double error[2];
+  for (const bool plane : {false, true}) {
+    settings.point_to_plane = plane;
+    Eigen::Matrix4d refined;
+    ASSERT_TRUE (refinePairICP (
+        source, *heightFieldTarget (-1.0, 0.5, 0.025, true), start, settings, refined));
+    error[plane] = rotationError (refined, Eigen::Matrix4d::Identity());
   }
-  EXPECT_FALSE (
-      refineJointICP (clouds, clouds, {true, true}, 0, settings, poses, &error));
+  EXPECT_LT (error[1], 0.01);
+  EXPECT_GT (error[0], 4.0 * error[1]);
+}
+
+TEST (MultiviewICP, TargetWithoutUsableNormalsFallsBackToPointToPoint)
+{
+  pcl::PointCloud<pcl::Normal>::Ptr normals (new pcl::PointCloud<pcl::Normal>);
+  const auto points =
+      heightField (-1.0, 0.5, 0.1, Eigen::Matrix4d::Identity(), normals.get());
+  EXPECT_TRUE (ICPTarget (points, normals).hasNormals());
+  auto zero = pcl::make_shared<pcl::PointCloud<pcl::Normal>> (*normals);
+  (*zero)[3].getNormalVector3fMap().setZero();
+  EXPECT_FALSE (ICPTarget (points, zero).hasNormals());
+  auto nan = pcl::make_shared<pcl::PointCloud<pcl::Normal>> (*normals);
+  (*nan)[5].normal_y = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_FALSE (ICPTarget (points, nan).hasNormals());
+  auto fewer = pcl::make_shared<pcl::PointCloud<pcl::Normal>> (*normals);
+  fewer->resize (fewer->size() - 1);
+  EXPECT_FALSE (ICPTarget (points, fewer).hasNormals());
+  EXPECT_TRUE (ICPTarget (pcl::PointCloud<pcl::PointXYZ>::ConstPtr()).empty());
 }

@@ -22,6 +22,7 @@
 #include <pcl_mchmm/hmm/score_matrix.h>
 #include <pcl_mchmm/mesh/stanford_conf.h>
 #include <pcl_mchmm/mesh/triangle_mesh.h>
+#include <pcl_mchmm/registration/multiview_icp.h>
 #include <pcl_mchmm/registration/pair_verification.h>
 #include <pcl_mchmm/registration/view_graph.h>
 
@@ -72,6 +73,9 @@ struct MultiviewSettings {
   std::string pairs = "all";
   /// Refine every registered pair and then all views jointly by ICP (default off).
   bool icp = false;
+  /// Pair ICP objective: "point" (point-to-point, default) or "plane" (point-to-plane
+  /// against the target view's mesh normals). The joint refinement is point-to-point.
+  std::string icp_objective = "point";
   /// RANSAC inlier threshold tau_in as a fraction of d_K (default 0.25).
   double inlier_ratio = 0.25;
   /// Keypoint normals join the final RANSAC least-squares fit, each weighing like a
@@ -124,6 +128,8 @@ struct RegistrationView {
   Cloud::Ptr vertices; ///< all mesh vertices
   Cloud::Ptr dense;    ///< voxel cloud (ICP target, merged cloud)
   Cloud::Ptr sparse;   ///< 2x voxel cloud (ICP source)
+  /// `dense` with the mesh's normals and its kd-tree, the ICP target (with --icp only)
+  registration::ICPTarget::ConstPtr icp_target;
   std::vector<int> keypoint_vertices;
   std::vector<Eigen::Vector3d> keypoints;
   std::vector<Eigen::Vector3d> keypoint_normals;

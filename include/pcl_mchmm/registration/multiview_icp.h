@@ -2,20 +2,31 @@
 
 /** \file multiview_icp.h
  * \brief ICP refinement of pairwise motions and of a whole set of views (PCL's
- * IterativeClosestPoint, point-to-point), with a shrinking correspondence gate.
+ * IterativeClosestPoint, point-to-point or point-to-plane), with a shrinking
+ * correspondence gate.
  *
  * Why a schedule that ends tight: on the Stanford bunny, point-to-point ICP started at
  * the true pose drifts by up to 2.2 degrees with a 5 mm gate on low-overlap pairs, but
  * stays within 0.35-0.6 degrees with a 1-2 mm gate (shared/data/README.md). A loose
  * first gate pulls in a coarse RANSAC pose, the tight last gate keeps only true
  * overlap.
+ *
+ * Point-to-plane (ICPRefinementSettings::point_to_plane) minimises the distances to
+ * the target's tangent planes and converges in 3-5 iterations per gate where
+ * point-to-point slides along the surface by a fraction of the remaining error per
+ * iteration (bench_registration, BM_PairICP: 3.4x faster on the bunny pairs).
+ *
+ * The correspondence search is a search::SerialKdTree: PCL's own tree opens an OpenMP
+ * region per query, which made the bunny's pair ICP ~6x slower.
  */
 
+#include <pcl/search/kdtree.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 
 #include <Eigen/Core>
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -38,6 +49,58 @@ struct ICPRefinementSettings {
   double min_overlap_fraction = 0.02;
   /// Joint refinement: sweeps over all views (default 3).
   int joint_sweeps = 3;
+  /// Minimise point-to-plane distances (PCL's TransformationEstimationPointToPlaneLLS)
+  /// where the target has normals, instead of point-to-point (SVD; default false).
+  bool point_to_plane = false;
+};
+
+/** \brief An ICP target prepared once: its points (with normals, for point-to-plane
+ * ICP) and their kd-tree (a search::SerialKdTree), shared by every pair aligned to it
+ * (the tree's queries are const, so threads may share a target). */
+class ICPTarget {
+public:
+  using Ptr = std::shared_ptr<ICPTarget>;
+  using ConstPtr = std::shared_ptr<const ICPTarget>;
+  using PointT = pcl::PointNormal;
+
+  /** \param[in] points   the target points (null or empty: an empty target)
+   * \param[in] normals  their unit normals, one per point, or null. A count mismatch or
+   * a non-finite or zero normal anywhere leaves the target without normals (it is then
+   * aligned point-to-point). */
+  explicit ICPTarget (const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& points,
+                      const pcl::PointCloud<pcl::Normal>::ConstPtr& normals = nullptr);
+  /** \brief From points that already carry their normals (`has_normals` says whether
+   * they are valid). */
+  ICPTarget (const pcl::PointCloud<PointT>::ConstPtr& points, bool has_normals);
+
+  bool
+  empty () const
+  {
+    return cloud_->empty();
+  }
+  bool
+  hasNormals () const
+  {
+    return has_normals_;
+  }
+  const pcl::PointCloud<PointT>::ConstPtr&
+  cloud () const
+  {
+    return cloud_;
+  }
+  const pcl::search::KdTree<PointT>::Ptr&
+  tree () const
+  {
+    return tree_;
+  }
+
+private:
+  void
+  buildTree ();
+
+  pcl::PointCloud<PointT>::ConstPtr cloud_;
+  pcl::search::KdTree<PointT>::Ptr tree_;
+  bool has_normals_ = false;
 };
 
 /** \brief Refines target_from_source by ICP of `source` against `target`.
@@ -49,6 +112,16 @@ struct ICPRefinementSettings {
  * \param[out] overlap   optional: fraction of source points within the last gate
  * \return false (refined = initial) on empty input or when the first stage already
  * finds too little overlap. */
+bool
+refinePairICP (const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& source,
+               const ICPTarget& target,
+               const Eigen::Matrix4d& initial,
+               const ICPRefinementSettings& settings,
+               Eigen::Matrix4d& refined,
+               double* overlap = nullptr);
+
+/** \brief The same against a target without normals (point-to-point), whose kd-tree is
+ * built for this call. */
 bool
 refinePairICP (const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& source,
                const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& target,
@@ -64,11 +137,12 @@ refinePairICP (const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& source,
  *
  * `poses[v]` = reference_from_view, updated in place; inactive views are untouched and
  * ignored. `sources[v]` is the (sparser) cloud moved by ICP, `targets[v]` the (denser)
- * cloud that other views are aligned to. \return false with `error` on size mismatch.
+ * cloud that other views are aligned to (point-to-plane when every active target has
+ * normals). \return false with `error` on size mismatch or a null target.
  */
 bool
 refineJointICP (const std::vector<pcl::PointCloud<pcl::PointXYZ>::ConstPtr>& sources,
-                const std::vector<pcl::PointCloud<pcl::PointXYZ>::ConstPtr>& targets,
+                const std::vector<ICPTarget::ConstPtr>& targets,
                 const std::vector<bool>& active,
                 int reference,
                 const ICPRefinementSettings& settings,

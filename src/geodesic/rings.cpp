@@ -82,7 +82,7 @@ toString (PatchRefinement refinement)
 
 GeodesicRingExtractor::GeodesicRingExtractor (const mesh::TriangleMesh& mesh,
                                               const RingSettings& settings)
-: mesh_ (&mesh), settings_ (settings), builder_ (mesh), ball_collector_ (mesh)
+: mesh_ (&mesh), settings_ (settings), builder_ (mesh)
 {
   FastMarchingSettings fs;
   fs.unfold_obtuse = settings.unfold_obtuse;
@@ -176,13 +176,10 @@ GeodesicRingExtractor::compute (int vertex,
   out.e1 = e1;
   out.e2 = n.cross (e1);
 
-  // --- local patch: the vertices of the connected Euclidean ball of d_K + 2 l_max
-  // around the keypoint, walked along the mesh edges from it. Every geodesic shorter
-  // than the radius stays inside that ball (|x - v| <= d(x, v)), and so do the faces it
-  // crosses, so the patch holds every face the march below needs; being connected
-  // within the ball, it leaves out what is near in space but joined only further away
-  // (a hand on a hip). It used to be grown by a first fast march on the mesh, which
-  // took a third of the rings' time (docs/results.md, "Sixth session").
+  // --- local patch: the geodesic ball of d_K + 2 l_max, grown by fast marching on the
+  // mesh itself. A Euclidean ball of the same radius also takes in what lies near in
+  // space but far along the surface (a hand on a hip, the next finger), which the
+  // front never reaches but gathering, refinement and bucketing paid for.
   // -------------------------------------
   double l_star = 0.0;
   const Eigen::Vector3d& pv = m.vertex (vertex);
@@ -191,19 +188,41 @@ GeodesicRingExtractor::compute (int vertex,
        ++w)
     l_star = std::max (l_star, (m.vertex (*w) - pv).norm());
   const double q = s.refinement_quantile;
-  // l_max: the longer of the keypoint's own edges and the mesh's mean edge (one pass
+  // l_max: the longer of the keypoint's own edges and the mesh's mean edge (one march
   // in the usual case).
   const double l_max = std::max (l_star, m.meanEdgeLength());
+  // Sources: the keypoint's star with exact distances (a straight segment inside a
+  // face), on the mesh and, after refinement, on the patch.
+  sources_.clear();
+  source_values_.clear();
+  for (const int* fp = m.vertexFaces().begin (vertex);
+       fp != m.vertexFaces().end (vertex);
+       ++fp)
+    for (int k = 0; k < 3; ++k) {
+      const int x = m.face (*fp)[k];
+      if (std::find (sources_.begin(), sources_.end(), x) != sources_.end())
+        continue;
+      sources_.push_back (x);
+      source_values_.push_back ((m.vertex (x) - pv).norm());
+    }
+  std::string fmm_error;
   auto grow = [&] (double margin) {
-    const double radius = d_k + 2.0 * margin;
-    ball_collector_.collect (vertex, radius, ball_);
-    builder_.gatherVertices (vertex, ball_, radius, patch_, q);
+    // The march on the unrefined mesh measures longer paths than on the refined patch
+    // (first-order scheme, coarser faces); kGrowthSlack keeps every face the refined
+    // front reaches before the stop below inside the patch.
+    constexpr double kGrowthSlack = 1.05;
+    const double radius = kGrowthSlack * d_k + 2.0 * margin;
+    if (!fmm_.compute (m, sources_, source_values_, radius, mesh_distance_, &fmm_error))
+      return false;
+    builder_.gatherVertices (vertex, fmm_.acceptedVertices(), radius, patch_, q);
+    return true;
   };
-  grow (l_max);
+  if (!grow (l_max))
+    return fail (out, fmm_error);
   // Longer edges inside: widen once so that their faces are complete (robust size, not
   // the max: one sliver must not double the patch).
-  if (patch_.reference_edge_length > l_max)
-    grow (patch_.reference_edge_length);
+  if (patch_.reference_edge_length > l_max && !grow (patch_.reference_edge_length))
+    return fail (out, fmm_error);
   if (patch_.numFaces() == 0)
     return fail (out, "no complete face around vertex " + std::to_string (vertex));
 
@@ -239,35 +258,43 @@ GeodesicRingExtractor::compute (int vertex,
   out.original_patch_faces = patch_.original_faces;
   out.refinement_levels = patch_.refinement_levels;
 
-  // --- fast marching on the (refined) patch: exact |x - v| in the star of the
-  // keypoint, stopped at d_K + l'_max -----------------------------------------------
-  sources_.clear();
-  source_values_.clear();
-  source_mark_.assign (patch_.numVertices(), 0);
-  for (int f = 0; f < patch_.numFaces(); ++f) {
-    const Eigen::Vector3i& of = m.face (patch_.face_origin[f]);
-    if (of[0] != vertex && of[1] != vertex && of[2] != vertex)
-      continue;
-    for (int k = 0; k < 3; ++k) {
-      const int x = patch_.faces[f][k];
-      if (source_mark_[x])
-        continue;
-      source_mark_[x] = 1;
-      sources_.push_back (x);
-      source_values_.push_back ((patch_.vertices[x] - pv).norm());
-    }
+  if (patch_.refinement_levels == 0) {
+    // The patch is a piece of the mesh: the field that grew it is the field (same
+    // sources and scheme, and the march saw every face the patch holds).
+    patch_.distance.resize (patch_.numVertices());
+    for (int i = 0; i < patch_.numVertices(); ++i)
+      patch_.distance[i] = mesh_distance_[patch_.vertex_origin[i]];
   }
-  // Stop beyond d_K + l' so that the vertices of the faces crossing d_K are final (l'
-  // = the robust refined edge length, x2 for margin; crossings towards a vertex left
-  // unreached behind a longer edge fall on the reached end, a local error on such
-  // slivers only).
-  const double stop =
-      d_k + std::min (patch_.max_edge_length, 2.0 * patch_.reference_edge_length) *
-                (1.0 + 1e-9);
-  std::string fmm_error;
-  if (!fmm_.compute (
-          patch_, sources_, source_values_, stop, patch_.distance, &fmm_error))
-    return fail (out, fmm_error);
+  else {
+    // --- fast marching on the refined patch: exact |x - v| in the star of the
+    // keypoint, stopped at d_K + l'_max -----------------------------------------------
+    sources_.clear();
+    source_values_.clear();
+    source_mark_.assign (patch_.numVertices(), 0);
+    for (int f = 0; f < patch_.numFaces(); ++f) {
+      const Eigen::Vector3i& of = m.face (patch_.face_origin[f]);
+      if (of[0] != vertex && of[1] != vertex && of[2] != vertex)
+        continue;
+      for (int k = 0; k < 3; ++k) {
+        const int x = patch_.faces[f][k];
+        if (source_mark_[x])
+          continue;
+        source_mark_[x] = 1;
+        sources_.push_back (x);
+        source_values_.push_back ((patch_.vertices[x] - pv).norm());
+      }
+    }
+    // Stop beyond d_K + l' so that the vertices of the faces crossing d_K are final (l'
+    // = the robust refined edge length, x2 for margin; crossings towards a vertex left
+    // unreached behind a longer edge fall on the reached end, a local error on such
+    // slivers only).
+    const double stop =
+        d_k + std::min (patch_.max_edge_length, 2.0 * patch_.reference_edge_length) *
+                  (1.0 + 1e-9);
+    if (!fmm_.compute (
+            patch_, sources_, source_values_, stop, patch_.distance, &fmm_error))
+      return fail (out, fmm_error);
+  }
 
   // --- level sets: bucket the crossing faces by level in one pass
   // ---------------------------------------

@@ -263,13 +263,11 @@ makeHairpin (double b, double gap, double h)
   return hp;
 }
 
-TEST (GeodesicRings, NoShortcutThroughSpaceOnAHairpin)
+TEST (GeodesicRings, PatchIsTheGeodesicBallOnAHairpin)
 {
-  // Bend 0.6 d_K from the keypoint, sheet B 0.2 d_K under it. The patch is the
-  // connected Euclidean ball, so it takes in B (reachable round the bend inside the
-  // ball), but the march measures along the surface: B's vertices right under the
-  // keypoint (0.2-0.4 d_K away in space, >= 1.2 d_K along the surface) lie beyond every
-  // ring, and the outer rings run round the bend onto B.
+  // Bend 0.6 d_K from the keypoint, sheet B 0.2 d_K under it: a Euclidean ball of d_K
+  // takes in B (reachable round the bend inside the ball), the geodesic ball does not,
+  // and the outer rings run round the bend onto B.
   const Hairpin hp = makeHairpin (0.6, 0.2, 0.025);
   const mesh::TriangleMesh& m = hp.mesh;
   ASSERT_EQ (m.numVertices(), static_cast<int> (hp.unrolled.size()));
@@ -283,19 +281,18 @@ TEST (GeodesicRings, NoShortcutThroughSpaceOnAHairpin)
   EXPECT_EQ (kp.valid_rings, 15);
 
   const RefinedPatch& patch = extractor.lastPatch();
+  // B's vertices right under the keypoint: 0.2-0.4 d_K away in space, >= 1.2 d_K
+  // along the surface.
   int under = 0;
   for (int i = 0; i < patch.numVertices(); ++i) {
     const int o = patch.vertex_origin[i];
     if (o < 0)
       continue;
+    EXPECT_LE (hp.unrolled[o].norm(), patch.patch_radius * (1.0 + 1e-9));
     const Eigen::Vector3d& p = m.vertex (o);
-    EXPECT_LE ((p - m.vertex (v)).norm(), patch.patch_radius * (1.0 + 1e-9));
-    if (p.z() < 0.0 && p.x() < 0.3 && std::abs (p.y()) < 0.3) {
-      ++under;
-      EXPECT_GT (patch.distance[i], settings.support_radius) << "vertex " << o;
-    }
+    under += p.z() < 0.0 && p.x() < 0.3 && std::abs (p.y()) < 0.3;
   }
-  EXPECT_GT (under, 0);
+  EXPECT_EQ (under, 0);
   EXPECT_GT (patch.patch_radius, 1.0);
 
   // Every sample at its geodesic radius in the unrolled plane (the plane test's

@@ -136,9 +136,9 @@ class PatchBuilder {
 public:
   explicit PatchBuilder (const mesh::TriangleMesh& mesh);
 
-  /** \brief Patch = the faces whose three vertices are listed (e.g. a connected
-   * Euclidean ball, mesh::EuclideanBallCollector, or the vertices a fast march
-   * accepted). The seed becomes patch vertex 0 whether or not it is
+  /** \brief Patch = the faces whose three vertices are listed (e.g.
+   * FastMarching::acceptedVertices(): a geodesic ball, which unlike a Euclidean one
+   * takes in no other fold). The seed becomes patch vertex 0 whether or not it is
    * listed; duplicates and out-of-range entries are ignored. Fills topology and
    * provenance; no refinement, no vertex->face adjacency yet. `radius` is stored as
    * RefinedPatch::patch_radius; `quantile` (in [0, 1]) selects

@@ -2,7 +2,6 @@
 
 #include <pcl_mchmm/geodesic/fast_marching.h>
 #include <pcl_mchmm/geodesic/refined_patch.h>
-#include <pcl_mchmm/mesh/neighborhood.h>
 #include <pcl_mchmm/mesh/triangle_mesh.h>
 
 #include <Eigen/Core>
@@ -154,12 +153,13 @@ struct KeypointRings {
   int refinement_levels = 0;
 };
 
-/** \brief Geodesic rings of keypoints (method.md §4.3-4.5): local patch (the faces of
- * the connected Euclidean ball of radius d_K + 2 l_max around the keypoint, l_max the
- * longer of the keypoint's edges and the mean edge), graded or uniform refinement
- * (RingSettings::refinement, at most max_refinement_levels and max_patch_faces), fast
- * marching on the refined patch from the keypoint (exact values in its star) stopped at
- * d_K + min(l'_max, 2 l'_ref), iso-contours at d_r = r d_K / K
+/** \brief Geodesic rings of keypoints (method.md §4.3-4.5): local patch (the geodesic
+ * ball of radius 1.05 d_K + 2 l_max grown by fast marching on the mesh, l_max the
+ * longer of the keypoint's edges and the mean edge), 1->4 refinement until the patch's
+ * `refinement_quantile` edge length is <= refinement_target d_K / K (at most
+ * max_refinement_levels and max_patch_faces), KS98 fast marching on the refined patch
+ * from the keypoint (exact values in its star) stopped at d_K + min(l'_max, 2 l'_ref)
+ * (an unrefined patch keeps the field that grew it), iso-contours at d_r = r d_K / K
  * oriented by rule (*) (clockwise about the outward normal), components chained
  * clockwise starting at the crossing whose polar angle is closest to 0 from below, and
  * equal-arc-length resampling to T samples.
@@ -244,13 +244,13 @@ private:
   const mesh::TriangleMesh* mesh_;
   RingSettings settings_;
   PatchBuilder builder_;
-  mesh::EuclideanBallCollector ball_collector_; ///< gathers the patch's vertices
   FastMarching fmm_;
   RefinedPatch patch_;
   // Scratch buffers (capacity kept between keypoints).
-  std::vector<int> ball_;
   std::vector<int> sources_;
   std::vector<double> source_values_;
+  std::vector<double>
+      mesh_distance_; ///< the march that grows the patch, per mesh vertex
   std::vector<std::vector<int>> level_faces_; ///< crossing faces per level
   // Per patch edge, valid when the matching stamp equals stamp_ (one stamp per level,
   // no clearing):

@@ -8,10 +8,12 @@
 // within a gate (/20 mm: d_K, the ICP start gate; /2 mm: about the verification
 // distance).
 //  - BM_NearestThenGate: PCL's KdTreeFLANN::nearestKSearch, then the gate test (the
-//    baseline, what SceneVerifier did before);
-//  - BM_BoundedNearest: KdTreeFLANN::radiusSearch with max_nn = 1 (what it does now).
+//    baseline, what SceneVerifier did first);
+//  - BM_BoundedNearest: KdTreeFLANN::radiusSearch with max_nn = 1 (what it did next);
+//  - BM_SerialBoundedNearest: the same bounded search through search::SerialKdTree,
+//    which skips FLANN's per-query OpenMP region (what it does now).
 // The counter `matched` (samples with a scene point within the gate) must be the same
-// for both.
+// for all three.
 //
 // BM_SceneHmmTraining: the HMM training of ~150 scene keypoints (every n-th vertex of
 // the triangulated scene 2, d_K = 20 mm, the recognition's metric curvature radius)
@@ -25,6 +27,7 @@
 #include <pcl_mchmm/io/mesh_io.h>
 #include <pcl_mchmm/recognition/recognition_by_fitting.h>
 #include <pcl_mchmm/recognition/scene_generator.h>
+#include <pcl_mchmm/search/serial_kdtree.h>
 
 #include <pcl/kdtree/kdtree_flann.h>
 
@@ -77,7 +80,8 @@ generateScene (int index,
 struct Fixture {
   bool ok = false;
   pcl::KdTreeFLANN<pcl::PointXYZ> tree;
-  std::vector<pcl::PointXYZ> queries[2]; // true pose, wrong pose
+  search::SerialKdTree<pcl::PointXYZ> serial_tree; // the same points
+  std::vector<pcl::PointXYZ> queries[2];           // true pose, wrong pose
 };
 
 const Fixture&
@@ -96,6 +100,7 @@ fixture ()
                                          static_cast<float> (p.y()),
                                          static_cast<float> (p.z())));
     f->tree.setInputCloud (cloud);
+    f->serial_tree.setInputCloud (cloud);
     // The first placed model's vertices on a voxel grid of sqrt(area / 3000), as
     // RecognitionByFitting samples its models.
     const recognition::PlacedModel& placed = scene.models.front();
@@ -131,11 +136,12 @@ fixture ()
   return *f;
 }
 
-/// Times `matches (query, gate)` over the queries of pose state.range (0) at the gate
-/// state.range (1) (mm); counts the matched samples.
+/// Times `matches (tree, query, gate)` over the queries of pose state.range (0) at the
+/// gate state.range (1) (mm), with PCL's tree or (`serial`) search::SerialKdTree;
+/// counts the matched samples.
 template <typename Matches>
 void
-runSearch (benchmark::State& state, Matches matches)
+runSearch (benchmark::State& state, Matches matches, bool serial = false)
 {
   const Fixture& f = fixture();
   if (!f.ok) {
@@ -148,7 +154,7 @@ runSearch (benchmark::State& state, Matches matches)
   for (auto _ : state) {
     matched = 0;
     for (const auto& q : queries)
-      matched += matches (f.tree, q, gate);
+      matched += serial ? matches (f.serial_tree, q, gate) : matches (f.tree, q, gate);
     benchmark::DoNotOptimize (matched);
   }
   state.counters["matched"] = matched;
@@ -173,6 +179,19 @@ BM_BoundedNearest (benchmark::State& state)
   runSearch (state, [&] (const auto& tree, const pcl::PointXYZ& q, double gate) {
     return tree.radiusSearch (q, gate, idx, d2, 1) == 1;
   });
+}
+
+void
+BM_SerialBoundedNearest (benchmark::State& state)
+{
+  pcl::Indices idx;
+  std::vector<float> d2;
+  runSearch (
+      state,
+      [&] (const auto& tree, const pcl::PointXYZ& q, double gate) {
+        return tree.radiusSearch (q, gate, idx, d2, 1) == 1;
+      },
+      true);
 }
 
 /// The triangulated scene 2 (as mchmm_make_scenes writes it and the recognition apps
@@ -274,6 +293,9 @@ BENCHMARK (BM_NearestThenGate)
     ->ArgsProduct ({{0, 1}, {20, 2}})
     ->Unit (benchmark::kMicrosecond);
 BENCHMARK (BM_BoundedNearest)
+    ->ArgsProduct ({{0, 1}, {20, 2}})
+    ->Unit (benchmark::kMicrosecond);
+BENCHMARK (BM_SerialBoundedNearest)
     ->ArgsProduct ({{0, 1}, {20, 2}})
     ->Unit (benchmark::kMicrosecond);
 

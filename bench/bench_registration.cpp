@@ -220,7 +220,8 @@ BM_AssignmentRecognitionShape (benchmark::State& state)
 }
 
 /// The 10 bunny scans as mchmm_register loads them (every other scanner row and
-/// column, 1 mm voxel ICP targets with the mesh normals, 2 mm sources), once.
+/// column, 1 mm voxel ICP targets with the mesh normals, 2 mm sources), once;
+/// views[0] and [1] are bun000 and bun045.
 const evaluation::MultiviewData*
 bunnyViews ()
 {
@@ -229,18 +230,11 @@ bunnyViews ()
   if (!tried) {
     tried = true;
     const std::string dir = dataPath ("stanford/bunny/");
+    std::vector<mesh::ScanPose> scans; // the 10 scans, in the .conf's order
     std::vector<std::string> paths;
-    for (const char* v : {"bun000",
-                          "bun045",
-                          "bun090",
-                          "bun180",
-                          "bun270",
-                          "bun315",
-                          "chin",
-                          "ear_back",
-                          "top2",
-                          "top3"})
-      paths.push_back (dir + v + ".ply");
+    if (mesh::readStanfordConf (dir + "bun.conf", scans))
+      for (const auto& scan : scans)
+        paths.push_back (dir + scan.file);
     evaluation::MultiviewSettings settings;
     settings.conf_path = dir + "bun.conf";
     settings.grid_stride = 2;
@@ -248,7 +242,8 @@ bunnyViews ()
     settings.surface_check = false;
     auto loaded = std::make_unique<evaluation::MultiviewData>();
     std::ostringstream log;
-    if (evaluation::loadMultiview (paths, settings, *loaded, nullptr, &log) &&
+    if (!paths.empty() &&
+        evaluation::loadMultiview (paths, settings, *loaded, nullptr, &log) &&
         loaded->have_gt)
       data = std::move (loaded);
   }

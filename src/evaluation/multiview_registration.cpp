@@ -751,7 +751,8 @@ registerMultiview (const std::string& method,
 #pragma omp parallel for schedule(dynamic) num_threads(threads)
     for (int p = 0; p < static_cast<int> (records.size()); ++p) {
       PairRecord& rec = records[p];
-      if (!rec.converged)
+      // (No ICP target: the views were loaded without --icp.)
+      if (!rec.converged || !views[rec.i].icp_target)
         continue;
       Stopwatch w;
       rec.refined = registration::refinePairICP (views[rec.j].sparse,

@@ -138,6 +138,14 @@ TEST (AppCommandLine, StrayArgumentsAndBadNumbersExitTwo)
   EXPECT_EQ (runApp ("mchmm_eval_tosca", "--out r.json --csls -1").status, 2);
   EXPECT_EQ (runApp ("mchmm_eval_tosca", "--out r.json --si2-radius-ratio abc").status,
              2);
+  for (const char* smoothing : {"abc", "-1", "2x", "nan"})
+    EXPECT_EQ (runApp ("mchmm_eval_tosca",
+                       std::string ("--out r.json --baseline-smoothing ") + smoothing)
+                   .status,
+               2)
+        << smoothing;
+  EXPECT_EQ (
+      runApp ("mchmm_register", "a.ply b.ply -o out --icp-objective nope").status, 2);
   EXPECT_EQ (runApp ("mchmm_recognize", "--scene s.ply -o r.json").status, 2); // models
   EXPECT_EQ (runApp ("mchmm_eval_recognition", "--scenes d --models m").status, 2);
   EXPECT_EQ (runApp ("mchmm_eval_recognition",

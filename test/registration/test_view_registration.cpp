@@ -550,4 +550,22 @@ TEST (MultiviewICP, TargetWithoutUsableNormalsFallsBackToPointToPoint)
   fewer->resize (fewer->size() - 1);
   EXPECT_FALSE (ICPTarget (points, fewer).hasNormals());
   EXPECT_TRUE (ICPTarget (pcl::PointCloud<pcl::PointXYZ>::ConstPtr()).empty());
+
+  // Asked for point-to-plane, a target without usable normals gives exactly the
+  // point-to-point result (and one with them a different one).
+  const auto source = heightField (-0.5, 1.0, 0.1);
+  const Eigen::Matrix4d start =
+      rigid (0.03, Eigen::Vector3d (0.3, 1, 0.2), Eigen::Vector3d (0.03, -0.02, 0.01));
+  ICPRefinementSettings settings;
+  settings.gates = {0.4, 0.2};
+  settings.iterations_per_gate = 5;
+  Eigen::Matrix4d point, fallback, plane;
+  ASSERT_TRUE (refinePairICP (source, ICPTarget (points), start, settings, point));
+  settings.point_to_plane = true;
+  ASSERT_TRUE (
+      refinePairICP (source, ICPTarget (points, zero), start, settings, fallback));
+  ASSERT_TRUE (
+      refinePairICP (source, ICPTarget (points, normals), start, settings, plane));
+  EXPECT_TRUE (fallback == point);
+  EXPECT_FALSE (plane == point);
 }

@@ -17,7 +17,8 @@
  * iteration (bench_registration, BM_PairICP: 3.4x faster on the bunny pairs).
  *
  * The correspondence search is a search::SerialKdTree: PCL's own tree opens an OpenMP
- * region per query, which made the bunny's pair ICP ~6x slower.
+ * region per query, 12x the cost of the search itself on ICP's queries
+ * (bench_registration, BM_NearestNeighbour).
  */
 
 #include <pcl/search/kdtree.h>

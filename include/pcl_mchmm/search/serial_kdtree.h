@@ -6,17 +6,19 @@
  * Why: FLANN (1.9, which PCL's KdTreeFLANN wraps) runs every query, even a single
  * point, inside `#pragma omp parallel num_threads(params.cores)`. In a program built
  * with OpenMP that region is entered, torn down and its team allocated once per query:
- * on 25,000 points, one nearest neighbour each for 5,000 queries took 19 ms through
- * pcl::search::KdTree against 6.6 ms without OpenMP (issue #18). ICP, the surface and
- * scene verification and the overlap measures ask millions of single queries.
+ * bench_registration's BM_NearestNeighbour (5,162 single queries in a bunny scan's
+ * 1 mm cloud) takes 14.1 ms through pcl::search::KdTree and 1.18 ms through this tree
+ * (issue #18). ICP, the surface and scene verification and the overlap measures ask
+ * millions of single queries.
  *
  * SerialKdTree builds the same FLANN index as PCL's KdTreeFLANN (a single kd-tree,
  * leaf size 15, over x, y, z) and calls its per-point search directly, so results are
  * the ones pcl::search::KdTree returns; being a pcl::search::KdTree it plugs into
  * PCL's ICP (`setSearchMethodTarget`) and anything else that takes one. Queries are
  * const and may run concurrently. Only the 3-D position is used, whatever PointT's
- * other fields; points with a non-finite coordinate are left out of the index, and a
- * non-finite query finds nothing.
+ * other fields (setPointRepresentation has no effect), the search is exact
+ * (setEpsilon has no effect), points with a non-finite coordinate are left out of the
+ * index, and a non-finite query finds nothing.
  */
 
 #include <pcl/search/kdtree.h>

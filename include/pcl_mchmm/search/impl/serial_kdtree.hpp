@@ -19,7 +19,7 @@ struct SerialKdTree<PointT>::Index {
   std::vector<float> xyz;        ///< row-major, 3 per indexed point
   std::vector<pcl::index_t> ids; ///< row -> index into the input cloud
   std::unique_ptr<Tree> tree;
-  flann::SearchParams params{-1, 0.0f, true}; ///< exact search
+  flann::SearchParams params{-1, 0.0f, true}; ///< exact search (`sorted` unused)
 };
 
 template <typename PointT>
@@ -42,7 +42,6 @@ SerialKdTree<PointT>::setInputCloud (const PointCloudConstPtr& cloud,
   this->input_ = cloud;
   this->indices_ = indices;
   auto index = std::make_shared<Index>();
-  index->params.sorted = this->sorted_results_;
   if (!cloud) {
     index_ = index;
     return;
@@ -127,7 +126,7 @@ SerialKdTree<PointT>::radiusSearch (const PointT& point,
     rows.resize (found);
     k_sqr_distances.resize (found);
     if (found > 0)
-      result.copy (rows.data(), k_sqr_distances.data(), found, index.params.sorted);
+      result.copy (rows.data(), k_sqr_distances.data(), found, this->sorted_results_);
   };
   if (max_nn > 0 && max_nn < index.ids.size()) {
     flann::KNNRadiusResultSet<float> result (r2, max_nn);

@@ -339,16 +339,22 @@ addRingOptions (CommandLine& cli, geodesic::RingSettings& rings)
       rings.point_source_update ? "point-source" : "plane-wave");
   auto contours =
       std::make_shared<std::string> (rings.circular_contours ? "circular" : "linear");
-  cli.addCheck ([&rings, refinement, update, contours] (const po::variables_map& vm) {
+  auto patch =
+      std::make_shared<std::string> (rings.euclidean_patch ? "euclidean" : "geodesic");
+  cli.addCheck ([&rings, refinement, update, contours, patch] (
+                    const po::variables_map& vm) {
     if (vm.count ("ring-refinement") &&
         !geodesic::parsePatchRefinement (*refinement, rings.refinement))
       return "--ring-refinement: '" + *refinement + "' is neither graded nor uniform";
-    const std::string error = applyTwoWayFlag (vm,
-                                               "fmm-update",
-                                               *update,
-                                               "point-source",
-                                               "plane-wave",
-                                               rings.point_source_update);
+    std::string error = applyTwoWayFlag (vm,
+                                         "fmm-update",
+                                         *update,
+                                         "point-source",
+                                         "plane-wave",
+                                         rings.point_source_update);
+    if (error.empty())
+      error = applyTwoWayFlag (
+          vm, "ring-patch", *patch, "euclidean", "geodesic", rings.euclidean_patch);
     if (!error.empty())
       return error;
     return applyTwoWayFlag (
@@ -356,6 +362,11 @@ addRingOptions (CommandLine& cli, geodesic::RingSettings& rings)
   });
   po::options_description g ("Geodesic rings", 100, 50);
   g.add_options() (
+      "ring-patch",
+      bound (*patch, "euclidean|geodesic"),
+      "ring patch: euclidean = the connected Euclidean ball of d_K + 2 l_max; geodesic "
+      "= the geodesic ball of a first fast march on the mesh (paper, v1, "
+      "registration)") (
       "ring-refinement",
       bound (*refinement, "graded|uniform"),
       "ring patch refinement: graded = split the edges longer than the bound "
@@ -512,6 +523,9 @@ registrationDescriptorDefaults (features::MCHMMSettings& s)
   s.rings.refinement_grading = 0.25;
   s.rings.point_source_update = true;
   s.rings.circular_contours = false;
+  // The geodesic-ball patch, as when the figures above were measured (the Euclidean
+  // ball: the same views and pairs on 12 sets but one held-out lion pair fewer).
+  s.rings.euclidean_patch = false;
 }
 
 void

@@ -94,6 +94,7 @@ MCHMMSettings::paper()
   s.rings.refinement_target = 0.5;
   s.rings.point_source_update = false;
   s.rings.circular_contours = false;
+  s.rings.euclidean_patch = false;
   // The paper's d_K: 5% of the axis-aligned bounding-box diagonal.
   s.support_box = mesh::BoundingBoxType::AxisAligned;
   s.saliency.diagonal_box = mesh::BoundingBoxType::AxisAligned;
@@ -178,6 +179,7 @@ descriptionFingerprint (const MCHMMSettings& s)
       {"ring_samples", static_cast<double> (s.rings.samples_per_ring)},
       {"ring_support_radius", s.rings.support_radius},
       {"ring_support_ratio", s.rings.support_ratio},
+      {"ring_euclidean_patch", flag (s.rings.euclidean_patch)},
       {"ring_refinement", static_cast<double> (s.rings.refinement)},
       {"ring_refinement_target", s.rings.refinement_target},
       {"ring_refinement_grading", s.rings.refinement_grading},

@@ -82,7 +82,7 @@ toString (PatchRefinement refinement)
 
 GeodesicRingExtractor::GeodesicRingExtractor (const mesh::TriangleMesh& mesh,
                                               const RingSettings& settings)
-: mesh_ (&mesh), settings_ (settings), builder_ (mesh)
+: mesh_ (&mesh), settings_ (settings), builder_ (mesh), ball_collector_ (mesh)
 {
   FastMarchingSettings fs;
   fs.unfold_obtuse = settings.unfold_obtuse;
@@ -176,10 +176,14 @@ GeodesicRingExtractor::compute (int vertex,
   out.e1 = e1;
   out.e2 = n.cross (e1);
 
-  // --- local patch: the geodesic ball of d_K + 2 l_max, grown by fast marching on the
-  // mesh itself. A Euclidean ball of the same radius also takes in what lies near in
-  // space but far along the surface (a hand on a hip, the next finger), which the
-  // front never reaches but gathering, refinement and bucketing paid for.
+  // --- local patch: the connected Euclidean ball of d_K + 2 l_max around the keypoint
+  // (walked along the mesh edges from it), or the geodesic ball of a first fast march
+  // on the mesh. Every geodesic shorter than the radius stays inside the Euclidean
+  // ball (|x - v| <= d(x, v)), and so do the faces it crosses, so the march below finds
+  // the same distances within the rings; being connected within the ball, it leaves
+  // out what is near in space but joined only further away (a hand on a hip). The
+  // geodesic ball also leaves out what is joined inside it (the other sheet of a fold),
+  // at the price of that first march (a third of the rings' time).
   // -------------------------------------
   double l_star = 0.0;
   const Eigen::Vector3d& pv = m.vertex (vertex);
@@ -188,25 +192,33 @@ GeodesicRingExtractor::compute (int vertex,
        ++w)
     l_star = std::max (l_star, (m.vertex (*w) - pv).norm());
   const double q = s.refinement_quantile;
-  // l_max: the longer of the keypoint's own edges and the mesh's mean edge (one march
+  // l_max: the longer of the keypoint's own edges and the mesh's mean edge (one pass
   // in the usual case).
   const double l_max = std::max (l_star, m.meanEdgeLength());
-  // Sources: the keypoint's star with exact distances (a straight segment inside a
-  // face), on the mesh and, after refinement, on the patch.
-  sources_.clear();
-  source_values_.clear();
-  for (const int* fp = m.vertexFaces().begin (vertex);
-       fp != m.vertexFaces().end (vertex);
-       ++fp)
-    for (int k = 0; k < 3; ++k) {
-      const int x = m.face (*fp)[k];
-      if (std::find (sources_.begin(), sources_.end(), x) != sources_.end())
-        continue;
-      sources_.push_back (x);
-      source_values_.push_back ((m.vertex (x) - pv).norm());
-    }
   std::string fmm_error;
+  if (!s.euclidean_patch) {
+    // Sources: the keypoint's star with exact distances (a straight segment inside a
+    // face).
+    sources_.clear();
+    source_values_.clear();
+    for (const int* fp = m.vertexFaces().begin (vertex);
+         fp != m.vertexFaces().end (vertex);
+         ++fp)
+      for (int k = 0; k < 3; ++k) {
+        const int x = m.face (*fp)[k];
+        if (std::find (sources_.begin(), sources_.end(), x) != sources_.end())
+          continue;
+        sources_.push_back (x);
+        source_values_.push_back ((m.vertex (x) - pv).norm());
+      }
+  }
   auto grow = [&] (double margin) {
+    if (s.euclidean_patch) {
+      const double radius = d_k + 2.0 * margin;
+      ball_collector_.collect (vertex, radius, ball_);
+      builder_.gatherVertices (vertex, ball_, radius, patch_, q);
+      return true;
+    }
     // The march on the unrefined mesh measures longer paths than on the refined patch
     // (first-order scheme, coarser faces); kGrowthSlack keeps every face the refined
     // front reaches before the stop below inside the patch.
@@ -258,7 +270,7 @@ GeodesicRingExtractor::compute (int vertex,
   out.original_patch_faces = patch_.original_faces;
   out.refinement_levels = patch_.refinement_levels;
 
-  if (patch_.refinement_levels == 0) {
+  if (patch_.refinement_levels == 0 && !s.euclidean_patch) {
     // The patch is a piece of the mesh: the field that grew it is the field (same
     // sources and scheme, and the march saw every face the patch holds).
     patch_.distance.resize (patch_.numVertices());
@@ -266,7 +278,7 @@ GeodesicRingExtractor::compute (int vertex,
       patch_.distance[i] = mesh_distance_[patch_.vertex_origin[i]];
   }
   else {
-    // --- fast marching on the refined patch: exact |x - v| in the star of the
+    // --- fast marching on the (refined) patch: exact |x - v| in the star of the
     // keypoint, stopped at d_K + l'_max -----------------------------------------------
     sources_.clear();
     source_values_.clear();

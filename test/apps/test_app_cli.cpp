@@ -370,6 +370,15 @@ TEST (AppCommandLine, RingFlagsChangeOnlyWhatIsGiven)
   EXPECT_EQ (rings.circular_contours, v1.circular_contours);
   EXPECT_EQ (rings.refinement_target, v1.refinement_target);
   EXPECT_EQ (parse ({"--ring-contours", "bezier"}, rings), std::optional<int> (2));
+  // The patch: v1's geodesic ball unless --ring-patch says otherwise.
+  EXPECT_FALSE (v1.euclidean_patch);
+  EXPECT_TRUE (geodesic::RingSettings().euclidean_patch);
+  rings = v1;
+  ASSERT_FALSE (parse ({"--ring-patch", "euclidean"}, rings));
+  EXPECT_TRUE (rings.euclidean_patch);
+  ASSERT_FALSE (parse ({"--ring-patch", "geodesic"}, rings));
+  EXPECT_FALSE (rings.euclidean_patch);
+  EXPECT_EQ (parse ({"--ring-patch", "kd-tree"}, rings), std::optional<int> (2));
 }
 
 TEST (AppCommandLine, PresetFirstThenTheFlagsGiven)
@@ -403,6 +412,7 @@ TEST (AppCommandLine, PresetFirstThenTheFlagsGiven)
   EXPECT_FALSE (r.rings.circular_contours);
   EXPECT_EQ (r.rings.refinement_target, 1.0);
   EXPECT_EQ (r.rings.refinement_grading, 0.25);
+  EXPECT_FALSE (r.rings.euclidean_patch);
   features::MCHMMSettings p;
   ASSERT_FALSE (parseDescriptor ({"--preset", "paper"}, p));
   EXPECT_EQ (p.rings.refinement, geodesic::PatchRefinement::Uniform);

@@ -263,67 +263,96 @@ makeHairpin (double b, double gap, double h)
   return hp;
 }
 
-TEST (GeodesicRings, PatchIsTheGeodesicBallOnAHairpin)
+TEST (GeodesicRings, NoShortcutThroughSpaceOnAHairpin)
 {
-  // Bend 0.6 d_K from the keypoint, sheet B 0.2 d_K under it: a Euclidean ball of d_K
-  // takes in B (reachable round the bend inside the ball), the geodesic ball does not,
-  // and the outer rings run round the bend onto B.
+  // Bend 0.6 d_K from the keypoint, sheet B 0.2 d_K under it. B's vertices right under
+  // the keypoint are 0.2-0.4 d_K away in space but >= 1.2 d_K along the surface. The
+  // Euclidean-ball patch takes them in (reachable round the bend inside the ball), the
+  // geodesic ball does not; either way the march measures along the surface, so they
+  // lie beyond every ring, the rings are the same, and the outer rings run round the
+  // bend onto B.
   const Hairpin hp = makeHairpin (0.6, 0.2, 0.025);
   const mesh::TriangleMesh& m = hp.mesh;
   ASSERT_EQ (m.numVertices(), static_cast<int> (hp.unrolled.size()));
-  RingSettings settings;
-  settings.support_radius = 1.0;
-  GeodesicRingExtractor extractor (m, settings);
   const int v = test::closestVertex (m, Eigen::Vector3d (0.0, 0.0, 0.1));
   ASSERT_LT (hp.unrolled[v].norm(), 1e-9);
-  KeypointRings kp;
-  ASSERT_TRUE (extractor.compute (v, Eigen::Vector3d::UnitZ(), kp)) << kp.reason;
-  EXPECT_EQ (kp.valid_rings, 15);
+  KeypointRings by_kind[2];
+  for (const bool euclidean : {true, false}) {
+    SCOPED_TRACE (euclidean ? "Euclidean ball" : "geodesic ball");
+    RingSettings settings;
+    settings.support_radius = 1.0;
+    settings.euclidean_patch = euclidean;
+    GeodesicRingExtractor extractor (m, settings);
+    KeypointRings& kp = by_kind[euclidean ? 1 : 0];
+    ASSERT_TRUE (extractor.compute (v, Eigen::Vector3d::UnitZ(), kp)) << kp.reason;
+    EXPECT_EQ (kp.valid_rings, 15);
 
-  const RefinedPatch& patch = extractor.lastPatch();
-  // B's vertices right under the keypoint: 0.2-0.4 d_K away in space, >= 1.2 d_K
-  // along the surface.
-  int under = 0;
-  for (int i = 0; i < patch.numVertices(); ++i) {
-    const int o = patch.vertex_origin[i];
-    if (o < 0)
-      continue;
-    EXPECT_LE (hp.unrolled[o].norm(), patch.patch_radius * (1.0 + 1e-9));
-    const Eigen::Vector3d& p = m.vertex (o);
-    under += p.z() < 0.0 && p.x() < 0.3 && std::abs (p.y()) < 0.3;
-  }
-  EXPECT_EQ (under, 0);
-  EXPECT_GT (patch.patch_radius, 1.0);
-
-  // Every sample at its geodesic radius in the unrolled plane (the plane test's
-  // bounds, method.md §4.6), the outer rings on both sheets.
-  double sum = 0.0, worst = 0.0;
-  int count = 0, on_b = 0;
-  for (const GeodesicRing& ring : kp.rings) {
-    EXPECT_TRUE (ring.closed);
-    for (const RingSample& smp : ring.samples) {
-      const Eigen::Vector3i& fv = m.face (smp.face);
-      const Eigen::Vector2d q = smp.barycentric[0] * hp.unrolled[fv[0]] +
-                                smp.barycentric[1] * hp.unrolled[fv[1]] +
-                                smp.barycentric[2] * hp.unrolled[fv[2]];
-      const double e = std::abs (q.norm() - ring.radius) / kp.support_radius;
-      sum += e;
-      worst = std::max (worst, e);
-      ++count;
-      on_b += smp.position.z() < -0.09;
+    const RefinedPatch& patch = extractor.lastPatch();
+    int under = 0;
+    for (int i = 0; i < patch.numVertices(); ++i) {
+      const int o = patch.vertex_origin[i];
+      if (o < 0)
+        continue;
+      const Eigen::Vector3d& p = m.vertex (o);
+      if (euclidean)
+        EXPECT_LE ((p - m.vertex (v)).norm(), patch.patch_radius * (1.0 + 1e-9));
+      else
+        EXPECT_LE (hp.unrolled[o].norm(), patch.patch_radius * (1.0 + 1e-9));
+      if (p.z() < 0.0 && p.x() < 0.3 && std::abs (p.y()) < 0.3) {
+        ++under;
+        EXPECT_GT (patch.distance[i], settings.support_radius) << "vertex " << o;
+      }
     }
+    if (euclidean)
+      EXPECT_GT (under, 0);
+    else
+      EXPECT_EQ (under, 0);
+    EXPECT_GT (patch.patch_radius, 1.0);
+
+    // Every sample at its geodesic radius in the unrolled plane (the plane test's
+    // bounds, method.md §4.6), the outer rings on both sheets.
+    double sum = 0.0, worst = 0.0;
+    int count = 0, on_b = 0;
+    for (const GeodesicRing& ring : kp.rings) {
+      EXPECT_TRUE (ring.closed);
+      for (const RingSample& smp : ring.samples) {
+        const Eigen::Vector3i& fv = m.face (smp.face);
+        const Eigen::Vector2d q = smp.barycentric[0] * hp.unrolled[fv[0]] +
+                                  smp.barycentric[1] * hp.unrolled[fv[1]] +
+                                  smp.barycentric[2] * hp.unrolled[fv[2]];
+        const double e = std::abs (q.norm() - ring.radius) / kp.support_radius;
+        sum += e;
+        worst = std::max (worst, e);
+        ++count;
+        on_b += smp.position.z() < -0.09;
+      }
+    }
+    std::printf ("[ hairpin ] %s ball: patch %d -> %d faces (%d levels), mean radial "
+                 "error %.4f%% of d_K, max %.4f%%, %d samples on sheet B\n",
+                 euclidean ? "Euclidean" : "geodesic",
+                 kp.original_patch_faces,
+                 kp.patch_faces,
+                 kp.refinement_levels,
+                 100.0 * sum / count,
+                 100.0 * worst,
+                 on_b);
+    EXPECT_LT (sum / count, 0.005);
+    EXPECT_LT (worst, 0.015);
+    EXPECT_GT (on_b, 0);
   }
-  std::printf ("[ hairpin ] patch %d -> %d faces (%d levels), mean radial error %.4f%% "
-               "of d_K, max %.4f%%, %d samples on sheet B\n",
-               kp.original_patch_faces,
-               kp.patch_faces,
-               kp.refinement_levels,
-               100.0 * sum / count,
-               100.0 * worst,
-               on_b);
-  EXPECT_LT (sum / count, 0.005);
-  EXPECT_LT (worst, 0.015);
-  EXPECT_GT (on_b, 0);
+  // The same rings from both patches.
+  ASSERT_EQ (by_kind[0].rings.size(), by_kind[1].rings.size());
+  double largest = 0.0;
+  for (std::size_t r = 0; r < by_kind[0].rings.size(); ++r) {
+    const GeodesicRing &g = by_kind[0].rings[r], &e = by_kind[1].rings[r];
+    ASSERT_EQ (g.samples.size(), e.samples.size());
+    for (std::size_t t = 0; t < g.samples.size(); ++t)
+      largest =
+          std::max (largest, (g.samples[t].position - e.samples[t].position).norm());
+  }
+  std::printf ("[ hairpin ] largest sample difference between the patches %.3g d_K\n",
+               largest);
+  EXPECT_LT (largest, 1e-9);
 }
 
 TEST (GeodesicRings, SphereRingRadiiMatchGreatCircleDistance)

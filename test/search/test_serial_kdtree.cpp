@@ -75,8 +75,9 @@ TEST (SerialKdTree, MatchesBruteForceAndPclTree)
     // Bounded: the nearest max_nn of them.
     const int bounded = tree.radiusSearch (q, r, idx, d2, 1);
     EXPECT_EQ (bounded, std::min<long> (1, inside));
-    if (bounded == 1)
+    if (bounded == 1) {
       EXPECT_FLOAT_EQ (d2[0], all[0]);
+    }
   }
 }
 

@@ -2,6 +2,7 @@
 
 #include <pcl_mchmm/geodesic/fast_marching.h>
 #include <pcl_mchmm/geodesic/refined_patch.h>
+#include <pcl_mchmm/mesh/neighborhood.h>
 #include <pcl_mchmm/mesh/triangle_mesh.h>
 
 #include <Eigen/Core>
@@ -46,6 +47,16 @@ struct RingSettings {
   /// d_K as a fraction of the bounding-box diagonal D, used when support_radius <= 0
   /// (default 0.05, paper).
   double support_ratio = 0.05;
+  /// How the patch is gathered (default true): the faces of the connected Euclidean
+  /// ball of d_K + 2 l_max around the keypoint (every geodesic shorter than the radius
+  /// stays inside it, so the march finds the same distances within the rings), or,
+  /// when false, the geodesic ball of a first fast march on the mesh (1.05 d_K + 2
+  /// l_max; the paper and v1 presets, registration and recognition). The Euclidean
+  /// ball also takes in the other sheet of a fold joined inside it (david0: 16% more
+  /// faces) but skips a march that took a third of the rings' time; with uniform
+  /// refinement, whose face budget both sheets then share, it changed v1's results
+  /// (docs/results.md, "Sixth session").
+  bool euclidean_patch = true;
   /// How the patch is refined (default PatchRefinement::Graded).
   PatchRefinement refinement = PatchRefinement::Graded;
   /// Longest edge of the refined patch, in ring spacings d_K / K (default 1.5;
@@ -153,13 +164,14 @@ struct KeypointRings {
   int refinement_levels = 0;
 };
 
-/** \brief Geodesic rings of keypoints (method.md §4.3-4.5): local patch (the geodesic
- * ball of radius 1.05 d_K + 2 l_max grown by fast marching on the mesh, l_max the
- * longer of the keypoint's edges and the mean edge), 1->4 refinement until the patch's
- * `refinement_quantile` edge length is <= refinement_target d_K / K (at most
- * max_refinement_levels and max_patch_faces), KS98 fast marching on the refined patch
- * from the keypoint (exact values in its star) stopped at d_K + min(l'_max, 2 l'_ref)
- * (an unrefined patch keeps the field that grew it), iso-contours at d_r = r d_K / K
+/** \brief Geodesic rings of keypoints (method.md §4.3-4.5): local patch (the connected
+ * Euclidean ball of radius d_K + 2 l_max, or the geodesic ball of 1.05 d_K + 2 l_max
+ * grown by fast marching on the mesh, RingSettings::euclidean_patch; l_max the longer
+ * of the keypoint's edges and the mean edge), graded or uniform refinement
+ * (RingSettings::refinement, at most max_refinement_levels and max_patch_faces), KS98
+ * fast marching on the refined patch from the keypoint (exact values in its star)
+ * stopped at d_K + min(l'_max, 2 l'_ref) (an unrefined geodesic ball keeps the field
+ * that grew it), iso-contours at d_r = r d_K / K
  * oriented by rule (*) (clockwise about the outward normal), components chained
  * clockwise starting at the crossing whose polar angle is closest to 0 from below, and
  * equal-arc-length resampling to T samples.
@@ -244,13 +256,15 @@ private:
   const mesh::TriangleMesh* mesh_;
   RingSettings settings_;
   PatchBuilder builder_;
+  mesh::EuclideanBallCollector ball_collector_; ///< gathers a Euclidean-ball patch
   FastMarching fmm_;
   RefinedPatch patch_;
   // Scratch buffers (capacity kept between keypoints).
+  std::vector<int> ball_;
   std::vector<int> sources_;
   std::vector<double> source_values_;
   std::vector<double>
-      mesh_distance_; ///< the march that grows the patch, per mesh vertex
+      mesh_distance_; ///< the march that grows a geodesic-ball patch, per mesh vertex
   std::vector<std::vector<int>> level_faces_; ///< crossing faces per level
   // Per patch edge, valid when the matching stamp equals stamp_ (one stamp per level,
   // no clearing):

@@ -1,7 +1,8 @@
 // mchmm_match: matches two signature files written by mchmm_describe; writes the
 // correspondences (CSV or JSON) and, given the keypoint clouds, the rigid RANSAC pose.
 #include <pcl_mchmm/common/atomic_write.h>
-#include <pcl_mchmm/features/mchmm_signature.h>
+#include <pcl_mchmm/io/checked_io.h>
+#include <pcl_mchmm/point_types.h>
 #include <pcl_mchmm/registration/correspondence_estimation_mchmm.h>
 #include <pcl_mchmm/registration/correspondence_rejection_one_to_one_assignment.h>
 #include <pcl_mchmm/registration/correspondence_rejection_rigid_ransac.h>
@@ -26,8 +27,12 @@ typename pcl::PointCloud<PointT>::Ptr
 loadCloud (const std::string& path, const char* what)
 {
   auto cloud = pcl::make_shared<pcl::PointCloud<PointT>>();
-  if (pcl::io::loadPCDFile (path, *cloud) != 0 || cloud->empty()) {
-    pcl::console::print_error ("error: %s: cannot read %s\n", path.c_str(), what);
+  std::string why;
+  if (!io::loadPCDFileWithEveryField (path, *cloud, &why) || cloud->empty()) {
+    pcl::console::print_error ("error: %s: cannot read %s%s\n",
+                               path.c_str(),
+                               what,
+                               why.empty() ? "" : (" (" + why + ")").c_str());
     return nullptr;
   }
   return cloud;

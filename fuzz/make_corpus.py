@@ -205,34 +205,55 @@ regression("conf", "quaternion_zero.conf", "bmesh a.ply 0 0 0 0 0 0 0\n")
 regression("conf", "truncated_line.conf", "bmesh a.ply 1 2 3 0 0\n")
 
 # --- signature cache PCD ---------------------------------------------------------------
-N, D, T, K = 6, 4, 150, 15
+# The layout of MCHMMSignature: arrays sized for D_MAX = 5 features, the D = num_features
+# values packed at the front (stride D), NaN after them.
+N, D, D_MAX, T, K = 6, 4, 5, 150, 15
 SIG_FIELDS = (["mchmm_transition", "mchmm_mean", "mchmm_variance", "mchmm_self_score",
-               "mchmm_num_rings", "mchmm_observations"],
-              [4] * 6, ["F"] * 6, [N * N, N * D, N * D, 2, 1, K * T * D])
+               "mchmm_num_rings", "mchmm_num_features", "mchmm_observations"],
+              [4] * 7, ["F"] * 7, [N * N, N * D_MAX, N * D_MAX, 2, 1, 1, K * T * D_MAX])
+# The 4-feature layout of earlier versions (no num_features), which must be refused.
+OLD_SIG_FIELDS = (["mchmm_transition", "mchmm_mean", "mchmm_variance", "mchmm_self_score",
+                   "mchmm_num_rings", "mchmm_observations"],
+                  [4] * 6, ["F"] * 6, [N * N, N * D, N * D, 2, 1, K * T * D])
 
 
-def signature(num_rings=1.0, observation=0.0, self_score=(0.0, 0.0)):
-    values = [1.0 / N] * (N * N) + [0.1 * (i % 7) for i in range(N * D)] + [1.0] * (N * D)
-    values += list(self_score) + [num_rings]
+def signature(num_rings=1.0, observation=0.0, self_score=(0.0, 0.0), num_features=float(D)):
+    pad = [math.nan] * (N * (D_MAX - D))
+    values = [1.0 / N] * (N * N) + [0.1 * (i % 7) for i in range(N * D)] + pad
+    values += [1.0] * (N * D) + pad
+    values += list(self_score) + [num_rings, num_features]
     rings = int(num_rings) if math.isfinite(num_rings) and 0 < num_rings <= K else 1
     for r in range(K):
         for t in range(T):
             for d in range(D):
                 values.append(observation + 0.01 * ((t + d) % 9) if r < rings else math.nan)
+    values += [math.nan] * (K * T * (D_MAX - D))
     return struct.pack("<%df" % len(values), *values)
 
 
-def signature_pcd(*sigs):
-    return pcd_header(*SIG_FIELDS, len(sigs), 1, "binary").encode() + b"".join(sigs)
+def old_signature():
+    values = [1.0 / N] * (N * N) + [0.1 * (i % 7) for i in range(N * D)] + [1.0] * (N * D)
+    values += [0.0, 0.0, 1.0] + [0.01 * (i % 9) for i in range(T * D)]
+    values += [math.nan] * ((K - 1) * T * D)
+    return struct.pack("<%df" % len(values), *values)
+
+
+def signature_pcd(*sigs, fields=SIG_FIELDS):
+    return pcd_header(*fields, len(sigs), 1, "binary").encode() + b"".join(sigs)
 
 
 seed("signature", "one_valid.pcd", signature_pcd(signature()))
 for name, rings in [("nan", math.nan), ("inf", math.inf), ("1e30", 1e30), ("minus_1e30", -1e30),
                     ("15_5", 15.5), ("16", 16.0)]:
     regression("signature", "num_rings_%s.pcd" % name, signature_pcd(signature(num_rings=rings)))
+for name, features in [("nan", math.nan), ("0", 0.0), ("6", 6.0), ("4_5", 4.5)]:
+    regression("signature", "num_features_%s.pcd" % name,
+               signature_pcd(signature(num_features=features)))
 regression("signature", "observation_nan.pcd", signature_pcd(signature(observation=math.nan)))
 regression("signature", "self_score_inf.pcd",
            signature_pcd(signature(self_score=(math.inf, 0.0))))
+regression("signature", "old_layout_4_features.pcd",
+           signature_pcd(old_signature(), fields=OLD_SIG_FIELDS))
 
 # --- scene JSON ------------------------------------------------------------------------
 POSE = [1, 0, 0, 10, 0, 1, 0, 20, 0, 0, 1, 30, 0, 0, 0, 1]

@@ -285,7 +285,7 @@ addPresetOptions (CommandLine& cli,
       po::value<std::string>()->value_name ("LIST")->default_value (
           geodesic::toString (rows)),
       ("observation rows, comma-separated from " + geodesic::observationNames() +
-       " (signatures need 4)")
+       " (signatures hold 1 to 5)")
           .c_str());
   cli.addCheck (
       [apply_preset] (const po::variables_map& vm) {

@@ -23,14 +23,14 @@ POINT_CLOUD_REGISTER_POINT_STRUCT (
     (float[pcl_mchmm::MCHMM_NUM_STATES * pcl_mchmm::MCHMM_NUM_STATES],
      transition,
      mchmm_transition) (
-        float[pcl_mchmm::MCHMM_NUM_STATES * pcl_mchmm::MCHMM_FEATURE_DIM],
+        float[pcl_mchmm::MCHMM_NUM_STATES * pcl_mchmm::MCHMM_MAX_FEATURE_DIM],
         mean,
-        mchmm_mean) (float[pcl_mchmm::MCHMM_NUM_STATES * pcl_mchmm::MCHMM_FEATURE_DIM],
-                     variance,
-                     mchmm_variance) (float[2], self_score, mchmm_self_score) (
-        float, num_rings, mchmm_num_rings) (float[pcl_mchmm::MCHMM_OBSERVATION_FLOATS],
-                                            observations,
-                                            mchmm_observations))
+        mchmm_mean) (
+        float[pcl_mchmm::MCHMM_NUM_STATES * pcl_mchmm::MCHMM_MAX_FEATURE_DIM],
+        variance,
+        mchmm_variance) (float[2], self_score, mchmm_self_score) (
+        float, num_rings, mchmm_num_rings) (float, num_features, mchmm_num_features) (
+        float[pcl_mchmm::MCHMM_OBSERVATION_FLOATS], observations, mchmm_observations))
 
 namespace pcl {
 /** \brief Without this specialisation PCL's default representation would use only the

@@ -224,11 +224,11 @@ public:
     out->self_score[0].assign (n, 0.f);
     out->self_score[1].assign (n, 0.f);
     // Through the shipped signature (float-rounded), as a user of the library gets it;
-    // experimental sizes the signature cannot hold (other than N = 6, D = 4) are scored
-    // in double precision.
+    // experimental sizes the signature cannot hold (other than N = 6, D <= 5) are
+    // scored in double precision.
     const bool fits_signature =
         settings_.hmm.num_states == MCHMM_NUM_STATES &&
-        static_cast<int> (settings_.observations.rows.size()) == MCHMM_FEATURE_DIM;
+        static_cast<int> (settings_.observations.rows.size()) <= MCHMM_MAX_FEATURE_DIM;
     for (std::size_t i = 0; i < n; ++i) {
       if (!descriptions[i].valid)
         continue;

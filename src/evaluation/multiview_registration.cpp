@@ -182,7 +182,7 @@ loadCached (const std::string& dir,
   int id;
   while (side >> id)
     ids.push_back (id);
-  if (!io::loadPCDFileChecked (base + ".pcd", out) || out.size() != ids.size())
+  if (!io::loadPCDFileWithEveryField (base + ".pcd", out) || out.size() != ids.size())
     return false;
   for (int v : ids)
     if (v < 0 || v >= view.mesh->numVertices())

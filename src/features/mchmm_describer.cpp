@@ -42,6 +42,12 @@ fail (std::string* error, const std::string& message)
 //    follows the pose of the neighbourhood. [si, slope, rslope, nd] was the first
 //    choice; pdir in place of rslope was better on clean TOSCA (0.719 vs 0.709), under
 //    noise (0.828 vs 0.816) and on all three held-out noise levels;
+//  - a fifth row, dsi (d si / ds along the ring, also chiral), with the tangent chord
+//    of 2 ring spacings: clean TOSCA mean P@1 over four seeds 0.765 against 0.741
+//    (P@15 0.981 / 0.980), noise 0.840 against 0.836, the held-out models 0.990 /
+//    0.823 / 0.542 against 0.984 / 0.827 / 0.551. Every other fifth row measured (er,
+//    el, bv, pcos, rho, si2, rslope) lost on clean TOSCA, and dsi in place of a row
+//    gained less (0.752 at most); a chord of 2 spacings alone lost (0.731);
 //  - rings and observations on a Taubin-smoothed copy, smoothing length 8 ring
 //    spacings: under noise fast marching measures zig-zag paths and the shape index
 //    is noise;
@@ -71,7 +77,9 @@ MCHMMSettings::MCHMMSettings()
   observations.rows = {geodesic::Observation::ShapeIndex,
                        geodesic::Observation::Slope,
                        geodesic::Observation::PrincipalAngle,
-                       geodesic::Observation::NormalDisplacement};
+                       geodesic::Observation::NormalDisplacement,
+                       geodesic::Observation::ShapeIndexSlope};
+  observations.tangent_span = 2.0;
 }
 
 MCHMMSettings
@@ -82,6 +90,9 @@ MCHMMSettings::paper()
                          geodesic::Observation::Height,
                          geodesic::Observation::Saliency,
                          geodesic::Observation::NormalDisplacement};
+  // The first wave's chord (used only when --observations adds a chiral row to this
+  // preset, as the ablation rows of docs/results.md do).
+  s.observations.tangent_span = 1.0;
   s.curvature.radius_factor = 4.0;
   s.curvature_radius_ratio = 0.0;
   s.smoothing_scale = 0.0;

@@ -9,7 +9,6 @@ namespace pcl_mchmm {
 namespace {
 
 constexpr int N = MCHMM_NUM_STATES;
-constexpr int D = MCHMM_FEATURE_DIM;
 constexpr int T = MCHMM_RING_SAMPLES;
 
 } // namespace
@@ -22,6 +21,7 @@ setInvalid (MCHMMSignature& signature)
              data + MCHMMSignature::descriptorSize(),
              std::numeric_limits<float>::quiet_NaN());
   signature.num_rings = 0.f;
+  signature.num_features = 0.f;
 }
 
 bool
@@ -29,9 +29,11 @@ isValid (const MCHMMSignature& signature)
 {
   // num_rings comes from a file too: a NaN, an infinity or 1e30 must not reach the
   // int cast in fromSignature (undefined behaviour, then a huge resize).
-  const float rings = signature.num_rings;
+  const float rings = signature.num_rings, features = signature.num_features;
   return rings >= 1.f && rings <= static_cast<float> (MCHMM_MAX_RINGS) &&
-         rings == std::floor (rings) && std::isfinite (signature.transition[0]);
+         rings == std::floor (rings) && features >= 1.f &&
+         features <= static_cast<float> (MCHMM_MAX_FEATURE_DIM) &&
+         features == std::floor (features) && std::isfinite (signature.transition[0]);
 }
 
 bool
@@ -42,6 +44,7 @@ fromSignature (const MCHMMSignature& signature,
   observations.clear();
   if (!isValid (signature))
     return false;
+  const int D = static_cast<int> (signature.num_features); // in range: isValid
   Eigen::MatrixXd A (N, N), mu (N, D), var (N, D);
   for (int i = 0; i < N; ++i) {
     for (int j = 0; j < N; ++j)
@@ -78,8 +81,10 @@ toSignature (const hmm::CircularGaussianHMM& model,
              MCHMMSignature& signature)
 {
   setInvalid (signature);
-  if (!model.isValid() || model.numStates() != N || model.dimension() != D ||
-      observations.empty() || static_cast<int> (observations.size()) > MCHMM_MAX_RINGS)
+  const int D = model.dimension();
+  if (!model.isValid() || model.numStates() != N || D < 1 ||
+      D > MCHMM_MAX_FEATURE_DIM || observations.empty() ||
+      static_cast<int> (observations.size()) > MCHMM_MAX_RINGS)
     return false;
   for (const auto& ring : observations)
     if (ring.rows() != D || ring.cols() != T)
@@ -98,6 +103,7 @@ toSignature (const hmm::CircularGaussianHMM& model,
         signature.observations[(r * T + t) * D + d] =
             static_cast<float> (observations[r](d, t));
   signature.num_rings = static_cast<float> (observations.size());
+  signature.num_features = static_cast<float> (D);
   // Placeholders until the scores below exist (fromSignature rejects non-finite ones).
   signature.self_score[0] = signature.self_score[1] = 0.f;
   // Self scores from the rounded copy: identical whether the signature comes from

@@ -88,8 +88,12 @@ logLikelihoodDispatch (const CircularGaussianHMM& model,
 {
   if (!model.isValid())
     return kNegInf;
-  if (detail::useFixedKernel (model))
+  switch (detail::fixedKernelDimension (model)) {
+  case 4:
     return logLikelihoodImpl<6, 4> (model, begin, end, normalized);
+  case 5:
+    return logLikelihoodImpl<6, 5> (model, begin, end, normalized);
+  }
   return logLikelihoodImpl<Eigen::Dynamic, Eigen::Dynamic> (
       model, begin, end, normalized);
 }
@@ -389,8 +393,12 @@ computePosteriors (const CircularGaussianHMM& model,
 {
   if (!model.isValid() || !ringUsable (ring, model.dimension()))
     return false;
-  if (detail::useFixedKernel (model))
+  switch (detail::fixedKernelDimension (model)) {
+  case 4:
     return posteriorsImpl<6, 4> (model, ring, out);
+  case 5:
+    return posteriorsImpl<6, 5> (model, ring, out);
+  }
   return posteriorsImpl<Eigen::Dynamic, Eigen::Dynamic> (model, ring, out);
 }
 
@@ -413,8 +421,12 @@ computeSufficientStatistics (const CircularGaussianHMM& model,
   }
   if (usable.empty())
     return false;
-  if (detail::useFixedKernel (model))
+  switch (detail::fixedKernelDimension (model)) {
+  case 4:
     return statisticsImpl<6, 4> (model, usable, total, stats);
+  case 5:
+    return statisticsImpl<6, 5> (model, usable, total, stats);
+  }
   return statisticsImpl<Eigen::Dynamic, Eigen::Dynamic> (model, usable, total, stats);
 }
 

@@ -487,8 +487,9 @@ fitImpl (const TrainingData& data,
     KMeansResult clustering;
     for (int k = 0; k < settings.kmeans_restarts; ++k) {
       KMeansResult candidate =
-          data.dim == 4 ? kmeansOnce<4> (z, n, settings.kmeans_max_iterations, rng)
-                        : kmeansOnce<0> (z, n, settings.kmeans_max_iterations, rng);
+          data.dim == 4   ? kmeansOnce<4> (z, n, settings.kmeans_max_iterations, rng)
+          : data.dim == 5 ? kmeansOnce<5> (z, n, settings.kmeans_max_iterations, rng)
+                          : kmeansOnce<0> (z, n, settings.kmeans_max_iterations, rng);
       if (candidate.inertia < clustering.inertia)
         clustering = std::move (candidate);
     }
@@ -545,6 +546,8 @@ fitCircularHMM (const MultiSequence& rings,
   }
   if (settings.num_states == 6 && data.dim == 4)
     return fitImpl<6, 4> (data, settings, model, rep);
+  if (settings.num_states == 6 && data.dim == 5)
+    return fitImpl<6, 5> (data, settings, model, rep);
   return fitImpl<Eigen::Dynamic, Eigen::Dynamic> (data, settings, model, rep);
 }
 

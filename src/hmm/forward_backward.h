@@ -716,16 +716,18 @@ transpose4x4Avx2 (__m256d& r0, __m256d& r1, __m256d& r2, __m256d& r3)
   r3 = _mm256_permute2f128_pd (t1, t3, 0x31);
 }
 
-/** The log-emissions of ForwardBackwardKernel::computeEmissions for N = 6, D = 4 with
- * AVX2 + FMA, four time steps per iteration: ℓ_t(j) = log_norm_j + Σ_d (o_td - μ_jd)²
- * h_jd, m_t = max_j ℓ_t(j), b(j, t) = ℓ_t(j) - m_t (before the exp). The four
- * observations are transposed so that each lane is one time step (no horizontal sums);
- * the scalar loop of the portable path did 24 dependent updates per step. mu, h: 6 x 4
- * column-major; obs: 4 x T column-major; b: 6 x T column-major. Time steps past the
+/** The log-emissions of ForwardBackwardKernel::computeEmissions for N = 6 states and
+ * D = 4 or 5 features with AVX2 + FMA, four time steps per iteration: ℓ_t(j) =
+ * log_norm_j + Σ_d (o_td - μ_jd)² h_jd, m_t = max_j ℓ_t(j), b(j, t) = ℓ_t(j) - m_t
+ * (before the exp). The observations are transposed so that each lane is one time step
+ * (no horizontal sums; D = 4 by a 4 x 4 transpose, D = 5 by strided loads); the scalar
+ * loop of the portable path did 6 D dependent updates per step. mu, h: 6 x D
+ * column-major; obs: D x T column-major; b: 6 x T column-major. Time steps past the
  * last multiple of 4 are left to the caller. Returns false if some m_t is not finite
  * (an impossible ring; the values are then meaningless). */
+template <int D>
 __attribute__ ((target ("avx2,fma"))) inline bool
-logEmissionsSixByFourAvx2 (const double* mu,
+logEmissionsSixStatesAvx2 (const double* mu,
                            const double* h,
                            const double* log_norm,
                            const double* obs,
@@ -733,18 +735,28 @@ logEmissionsSixByFourAvx2 (const double* mu,
                            double* b,
                            double* m)
 {
+  static_assert (D == 4 || D == 5, "written for 4 or 5 features");
   bool ok = true;
   for (int t = 0; t + 4 <= T; t += 4) {
-    __m256d x[4];
-    for (int i = 0; i < 4; ++i)
-      x[i] = _mm256_loadu_pd (obs + 4 * (t + i));
-    transpose4x4Avx2 (x[0], x[1], x[2], x[3]); // x[d]: feature d at t..t+3
+    __m256d x[D]; // x[d]: feature d at t..t+3
+    if constexpr (D == 4) {
+      for (int i = 0; i < 4; ++i)
+        x[i] = _mm256_loadu_pd (obs + 4 * (t + i));
+      transpose4x4Avx2 (x[0], x[1], x[2], x[3]);
+    }
+    else {
+      for (int d = 0; d < D; ++d)
+        x[d] = _mm256_set_pd (obs[D * (t + 3) + d],
+                              obs[D * (t + 2) + d],
+                              obs[D * (t + 1) + d],
+                              obs[D * t + d]);
+    }
     __m256d ell[6];
 #pragma GCC unroll 6
     for (int j = 0; j < 6; ++j) {
       __m256d acc = _mm256_set1_pd (log_norm[j]);
-#pragma GCC unroll 4
-      for (int d = 0; d < 4; ++d) {
+#pragma GCC unroll 5
+      for (int d = 0; d < D; ++d) {
         const __m256d diff = _mm256_sub_pd (x[d], _mm256_set1_pd (mu[6 * d + j]));
         acc = _mm256_fmadd_pd (
             _mm256_mul_pd (diff, diff), _mm256_set1_pd (h[6 * d + j]), acc);
@@ -856,15 +868,17 @@ public:
     emissions_ok_ = true;
     int t_begin = 0;
 #ifdef PCL_MCHMM_AVX2_DISPATCH
-    if (N == 6 && D == 4 && use_avx2_) {
-      emissions_ok_ = logEmissionsSixByFourAvx2 (mu_.data(),
-                                                 half_inv_var_.data(),
-                                                 log_norm_.data(),
-                                                 ring.data(),
-                                                 T,
-                                                 b_.data(),
-                                                 m_.data());
-      t_begin = T - T % 4;
+    if constexpr (N == 6 && (D == 4 || D == 5)) {
+      if (use_avx2_) {
+        emissions_ok_ = logEmissionsSixStatesAvx2<D> (mu_.data(),
+                                                      half_inv_var_.data(),
+                                                      log_norm_.data(),
+                                                      ring.data(),
+                                                      T,
+                                                      b_.data(),
+                                                      m_.data());
+        t_begin = T - T % 4;
+      }
     }
 #endif
     for (int t = t_begin; t < T; ++t) {
@@ -1165,11 +1179,15 @@ runEStep (ForwardBackwardKernel<N, D>& kernel,
   return true;
 }
 
-/** True when the model has the default size served by the fixed-size kernel. */
-inline bool
-useFixedKernel (const CircularGaussianHMM& model)
+/** The fixed-size kernel that serves the model's size: 4 for N = 6, D = 4 (the
+ * signature's size, AVX2 emissions), 5 for N = 6, D = 5 (a fifth observation row: the
+ * AVX2 forward and backward passes, fixed-size emissions), 0 for the dynamic kernel. */
+inline int
+fixedKernelDimension (const CircularGaussianHMM& model)
 {
-  return model.numStates() == 6 && model.dimension() == 4;
+  if (model.numStates() != 6)
+    return 0;
+  return model.dimension() == 4 || model.dimension() == 5 ? model.dimension() : 0;
 }
 
 } // namespace detail

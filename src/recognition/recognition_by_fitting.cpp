@@ -815,8 +815,10 @@ RecognitionByFitting::loadModel (const std::string& name,
       return fail (error, "loadModel: invalid keypoint in " + path + ".keypoints.pcd");
   if (descriptor_ == DescriptorType::MCHMM) {
     pcl::PointCloud<MCHMMSignature> sig;
-    if (!io::loadPCDFileChecked (path, sig) || sig.size() != kp.size())
-      return fail (error, "loadModel: cannot read " + path);
+    std::string why;
+    if (!io::loadPCDFileWithEveryField (path, sig, &why) || sig.size() != kp.size())
+      return fail (error,
+                   "loadModel: cannot read " + path + (why.empty() ? "" : ": " + why));
     for (std::size_t i = 0; i < sig.size(); ++i) {
       features::KeypointDescription d;
       d.vertex = static_cast<int> (kp[i].intensity);

@@ -73,7 +73,7 @@ spreadVertices (int count, int stride)
 
 TEST (MCHMMSignature, RegisteredWithPCLAndLosslessThroughPCD)
 {
-  EXPECT_EQ (pcl::getFields<MCHMMSignature>().size(), 6u);
+  EXPECT_EQ (pcl::getFields<MCHMMSignature>().size(), 7u);
   pcl::DefaultPointRepresentation<MCHMMSignature> representation;
   EXPECT_EQ (representation.getNumberOfDimensions(), MCHMMSignature::descriptorSize());
 
@@ -603,7 +603,8 @@ TEST (MCHMMSettings, Presets)
   EXPECT_TRUE (s.observations.usesSaliency());
   ASSERT_TRUE (features::MCHMMSettings::fromPreset ("default", s));
   // The documented v2 default (README, docs/results.md).
-  EXPECT_EQ (geodesic::toString (s.observations.rows), "si,slope,pdir,nd");
+  EXPECT_EQ (geodesic::toString (s.observations.rows), "si,slope,pdir,nd,dsi");
+  EXPECT_EQ (s.observations.tangent_span, 2.0);
   EXPECT_EQ (s.smoothing_scale, 8.0);
   EXPECT_EQ (s.curvature_radius_ratio, 0.2);
   EXPECT_EQ (s.hmm.kmeans_restarts, 1);

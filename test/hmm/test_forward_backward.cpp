@@ -153,6 +153,56 @@ TEST (CircularForwardBackward, Avx2KernelsAgreeWithThePortableOnes)
   EXPECT_EQ (compared, 30);
 }
 
+TEST (CircularForwardBackward, SixByFiveKernelAgreesWithTheLogDomainOracle)
+{
+  // N = 6, D = 5 (the default's five observation rows) runs the fixed-size kernel with
+  // the AVX2 emissions, forward and backward passes. Likelihood and posteriors against
+  // the log-domain oracle, the dynamic kernel and the portable fixed-size one.
+  int compared = 0;
+  for (int seed = 0; seed < 4; ++seed)
+    for (int T : {1, 37, 150}) {
+      const CircularGaussianHMM m = randomModel (6, 5, 500 + seed);
+      const Ring ring = seed % 2 == 0 ? m.sample (1, T, 3 + seed).front()
+                                      : randomRing (5, T, seed, 8.0);
+      const LogDomainResult oracle = logDomainForwardBackward (m, ring);
+      EXPECT_NEAR (m.logLikelihood (ring),
+                   oracle.log_likelihood,
+                   1e-12 * std::abs (oracle.log_likelihood))
+          << "seed " << seed << " T " << T;
+      RingPosteriors p;
+      ASSERT_TRUE (computePosteriors (m, ring, p));
+      // The oracle's absolute log rounding (~eps |log P|) becomes a relative error of
+      // γ.
+      EXPECT_LT ((p.gamma - oracle.gamma).cwiseAbs().maxCoeff(),
+                 1e-14 * std::max (1.0, std::abs (oracle.log_likelihood)) + 1e-12);
+      detail::ForwardBackwardKernel<Eigen::Dynamic, Eigen::Dynamic> dynamic;
+      dynamic.setUseAvx2 (false);
+      dynamic.setModel (m);
+      dynamic.computeEmissions (ring);
+      const double l_dynamic = dynamic.forward (T, false);
+      EXPECT_NEAR (m.logLikelihood (ring), l_dynamic, 1e-12 * std::abs (l_dynamic));
+      if (detail::cpuHasAvx2Fma()) {
+        // The AVX2 emissions (strided loads for D = 5) against the portable ones.
+        detail::ForwardBackwardKernel<6, 5> portable, avx2;
+        portable.setUseAvx2 (false);
+        portable.setModel (m);
+        avx2.setModel (m);
+        portable.computeEmissions (ring);
+        avx2.computeEmissions (ring);
+        const double l_portable = portable.forward (T, true);
+        EXPECT_NEAR (avx2.forward (T, true), l_portable, 1e-12 * std::abs (l_portable));
+        Eigen::MatrixXd g_portable (6, T), g_avx2 (6, T);
+        Eigen::Matrix<double, 6, 6> xi_portable = Eigen::Matrix<double, 6, 6>::Zero(),
+                                    xi_avx2 = Eigen::Matrix<double, 6, 6>::Zero();
+        portable.backward (T, g_portable, xi_portable, nullptr);
+        avx2.backward (T, g_avx2, xi_avx2, nullptr);
+        EXPECT_LT ((g_avx2 - g_portable).cwiseAbs().maxCoeff(), 1e-12);
+      }
+      ++compared;
+    }
+  EXPECT_EQ (compared, 12);
+}
+
 TEST (CircularForwardBackward, PairedForwardIsBitIdenticalToTwoSingleOnes)
 {
   // The AVX2 pair kernel and, where the CPU has it, the AVX-512 one against two

@@ -351,8 +351,13 @@ TEST (HostileSignature, NonFiniteOrOutOfRangeNumRingsIsInvalid)
                            "num_rings_minus_1e30.pcd",
                            "num_rings_15_5.pcd",
                            "num_rings_16.pcd",
+                           "num_features_nan.pcd",
+                           "num_features_0.pcd",
+                           "num_features_6.pcd",
+                           "num_features_4_5.pcd",
                            "observation_nan.pcd",
-                           "self_score_inf.pcd"}) {
+                           "self_score_inf.pcd",
+                           "old_layout_4_features.pcd"}) {
     pcl::PointCloud<MCHMMSignature> sig;
     std::string error;
     ASSERT_TRUE (io::loadPCDFileChecked (
@@ -371,6 +376,20 @@ TEST (HostileSignature, NonFiniteOrOutOfRangeNumRingsIsInvalid)
   hmm::MultiSequence observations;
   EXPECT_TRUE (fromSignature (valid[0], model, observations));
   EXPECT_EQ (observations.size(), 1u);
+  EXPECT_EQ (model.dimension(), 4);
+  // The layout of earlier versions (4 features, no num_features) is refused by the
+  // loader the apps use, naming the field, instead of loading as zeros.
+  std::string error;
+  pcl::PointCloud<MCHMMSignature> old;
+  EXPECT_FALSE (io::loadPCDFileWithEveryField (
+      fuzzCorpus ("regression", "signature", "old_layout_4_features.pcd"),
+      old,
+      &error));
+  EXPECT_NE (error.find ("mchmm_mean"), std::string::npos) << error;
+  EXPECT_TRUE (old.empty());
+  EXPECT_TRUE (io::loadPCDFileWithEveryField (
+      fuzzCorpus ("corpus", "signature", "one_valid.pcd"), valid, &error))
+      << error;
 }
 
 // --- Stanford .conf

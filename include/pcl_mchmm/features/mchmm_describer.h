@@ -31,7 +31,8 @@ constexpr double kMinSupportFraction = 1e-6;
 
 struct MCHMMSettings {
   /// The module's default descriptor ("default" preset, v2): observations [si, slope,
-  /// pdir, nd], rings on a copy smoothed over 8 ring spacings, quadric-fit radius
+  /// pdir, nd, dsi] with a tangent chord of 2 ring spacings, rings on a copy smoothed
+  /// over 8 ring spacings, quadric-fit radius
   /// 0.2 d_K, one EM restart from one k-means++ run, EM tolerance 5e-3 nats per
   /// observation. See paper() for the paper's; the choice is explained at the
   /// definition (mchmm_describer.cpp) and measured in docs/results.md.

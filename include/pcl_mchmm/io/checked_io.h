@@ -1,10 +1,12 @@
 #pragma once
 
+#include <pcl/common/io.h> // pcl::getFields
 #include <pcl/conversions.h>
 #include <pcl/PCLPointCloud2.h>
 #include <pcl/point_cloud.h>
 #include <pcl/PolygonMesh.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -86,6 +88,43 @@ loadPCDFileChecked (const std::string& path,
   pcl::PCLPointCloud2 blob;
   const bool loaded = loadPCDFileChecked (path, blob, error);
   return toTypedCloud (loaded, blob, path, cloud, error);
+}
+
+/** \brief Typed PCD load that also requires every field of PointT in the file, with
+ * PCL's element count: pcl::fromPCLPointCloud2 leaves a missing or resized field at
+ * zero after a console warning, so a file written with an older layout of a point type
+ * (MCHMMSignature gained num_features and a fifth feature) would load as garbage.
+ * \return false with a message naming the first such field. */
+template <typename PointT>
+bool
+loadPCDFileWithEveryField (const std::string& path,
+                           pcl::PointCloud<PointT>& cloud,
+                           std::string* error = nullptr)
+{
+  pcl::PCLPointCloud2 blob;
+  cloud.clear();
+  if (!loadPCDFileChecked (path, blob, error))
+    return false;
+  for (const pcl::PCLPointField& want : pcl::getFields<PointT>()) {
+    const auto have = std::find_if (
+        blob.fields.begin(), blob.fields.end(), [&] (const pcl::PCLPointField& f) {
+          return f.name == want.name;
+        });
+    if (have == blob.fields.end() || have->count != want.count ||
+        have->datatype != want.datatype) {
+      if (error != nullptr)
+        *error = path + ": field " + want.name +
+                 (have == blob.fields.end()
+                      ? std::string (" is missing")
+                      : " has " + std::to_string (have->count) + " values of type " +
+                            std::to_string (have->datatype) + ", expected " +
+                            std::to_string (want.count) + " of type " +
+                            std::to_string (want.datatype)) +
+                 " (written by another version? describe again)";
+      return false;
+    }
+  }
+  return toTypedCloud (true, blob, path, cloud, error);
 }
 
 /** \brief Typed PLY load (as pcl::io::loadPLYFile), checked first. */

@@ -11,15 +11,16 @@ MCHMMEstimation<PointInT, PointOutT>::initCompute()
 {
   if (!Base::initCompute())
     return false;
-  // The registered signature holds N = 6 states and D = 4 observation rows.
-  if (static_cast<int> (settings_.observations.rows.size()) != MCHMM_FEATURE_DIM ||
+  // The registered signature holds N = 6 states and up to 5 observation rows.
+  const std::size_t rows = settings_.observations.rows.size();
+  if (rows < 1 || rows > static_cast<std::size_t> (MCHMM_MAX_FEATURE_DIM) ||
       settings_.hmm.num_states != MCHMM_NUM_STATES) {
-    PCL_ERROR ("[pcl_mchmm::%s::initCompute] MCHMMSignature needs %d observation rows "
-               "and %d HMM states (settings: %zu rows, %d states)\n",
+    PCL_ERROR ("[pcl_mchmm::%s::initCompute] MCHMMSignature holds 1 to %d observation "
+               "rows and %d HMM states (settings: %zu rows, %d states)\n",
                this->getClassName().c_str(),
-               MCHMM_FEATURE_DIM,
+               MCHMM_MAX_FEATURE_DIM,
                MCHMM_NUM_STATES,
-               settings_.observations.rows.size(),
+               rows,
                settings_.hmm.num_states);
     return false;
   }

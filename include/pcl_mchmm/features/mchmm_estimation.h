@@ -12,7 +12,7 @@ namespace pcl_mchmm {
  * Keypoints come from `setInputCloud` / `setIndices` (as for every PCL feature); the
  * mesh is the search surface plus its polygons (`setInputMesh`, or `setSearchSurface` +
  * `setPolygons`, like ROPSEstimation). Each keypoint is mapped to its nearest mesh
- * vertex; from there geodesic rings -> observations (default [si, slope, pdir, nd];
+ * vertex; from there geodesic rings -> observations (default [si, slope, pdir, nd, dsi];
  * MCHMMSettings::paper() for the paper's [si, bv, sv, nd]) -> a circular
  * Gaussian HMM trained per keypoint. Output i belongs to keypoint
  * `(*indices_)[i]`.

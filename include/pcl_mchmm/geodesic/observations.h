@@ -101,7 +101,8 @@ struct ObservationSettings {
   /// rings (scale-free bv).
   double beta_scale = 0.0;
   /// Length of the chord that defines the ring tangent tau_t of the chiral rows, in
-  /// ring spacings d_K / K (default 1; unitless, > 0). Each ring uses the half-width w
+  /// ring spacings d_K / K (default 1; unitless, > 0; MCHMMSettings' default
+  /// descriptor uses 2, which smooths dsi). Each ring uses the half-width w
   /// >= 1 samples whose chord is closest to it, so inner rings (few units long) do not
   /// differentiate over a few hundredths of a ring spacing, where a noisy surface's
   /// facets dominate.

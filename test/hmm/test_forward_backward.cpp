@@ -17,6 +17,7 @@
 #include <iostream>
 #include <limits>
 #include <random>
+#include <string>
 #include <vector>
 
 using namespace pcl_mchmm::hmm;
@@ -33,6 +34,34 @@ randomRing (int dim, int T, std::uint64_t seed, double scale = 2.0)
     for (int d = 0; d < dim; ++d)
       r (d, t) = scale * standardNormal (rng);
   return r;
+}
+
+/** The AVX2 kernels (emissions, forward, backward) of the fixed-size <6, D> kernel
+ * against its portable code on one ring: likelihood, posteriors and the ξ sums. */
+template <int D>
+void
+expectAvx2MatchesPortable (const CircularGaussianHMM& m, const Ring& ring)
+{
+  const int T = static_cast<int> (ring.cols());
+  detail::ForwardBackwardKernel<6, D> portable, avx2;
+  portable.setUseAvx2 (false);
+  portable.setModel (m);
+  avx2.setModel (m);
+  portable.computeEmissions (ring);
+  avx2.computeEmissions (ring);
+  const double l_portable = portable.forward (T, true);
+  const double l_avx2 = avx2.forward (T, true);
+  ASSERT_TRUE (std::isfinite (l_portable));
+  EXPECT_NEAR (l_avx2, l_portable, 1e-12 * std::abs (l_portable));
+  // The stored F̃_t feed the backward pass: the posteriors agree as well.
+  Eigen::MatrixXd g_portable (6, T), g_avx2 (6, T);
+  Eigen::Matrix<double, 6, 6> xi_portable = Eigen::Matrix<double, 6, 6>::Zero(),
+                              xi_avx2 = Eigen::Matrix<double, 6, 6>::Zero();
+  portable.backward (T, g_portable, xi_portable, nullptr);
+  avx2.backward (T, g_avx2, xi_avx2, nullptr);
+  EXPECT_LT ((g_avx2 - g_portable).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_LT ((xi_avx2 - xi_portable).cwiseAbs().maxCoeff(),
+             1e-12 * xi_portable.cwiseAbs().maxCoeff());
 }
 
 } // namespace
@@ -122,32 +151,19 @@ TEST (CircularForwardBackward, Avx2KernelsAgreeWithThePortableOnes)
   int compared = 0;
   for (int seed = 0; seed < 6; ++seed)
     for (int T : {1, 2, 37, 150, 2000}) {
-      const CircularGaussianHMM m = randomModel (6, 4, 300 + seed);
-      // Emissions, forward and backward. Sampled rings, and far-out observations
-      // (strong emission underflow); T = 1, 2, 37, 150 also run the scalar emission
-      // tail.
-      const Ring ring = seed % 2 == 0 ? m.sample (1, T, 7 + seed).front()
-                                      : randomRing (4, T, seed, 8.0);
-      detail::ForwardBackwardKernel<6, 4> portable, avx2;
-      portable.setUseAvx2 (false);
-      portable.setModel (m);
-      avx2.setModel (m);
-      portable.computeEmissions (ring);
-      avx2.computeEmissions (ring);
-      const double l_portable = portable.forward (T, true);
-      const double l_avx2 = avx2.forward (T, true);
-      ASSERT_TRUE (std::isfinite (l_portable));
-      EXPECT_NEAR (l_avx2, l_portable, 1e-12 * std::abs (l_portable))
-          << "seed " << seed << " T " << T;
-      // The stored F̃_t feed the backward pass: the posteriors agree as well.
-      Eigen::MatrixXd g_portable (6, T), g_avx2 (6, T);
-      Eigen::Matrix<double, 6, 6> xi_portable = Eigen::Matrix<double, 6, 6>::Zero(),
-                                  xi_avx2 = Eigen::Matrix<double, 6, 6>::Zero();
-      portable.backward (T, g_portable, xi_portable, nullptr);
-      avx2.backward (T, g_avx2, xi_avx2, nullptr);
-      EXPECT_LT ((g_avx2 - g_portable).cwiseAbs().maxCoeff(), 1e-12);
-      EXPECT_LT ((xi_avx2 - xi_portable).cwiseAbs().maxCoeff(),
-                 1e-12 * xi_portable.cwiseAbs().maxCoeff());
+      // Emissions, forward and backward, for 4 features (a 4 x 4 transpose) and 5
+      // (strided loads, the default's five rows). Sampled rings, and far-out
+      // observations (strong emission underflow); T = 1, 2, 37, 150 also run the
+      // scalar emission tail.
+      SCOPED_TRACE ("seed " + std::to_string (seed) + " T " + std::to_string (T));
+      const CircularGaussianHMM m4 = randomModel (6, 4, 300 + seed);
+      expectAvx2MatchesPortable<4> (m4,
+                                    seed % 2 == 0 ? m4.sample (1, T, 7 + seed).front()
+                                                  : randomRing (4, T, seed, 8.0));
+      const CircularGaussianHMM m5 = randomModel (6, 5, 400 + seed);
+      expectAvx2MatchesPortable<5> (m5,
+                                    seed % 2 == 0 ? m5.sample (1, T, 7 + seed).front()
+                                                  : randomRing (5, T, seed, 8.0));
       ++compared;
     }
   EXPECT_EQ (compared, 30);
@@ -155,9 +171,9 @@ TEST (CircularForwardBackward, Avx2KernelsAgreeWithThePortableOnes)
 
 TEST (CircularForwardBackward, SixByFiveKernelAgreesWithTheLogDomainOracle)
 {
-  // N = 6, D = 5 (the default's five observation rows) runs the fixed-size kernel with
-  // the AVX2 emissions, forward and backward passes. Likelihood and posteriors against
-  // the log-domain oracle, the dynamic kernel and the portable fixed-size one.
+  // N = 6, D = 5 (the default's five observation rows) runs the fixed-size kernel:
+  // likelihood and posteriors against the log-domain oracle and the dynamic kernel
+  // (its AVX2 code against its portable code: Avx2KernelsAgreeWithThePortableOnes).
   int compared = 0;
   for (int seed = 0; seed < 4; ++seed)
     for (int T : {1, 37, 150}) {
@@ -181,23 +197,6 @@ TEST (CircularForwardBackward, SixByFiveKernelAgreesWithTheLogDomainOracle)
       dynamic.computeEmissions (ring);
       const double l_dynamic = dynamic.forward (T, false);
       EXPECT_NEAR (m.logLikelihood (ring), l_dynamic, 1e-12 * std::abs (l_dynamic));
-      if (detail::cpuHasAvx2Fma()) {
-        // The AVX2 emissions (strided loads for D = 5) against the portable ones.
-        detail::ForwardBackwardKernel<6, 5> portable, avx2;
-        portable.setUseAvx2 (false);
-        portable.setModel (m);
-        avx2.setModel (m);
-        portable.computeEmissions (ring);
-        avx2.computeEmissions (ring);
-        const double l_portable = portable.forward (T, true);
-        EXPECT_NEAR (avx2.forward (T, true), l_portable, 1e-12 * std::abs (l_portable));
-        Eigen::MatrixXd g_portable (6, T), g_avx2 (6, T);
-        Eigen::Matrix<double, 6, 6> xi_portable = Eigen::Matrix<double, 6, 6>::Zero(),
-                                    xi_avx2 = Eigen::Matrix<double, 6, 6>::Zero();
-        portable.backward (T, g_portable, xi_portable, nullptr);
-        avx2.backward (T, g_avx2, xi_avx2, nullptr);
-        EXPECT_LT ((g_avx2 - g_portable).cwiseAbs().maxCoeff(), 1e-12);
-      }
       ++compared;
     }
   EXPECT_EQ (compared, 12);

@@ -157,6 +157,26 @@ TEST (MCHMMEstimation, RigidlyMovedCopyMatchesItselfAtRankOne)
   pcl::Correspondences reciprocal;
   estimation.determineReciprocalCorrespondences (reciprocal);
   EXPECT_EQ (reciprocal.size(), 12u);
+  // The paper preset's four rows against the default's five: an error, no matches.
+  auto cloud = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+  const auto mesh = bumpySphere (motion);
+  pcl::fromPCLPointCloud2 (mesh->cloud, *cloud);
+  MCHMMEstimation<pcl::PointXYZ> paper;
+  features::MCHMMSettings p = features::MCHMMSettings::paper();
+  p.support_ratio = testSettings().support_ratio;
+  paper.setSettings (p);
+  paper.setInputCloud (cloud);
+  paper.setIndices (keypoints);
+  paper.setInputMesh (mesh);
+  pcl::PointCloud<MCHMMSignature> four_rows;
+  paper.compute (four_rows);
+  ASSERT_EQ (four_rows.size(), 12u);
+  EXPECT_EQ (four_rows[0].num_features, 4.f);
+  EXPECT_EQ (source[0].num_features, 5.f);
+  estimation.setInputTarget (four_rows.makeShared());
+  pcl::Correspondences mixed;
+  estimation.determineCorrespondences (mixed);
+  EXPECT_TRUE (mixed.empty());
 }
 
 TEST (MCHMMEstimation, InvalidNeighbourhoodsGiveNaNSignaturesNotCrashes)
@@ -650,7 +670,7 @@ TEST (MCHMMEstimation, SettingsTheSignatureCannotHoldGiveEmptyOutput)
   pcl::fromPCLPointCloud2 (mesh->cloud, *cloud);
   MCHMMEstimation<pcl::PointXYZ> estimation;
   features::MCHMMSettings s = testSettings();
-  s.observations.rows.push_back (geodesic::Observation::Slope); // 5 rows
+  s.observations.rows.push_back (geodesic::Observation::Slope); // 6 rows
   estimation.setSettings (s);
   estimation.setInputCloud (cloud);
   estimation.setIndices (spreadVertices (3, 100));

@@ -45,12 +45,13 @@ testSettings ()
 pcl::PointCloud<MCHMMSignature>
 describe (const pcl::PolygonMesh::Ptr& mesh,
           const pcl::IndicesPtr& keypoints,
-          int threads)
+          int threads,
+          const features::MCHMMSettings& settings = testSettings())
 {
   auto cloud = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
   pcl::fromPCLPointCloud2 (mesh->cloud, *cloud);
   MCHMMEstimation<pcl::PointXYZ> estimation;
-  estimation.setSettings (testSettings());
+  estimation.setSettings (settings);
   estimation.setNumberOfThreads (threads);
   estimation.setInputCloud (cloud);
   estimation.setIndices (keypoints);
@@ -158,18 +159,9 @@ TEST (MCHMMEstimation, RigidlyMovedCopyMatchesItselfAtRankOne)
   estimation.determineReciprocalCorrespondences (reciprocal);
   EXPECT_EQ (reciprocal.size(), 12u);
   // The paper preset's four rows against the default's five: an error, no matches.
-  auto cloud = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
-  const auto mesh = bumpySphere (motion);
-  pcl::fromPCLPointCloud2 (mesh->cloud, *cloud);
-  MCHMMEstimation<pcl::PointXYZ> paper;
-  features::MCHMMSettings p = features::MCHMMSettings::paper();
-  p.support_ratio = testSettings().support_ratio;
-  paper.setSettings (p);
-  paper.setInputCloud (cloud);
-  paper.setIndices (keypoints);
-  paper.setInputMesh (mesh);
-  pcl::PointCloud<MCHMMSignature> four_rows;
-  paper.compute (four_rows);
+  features::MCHMMSettings paper = features::MCHMMSettings::paper();
+  paper.support_ratio = testSettings().support_ratio;
+  const auto four_rows = describe (bumpySphere (motion), keypoints, 2, paper);
   ASSERT_EQ (four_rows.size(), 12u);
   EXPECT_EQ (four_rows[0].num_features, 4.f);
   EXPECT_EQ (source[0].num_features, 5.f);

@@ -12,9 +12,9 @@ namespace pcl_mchmm {
  * Keypoints come from `setInputCloud` / `setIndices` (as for every PCL feature); the
  * mesh is the search surface plus its polygons (`setInputMesh`, or `setSearchSurface` +
  * `setPolygons`, like ROPSEstimation). Each keypoint is mapped to its nearest mesh
- * vertex; from there geodesic rings -> observations (default [si, slope, pdir, nd, dsi];
- * MCHMMSettings::paper() for the paper's [si, bv, sv, nd]) -> a circular
- * Gaussian HMM trained per keypoint. Output i belongs to keypoint
+ * vertex; from there geodesic rings -> observations (default [si, slope, pdir, nd,
+ * dsi]; MCHMMSettings::paper() for the paper's [si, bv, sv, nd]) -> a circular Gaussian
+ * HMM trained per keypoint. Output i belongs to keypoint
  * `(*indices_)[i]`.
  *
  * `setRadiusSearch (r)` sets the support radius d_K (mesh units). When it is not
@@ -76,7 +76,8 @@ public:
     describer_ = describer;
   }
   /** \brief The describer of the last compute (saliency map, keypoints, timings, and
-   * the curvature at the vertices the rings needed: see MCHMMDescriber::curvature()). */
+   * the curvature at the vertices the rings needed: see MCHMMDescriber::curvature()).
+   */
   features::MCHMMDescriber::Ptr
   getDescriber () const
   {

@@ -217,13 +217,15 @@ kmeansOnce (const Eigen::MatrixXd& z, int k, int max_iterations, std::mt19937_64
   std::vector<Eigen::Index> counts (k);
   std::vector<int> nearest_label (n);
   std::vector<double> nearest_d (n);
-  const bool vectorised = kDim == 4 && detail::cpuHasAvx2Fma();
+  const bool vectorised = (kDim == 4 || kDim == 5) && detail::cpuHasAvx2Fma();
   for (int it = 0; it < max_iterations; ++it) {
     Eigen::Index done = 0;
 #ifdef PCL_MCHMM_AVX2_DISPATCH
-    if (vectorised)
-      done = detail::nearestCentersAvx2 (
-          pts, n, centers.data(), k, nearest_label.data(), nearest_d.data());
+    if constexpr (kDim == 4 || kDim == 5) {
+      if (vectorised)
+        done = detail::nearestCentersAvx2<kDim> (
+            pts, n, centers.data(), k, nearest_label.data(), nearest_d.data());
+    }
 #endif
     for (Eigen::Index i = done; i < n; ++i) {
       int best = 0;

@@ -14,6 +14,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <type_traits>
+#include <vector>
 
 using namespace pcl_mchmm::hmm;
 using namespace pcl_mchmm::hmm::test;
@@ -69,38 +71,43 @@ TEST (CircularBaumWelch, VectorisedKMeansStepIsBitIdenticalToTheScalarLoop)
   if (!pcl_mchmm::hmm::detail::cpuHasAvx2Fma())
     GTEST_SKIP() << "this CPU has no AVX2";
   std::mt19937_64 rng (17);
-  for (int k : {1, 2, 6}) {
-    const int n = 203; // not a multiple of 4: the tail is the caller's
-    std::vector<double> pts (4 * n), centers (4 * k);
-    for (double& v : pts)
-      v = std::round (4.0 * standardNormal (rng)) / 4.0; // coarse: many ties
-    for (double& v : centers)
-      v = std::round (4.0 * standardNormal (rng)) / 4.0;
-    if (k == 6)
-      std::copy (centers.begin(), centers.begin() + 4, centers.begin() + 20); // c5 = c0
-    std::vector<int> best (n, -1);
-    std::vector<double> best_d (n, -1.0);
-    const Eigen::Index done = pcl_mchmm::hmm::detail::nearestCentersAvx2 (
-        pts.data(), n, centers.data(), k, best.data(), best_d.data());
-    EXPECT_EQ (done, 200);
-    for (Eigen::Index i = 0; i < done; ++i) {
-      int b = 0;
-      double bd = 0.0;
-      for (int c = 0; c < k; ++c) {
-        double s = 0.0;
-        for (int d = 0; d < 4; ++d) {
-          const double diff = pts[4 * i + d] - centers[4 * c + d];
-          s += diff * diff;
+  const auto check = [&rng] (auto dimension) {
+    constexpr int D = decltype (dimension)::value;
+    for (int k : {1, 2, 6}) {
+      const int n = 203; // not a multiple of 4: the tail is the caller's
+      std::vector<double> pts (D * n), centers (D * k);
+      for (double& v : pts)
+        v = std::round (4.0 * standardNormal (rng)) / 4.0; // coarse: many ties
+      for (double& v : centers)
+        v = std::round (4.0 * standardNormal (rng)) / 4.0;
+      if (k == 6) // c5 = c0
+        std::copy (centers.begin(), centers.begin() + D, centers.begin() + 5 * D);
+      std::vector<int> best (n, -1);
+      std::vector<double> best_d (n, -1.0);
+      const Eigen::Index done = pcl_mchmm::hmm::detail::nearestCentersAvx2<D> (
+          pts.data(), n, centers.data(), k, best.data(), best_d.data());
+      EXPECT_EQ (done, 200);
+      for (Eigen::Index i = 0; i < done; ++i) {
+        int b = 0;
+        double bd = 0.0;
+        for (int c = 0; c < k; ++c) {
+          double s = 0.0;
+          for (int d = 0; d < D; ++d) {
+            const double diff = pts[D * i + d] - centers[D * c + d];
+            s += diff * diff;
+          }
+          if (c == 0 || s < bd) {
+            bd = s;
+            b = c;
+          }
         }
-        if (c == 0 || s < bd) {
-          bd = s;
-          b = c;
-        }
+        EXPECT_EQ (best[i], b) << "point " << i << " k " << k << " D " << D;
+        EXPECT_EQ (best_d[i], bd); // bit for bit
       }
-      EXPECT_EQ (best[i], b) << "point " << i << " k " << k;
-      EXPECT_EQ (best_d[i], bd); // bit for bit
     }
-  }
+  };
+  check (std::integral_constant<int, 4>());
+  check (std::integral_constant<int, 5>());
 #else
   GTEST_SKIP() << "no AVX2 dispatch on this platform";
 #endif

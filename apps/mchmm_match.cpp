@@ -9,7 +9,6 @@
 
 #include <pcl/common/common.h>
 #include <pcl/console/print.h>
-#include <pcl/io/pcd_io.h>
 
 #include "app_common.h"
 
@@ -29,10 +28,9 @@ loadCloud (const std::string& path, const char* what)
   auto cloud = pcl::make_shared<pcl::PointCloud<PointT>>();
   std::string why;
   if (!io::loadPCDFileWithEveryField (path, *cloud, &why) || cloud->empty()) {
-    pcl::console::print_error ("error: %s: cannot read %s%s\n",
-                               path.c_str(),
-                               what,
-                               why.empty() ? "" : (" (" + why + ")").c_str());
+    // `why` names the file when the reader gave a reason.
+    pcl::console::print_error (
+        "error: cannot read %s: %s\n", what, why.empty() ? path.c_str() : why.c_str());
     return nullptr;
   }
   return cloud;

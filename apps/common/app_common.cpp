@@ -9,6 +9,7 @@
 #include <pcl/exceptions.h>
 
 #include <algorithm>
+#include <array>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -309,61 +310,62 @@ addPresetOptions (CommandLine& cli,
   });
 }
 
-/// --FLAG YES|NO into `target` when the flag was given; the error message when `text`
-/// is neither word, else empty.
-static std::string
-applyTwoWayFlag (const po::variables_map& vm,
-                 const char* flag,
-                 const std::string& text,
-                 const char* yes,
-                 const char* no,
-                 bool& target)
-{
-  if (!vm.count (flag))
+namespace {
+
+/// A --FLAG YES|NO option bound to a bool. The text is stored by the parser and applied
+/// after it, only when the flag was given (a preset sets the bool too).
+struct TwoWayFlag {
+  const char* flag;
+  const char* yes;
+  const char* no;
+  bool* target;
+  std::string text;
+
+  /// The error message when the flag was given with neither word, else empty.
+  std::string
+  apply (const po::variables_map& vm) const
+  {
+    if (!vm.count (flag))
+      return std::string();
+    if (text != yes && text != no)
+      return std::string ("--") + flag + ": '" + text + "' is neither " + yes +
+             " nor " + no;
+    *target = text == yes;
     return std::string();
-  if (text != yes && text != no)
-    return std::string ("--") + flag + ": '" + text + "' is neither " + yes + " nor " +
-           no;
-  target = text == yes;
-  return std::string();
-}
+  }
+};
+
+} // namespace
 
 void
 addRingOptions (CommandLine& cli, geodesic::RingSettings& rings)
 {
-  // The refinement rule, the march's update and the contours are parsed from text after
-  // the flags are stored, and only when given (a preset sets them too).
+  // The refinement rule and the two-way choices are parsed from text after the flags
+  // are stored, and only when given (a preset sets them too).
   auto refinement =
       std::make_shared<std::string> (geodesic::toString (rings.refinement));
-  auto update = std::make_shared<std::string> (
-      rings.point_source_update ? "point-source" : "plane-wave");
-  auto contours =
-      std::make_shared<std::string> (rings.circular_contours ? "circular" : "linear");
-  auto patch =
-      std::make_shared<std::string> (rings.euclidean_patch ? "euclidean" : "geodesic");
-  cli.addCheck ([&rings, refinement, update, contours, patch] (
-                    const po::variables_map& vm) {
+  auto two_way = std::make_shared<std::array<TwoWayFlag, 3>> (std::array<TwoWayFlag, 3>{
+      {{"fmm-update", "point-source", "plane-wave", &rings.point_source_update, {}},
+       {"ring-contours", "circular", "linear", &rings.circular_contours, {}},
+       {"ring-patch", "euclidean", "geodesic", &rings.euclidean_patch, {}}}});
+  for (TwoWayFlag& f : *two_way)
+    f.text = *f.target ? f.yes : f.no;
+  TwoWayFlag &update = (*two_way)[0], &contours = (*two_way)[1], &patch = (*two_way)[2];
+  cli.addCheck ([&rings, refinement, two_way] (const po::variables_map& vm) {
     if (vm.count ("ring-refinement") &&
         !geodesic::parsePatchRefinement (*refinement, rings.refinement))
       return "--ring-refinement: '" + *refinement + "' is neither graded nor uniform";
-    std::string error = applyTwoWayFlag (vm,
-                                         "fmm-update",
-                                         *update,
-                                         "point-source",
-                                         "plane-wave",
-                                         rings.point_source_update);
-    if (error.empty())
-      error = applyTwoWayFlag (
-          vm, "ring-patch", *patch, "euclidean", "geodesic", rings.euclidean_patch);
-    if (!error.empty())
-      return error;
-    return applyTwoWayFlag (
-        vm, "ring-contours", *contours, "circular", "linear", rings.circular_contours);
+    for (const TwoWayFlag& f : *two_way) {
+      std::string error = f.apply (vm);
+      if (!error.empty())
+        return error;
+    }
+    return std::string();
   });
   po::options_description g ("Geodesic rings", 100, 50);
   g.add_options() (
       "ring-patch",
-      bound (*patch, "euclidean|geodesic"),
+      bound (patch.text, "euclidean|geodesic"),
       "ring patch: euclidean = the connected Euclidean ball of d_K + 2 l_max; geodesic "
       "= the geodesic ball of a first fast march on the mesh (paper, v1, "
       "registration)") (
@@ -380,11 +382,11 @@ addRingOptions (CommandLine& cli, geodesic::RingSettings& rings)
       "graded refinement: edges also <= G x their distance from the keypoint (not "
       "below G ring spacings; 0 = off)") (
       "fmm-update",
-      bound (*update, "point-source|plane-wave"),
+      bound (update.text, "point-source|plane-wave"),
       "fast marching face update: point-source (exact on a plane for one source) or "
       "plane-wave (Kimmel-Sethian's, first order for a point source)") (
       "ring-contours",
-      bound (*contours, "circular|linear"),
+      bound (contours.text, "circular|linear"),
       "level sets: circular = the point-source model of the distance per face (arcs), "
       "linear = linear interpolation along edges (chords; paper, v1)");
   cli.addGroup (g);

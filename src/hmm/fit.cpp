@@ -217,15 +217,14 @@ kmeansOnce (const Eigen::MatrixXd& z, int k, int max_iterations, std::mt19937_64
   std::vector<Eigen::Index> counts (k);
   std::vector<int> nearest_label (n);
   std::vector<double> nearest_d (n);
-  const bool vectorised = (kDim == 4 || kDim == 5) && detail::cpuHasAvx2Fma();
+  const bool avx2 = detail::cpuHasAvx2Fma();
   for (int it = 0; it < max_iterations; ++it) {
     Eigen::Index done = 0;
 #ifdef PCL_MCHMM_AVX2_DISPATCH
-    if constexpr (kDim == 4 || kDim == 5) {
-      if (vectorised)
+    if constexpr (kDim == 4 || kDim == 5)
+      if (avx2)
         done = detail::nearestCentersAvx2<kDim> (
             pts, n, centers.data(), k, nearest_label.data(), nearest_d.data());
-    }
 #endif
     for (Eigen::Index i = done; i < n; ++i) {
       int best = 0;
@@ -546,10 +545,12 @@ fitCircularHMM (const MultiSequence& rings,
     rep.message = "fitCircularHMM: invalid input: " + why;
     return false;
   }
-  if (settings.num_states == 6 && data.dim == 4)
+  switch (detail::fixedKernelDimension (settings.num_states, data.dim)) {
+  case 4:
     return fitImpl<6, 4> (data, settings, model, rep);
-  if (settings.num_states == 6 && data.dim == 5)
+  case 5:
     return fitImpl<6, 5> (data, settings, model, rep);
+  }
   return fitImpl<Eigen::Dynamic, Eigen::Dynamic> (data, settings, model, rep);
 }
 

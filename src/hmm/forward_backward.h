@@ -1179,15 +1179,19 @@ runEStep (ForwardBackwardKernel<N, D>& kernel,
   return true;
 }
 
-/** The fixed-size kernel that serves the model's size: 4 for N = 6, D = 4 (the
- * signature's size, AVX2 emissions), 5 for N = 6, D = 5 (a fifth observation row: the
- * AVX2 forward and backward passes, fixed-size emissions), 0 for the dynamic kernel. */
+/** The D of the fixed-size <6, D> kernel that serves N states and D features (D = 4,
+ * the paper's and v1's rows, or 5, the default's; AVX2 emissions, forward and backward
+ * passes), 0 for the dynamic kernel. */
+inline int
+fixedKernelDimension (int num_states, int dim)
+{
+  return num_states == 6 && (dim == 4 || dim == 5) ? dim : 0;
+}
+
 inline int
 fixedKernelDimension (const CircularGaussianHMM& model)
 {
-  if (model.numStates() != 6)
-    return 0;
-  return model.dimension() == 4 || model.dimension() == 5 ? model.dimension() : 0;
+  return fixedKernelDimension (model.numStates(), model.dimension());
 }
 
 } // namespace detail

@@ -71,6 +71,25 @@ computeCostMatrix (const std::vector<ScoredKeypoint>& sources,
       *error = "computeCostMatrix: prefilter_top_k must be >= 0";
     return false;
   }
+  // Rings of one dimension have no likelihood under a model of another: keypoints
+  // described with two observation sets (two presets) are an error, not a matrix of
+  // +inf.
+  int dim = 0;
+  for (const auto* side : {&sources, &targets})
+    for (const ScoredKeypoint& k : *side) {
+      if (!usable (k))
+        continue;
+      if (dim == 0)
+        dim = k.model->dimension();
+      else if (k.model->dimension() != dim) {
+        if (error != nullptr)
+          *error = "computeCostMatrix: keypoints with " + std::to_string (dim) +
+                   " and with " + std::to_string (k.model->dimension()) +
+                   " observation rows: describe both sides with the same preset and "
+                   "observations";
+        return false;
+      }
+    }
   const bool symmetric = settings.type != ScoreType::OneSided;
   const bool normalized = settings.normalized;
   std::vector<double> self_source (m, 0.0), self_target (n, 0.0);

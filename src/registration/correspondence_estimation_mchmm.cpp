@@ -85,25 +85,6 @@ CorrespondenceEstimationMCHMM::computeCostMatrix (Eigen::MatrixXd& cost,
       *input_, source_ids, source_models, source_obs, sources, settings_.normalized);
   unpack (
       *target_, target_ids, target_models, target_obs, targets, settings_.normalized);
-  // Signatures of two presets with different row counts have no likelihood under each
-  // other's models: say so instead of returning a matrix of +inf.
-  const auto features = [] (const std::vector<hmm::ScoredKeypoint>& keys) {
-    for (const auto& k : keys)
-      if (k.model != nullptr)
-        return k.model->dimension();
-    return 0;
-  };
-  const int source_features = features (sources), target_features = features (targets);
-  if (source_features != 0 && target_features != 0 &&
-      source_features != target_features) {
-    PCL_ERROR ("[pcl_mchmm::%s::computeCostMatrix] the source signatures have %d "
-               "observation rows, the target's %d: describe both with the same "
-               "preset and observations\n",
-               getClassName().c_str(),
-               source_features,
-               target_features);
-    return false;
-  }
   std::string error;
   if (!hmm::computeCostMatrix (sources, targets, settings_, cost, &error)) {
     PCL_ERROR ("[pcl_mchmm::%s::computeCostMatrix] %s\n",

@@ -267,4 +267,15 @@ TEST (Scores, PrefilterKeepsTheBruteForceTopK)
   ASSERT_TRUE (computeCostMatrix (sources, targets, two, cost));
   for (int j = 0; j < 60; ++j)
     EXPECT_EQ (std::isfinite (cost (0, j)), j == 3 || j == 10) << j;
+  // A target with five observation rows among four-row keypoints: an error naming both
+  // counts, and every cost +inf.
+  const CircularGaussianHMM five = randomModel (6, 5, 999);
+  const MultiSequence five_rings = five.sample (3, 40, 998);
+  targets.push_back (makeScoredKeypoint (five, five_rings, true));
+  std::string error;
+  EXPECT_FALSE (computeCostMatrix (sources, targets, exact, cost, &error));
+  EXPECT_NE (error.find ("4 and with 5 observation rows"), std::string::npos) << error;
+  EXPECT_EQ (cost.rows(), 6);
+  EXPECT_EQ (cost.cols(), 61);
+  EXPECT_EQ (cost.minCoeff(), std::numeric_limits<double>::infinity());
 }

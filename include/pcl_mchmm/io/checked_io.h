@@ -1,12 +1,11 @@
 #pragma once
 
-#include <pcl/common/io.h> // pcl::getFields
+#include <pcl/common/io.h> // pcl::getFields, pcl::getFieldIndex
 #include <pcl/conversions.h>
 #include <pcl/PCLPointCloud2.h>
 #include <pcl/point_cloud.h>
 #include <pcl/PolygonMesh.h>
 
-#include <algorithm>
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -106,23 +105,15 @@ loadPCDFileWithEveryField (const std::string& path,
   if (!loadPCDFileChecked (path, blob, error))
     return false;
   for (const pcl::PCLPointField& want : pcl::getFields<PointT>()) {
-    const auto have = std::find_if (
-        blob.fields.begin(), blob.fields.end(), [&] (const pcl::PCLPointField& f) {
-          return f.name == want.name;
-        });
-    if (have == blob.fields.end() || have->count != want.count ||
-        have->datatype != want.datatype) {
-      if (error != nullptr)
-        *error = path + ": field " + want.name +
-                 (have == blob.fields.end()
-                      ? std::string (" is missing")
-                      : " has " + std::to_string (have->count) + " values of type " +
-                            std::to_string (have->datatype) + ", expected " +
-                            std::to_string (want.count) + " of type " +
-                            std::to_string (want.datatype)) +
-                 " (written by another version? describe again)";
-      return false;
-    }
+    const int have = pcl::getFieldIndex (blob, want.name);
+    if (have >= 0 && blob.fields[have].count == want.count &&
+        blob.fields[have].datatype == want.datatype)
+      continue;
+    if (error != nullptr)
+      *error = path + ": field " + want.name +
+               (have < 0 ? " is missing" : " has another type or count") +
+               " (written by another version? describe again)";
+    return false;
   }
   return toTypedCloud (true, blob, path, cloud, error);
 }
